@@ -268,6 +268,9 @@ def _coerce(var: Variable, value: Any) -> Any:
     return str(value)
 
 
+_RESERVED = {"name", "description", "time"}
+
+
 class NativeComponent(Component):
     """Base for components written in Python.
 
@@ -300,6 +303,8 @@ class NativeComponent(Component):
             for i, v in enumerate(cls.variables):
                 if v.name in seen:
                     raise TypeError(f"{cls.__name__}: duplicate variable '{v.name}'")
+                if v.name in _RESERVED or hasattr(NativeComponent, v.name):
+                    raise TypeError(f"{cls.__name__}: variable name '{v.name}' is reserved")
                 if not v.name.isidentifier():
                     raise TypeError(f"{cls.__name__}: variable name '{v.name}' "
                                     "must be a Python identifier")

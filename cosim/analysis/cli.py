@@ -1,0 +1,279 @@
+"""CLI plugin: ``cosim identify {p1z,motor}``, ``cosim calibrate force-ring``,
+``cosim tune {lqr-pid,observer,controller}``.
+
+:func:`register` adds the subcommands to the main parser's subparsers; each
+handler takes the parsed ``args`` and returns the exit status. Bad input raises
+:class:`cosim.errors.UserError` (the main CLI prints it and exits 2).
+:func:`main` runs the plugin alone (for tests and ``python -m cosim.analysis.cli``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from cosim.errors import UserError
+
+
+def _floats(text: str, name: str, n: int | None = None) -> list[float]:
+    try:
+        vals = [float(x) for x in text.replace(";", ",").split(",") if x.strip()]
+    except ValueError:
+        raise UserError(f"expected comma-separated numbers, got {text!r}", name) from None
+    if n is not None and len(vals) != n:
+        raise UserError(f"expected {n} comma-separated numbers, got {len(vals)}", name)
+    return vals
+
+
+def _print_json(obj) -> None:
+    print(json.dumps(obj, indent=2, allow_nan=True))
+
+
+def _complex_pairs(text: str, name: str) -> list[complex]:
+    """'-10,-20+5j,-20-5j' -> complex poles (1/s)."""
+    out = []
+    for part in text.split(","):
+        part = part.strip().replace(" ", "").replace("i", "j")
+        if not part:
+            continue
+        try:
+            out.append(complex(part))
+        except ValueError:
+            raise UserError(f"not a number or complex pole: {part!r}", name) from None
+    return out
+
+
+# identify -------------------------------------------------------------------
+def _identify_p1z(args) -> int:
+    from cosim.analysis import p1z
+    res = p1z.fit_file(args.data, time_col=args.time_col, u_col=args.input_col,
+                       y_col=args.output_col, hold=args.hold, plot=args.plot)
+    if args.json:
+        _print_json(res.as_json())
+    else:
+        print(f"one pole one zero: w0/u_ai = Kp (1 + Tz s)/(1 + Tp1 s)  [{args.data}]")
+        for k in ("Kp", "Tz", "Tp1"):
+            print(f"  {k:4s} = {getattr(res, k):.6g} +- {res.std[k]:.2g}")
+        print(f"  fit (validation, 2nd half)     = {res.fit_percent:.2f} %")
+        print(f"  fit (identification, 1st half) = {res.fit_percent_identification:.2f} %")
+        if args.plot:
+            print(f"  plot: {args.plot}")
+    return 0
+
+
+def _identify_motor(args) -> int:
+    from cosim.analysis import motor
+    fixed = motor.parse_assignments(args.fixed, "--fixed") if args.fixed else {}
+    free = [s.strip() for s in args.free.split(",") if s.strip()] if args.free else None
+    start = motor.parse_assignments(args.start, "--start") if args.start else None
+    res = motor.identify_file(args.data, time_col=args.time_col, w0_col=args.input_col,
+                              w_col=args.speed_col, i_col=args.current_col,
+                              free=free, fixed=fixed, start=start,
+                              speed_scale=motor.speed_scale(args.speed_unit),
+                              plot=args.plot)
+    if args.json:
+        _print_json(res.as_json())
+    else:
+        print(f"grey-box DC motor + speed loop  [{args.data}]")
+        for k, v in res.parameters.items():
+            sd = res.std.get(k)
+            tag = f"+- {sd:.2g}" if sd is not None else "(fixed)"
+            print(f"  {k:4s} = {v:.6g} {tag}")
+        for k, v in res.fit_percent.items():
+            print(f"  fit {k}: {v:.2f} %")
+        if args.plot:
+            print(f"  plot: {args.plot}")
+    return 0
+
+
+# calibrate ------------------------------------------------------------------
+def _calibrate_force_ring(args) -> int:
+    from cosim.analysis import calibration
+    cal = calibration.calibrate_file(args.data, u_col=args.voltage_col,
+                                     f_col=args.force_col, plot=args.plot)
+    if args.json:
+        _print_json(cal.as_json())
+    else:
+        print(f"force ring: f = slope U + intercept  [{args.data}, {cal.n} points]")
+        print(f"  slope     = {cal.slope:.6g} +- {cal.slope_std:.2g} "
+              f"({args.force_col} per {args.voltage_col})")
+        print(f"  intercept = {cal.intercept:.6g} +- {cal.intercept_std:.2g}")
+        print(f"  R^2       = {cal.r2:.6f}, rms residual {cal.rms_residual:.4g}")
+        if args.plot:
+            print(f"  plot: {args.plot}")
+    return 0
+
+
+# tune -----------------------------------------------------------------------
+def _tune_lqr_pid(args) -> int:
+    from cosim.analysis import lqr_pid, motor_params
+    params = motor_params.load_motor(args.motor)
+    q = _floats(args.q, "--q", 3)
+    res = lqr_pid.design(params, q=q, r=float(args.r), load_inertia=args.load_inertia)
+    if args.plot:
+        lqr_pid.plot_step(args.plot, params, res, load_inertia=args.load_inertia)
+    if args.json:
+        _print_json(res.as_json())
+    else:
+        a, b, c = res.abc
+        print(f"LQR-PID speed loop, motor '{args.motor}', Q = diag{tuple(q)}, R = {args.r}")
+        print(f"  w/u_a = {c:.6g} / (s^2 + {a:.6g} s + {b:.6g})")
+        print(f"  ki = {res.ki:.6g} V/rad, kp = {res.kp:.6g} V.s/rad, kd = {res.kd:.6g} V.s2/rad")
+        print("  closed-loop poles: " + ", ".join(f"{p:.5g}" for p in res.poles))
+        print(f"  Riccati residual (relative) = {res.riccati_residual:.2e}")
+    return 0
+
+
+def _tune_observer(args) -> int:
+    from cosim.analysis import observer
+    model = observer.rig_model(case=args.case, motor=args.motor,
+                               drive_kp=args.drive_kp, drive_ki=args.drive_ki,
+                               k1=args.k1, r=args.r, mass=args.mass, K=args.K,
+                               ratio=args.ratio, params_file=args.params)
+    if args.method == "poles":
+        poles = _complex_pairs(args.poles, "--poles") if args.poles else None
+        res = observer.place(model, poles=poles, speedup=args.speedup)
+    else:
+        res = observer.kalman(model, process_noise=_floats(args.process_noise,
+                                                           "--process-noise"),
+                              measurement_noise=float(args.measurement_noise))
+    if args.plot:
+        observer.plot_estimate(args.plot, model, res)
+    if args.json:
+        _print_json(res.as_json())
+    else:
+        print(f"force observer ({res.method}), states {', '.join(model.states)}")
+        print("  gains K1..K4 = " + ", ".join(f"{g:.6g}" for g in res.gains))
+        print("  observer poles: " + ", ".join(f"{p:.5g}" for p in res.poles))
+        print("  plant poles:    " + ", ".join(f"{p:.5g}" for p in res.plant_poles))
+    return 0
+
+
+def _tune_controller(args) -> int:
+    from cosim.analysis import tuning
+    res = tuning.tune_file(args.scenario, objective=args.objective,
+                           overshoot_max=args.overshoot, budget=args.budget,
+                           method=args.method, controller=args.controller,
+                           signal=args.signal, reference=args.reference,
+                           window=_floats(args.window, "--window", 2) if args.window else None,
+                           stop=args.stop, out=args.out, plot=args.plot, seed=args.seed)
+    if args.json:
+        _print_json(res.as_json())
+    else:
+        print(tuning.format_report(res))
+    return 0
+
+
+def register(subparsers) -> None:
+    """Add ``identify``, ``calibrate`` and ``tune`` to ``subparsers``."""
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--json", action="store_true", help="print the result as JSON")
+    common.add_argument("--plot", metavar="FILE.png", help="write a measured-vs-model figure")
+
+    p = subparsers.add_parser("identify", help="identify models from measured data")
+    sub = p.add_subparsers(dest="what", metavar="{p1z,motor}")
+    sub.required = True
+    q = sub.add_parser("p1z", parents=[common],
+                       help="one-pole-one-zero model, analog voltage -> target speed")
+    q.add_argument("data", metavar="DATA.csv")
+    q.add_argument("--time-col", default="time", help="time column [s] (default time)")
+    q.add_argument("--input-col", default="u_ai", help="input column [V] (default u_ai)")
+    q.add_argument("--output-col", default="w0", help="target speed column (default w0)")
+    q.add_argument("--hold", choices=["zoh", "foh"], default="zoh",
+                   help="input between samples: held (zoh, default) or linear (foh)")
+    q.set_defaults(func=_identify_p1z)
+
+    q = sub.add_parser("motor", parents=[common],
+                       help="grey-box DC motor + speed loop from target speed, speed, current")
+    q.add_argument("data", metavar="DATA.csv")
+    q.add_argument("--time-col", default="time")
+    q.add_argument("--input-col", default="w0", help="target speed column (default w0)")
+    q.add_argument("--speed-col", default="w", help="shaft speed column (default w)")
+    q.add_argument("--current-col", default="i", help="armature current column [A] (default i)")
+    q.add_argument("--speed-unit", default="rad/s", help="unit of the speed columns "
+                   "(rad/s or rpm, default rad/s)")
+    q.add_argument("--free", help="comma-separated parameters to estimate "
+                   "(default R_a,K_E,K_f,L_a,K_T)")
+    q.add_argument("--fixed", help="known values, e.g. J_m=3.4e-6,kp=0.05,ki=2")
+    q.add_argument("--start", help="start values, e.g. R_a=1,L_a=1e-3")
+    q.set_defaults(func=_identify_motor)
+
+    p = subparsers.add_parser("calibrate", help="sensor calibrations")
+    sub = p.add_subparsers(dest="what", metavar="{force-ring}")
+    sub.required = True
+    q = sub.add_parser("force-ring", parents=[common],
+                       help="linear least squares f = slope U + intercept")
+    q.add_argument("data", metavar="DATA.csv")
+    q.add_argument("--voltage-col", default="voltage_mV", help="voltage column (default voltage_mV)")
+    q.add_argument("--force-col", default="force_N", help="force column (default force_N)")
+    q.set_defaults(func=_calibrate_force_ring)
+
+    p = subparsers.add_parser("tune", help="controller and observer design")
+    sub = p.add_subparsers(dest="what", metavar="{lqr-pid,observer,controller}")
+    sub.required = True
+    q = sub.add_parser("lqr-pid", parents=[common], help="Yu & Hwang LQR-PID of the speed loop")
+    q.add_argument("--motor", default="datasheet", help="datasheet|identified|FILE (JSON/YAML)")
+    q.add_argument("--q", default="100,5000,0", help="diag(Q) for [int e, e, e_d]")
+    q.add_argument("--r", default=1.0, type=float, help="R (weight on du_a/dt)")
+    q.add_argument("--load-inertia", default=0.0, type=float,
+                   help="extra inertia at the motor shaft [kg.m2]")
+    q.set_defaults(func=_tune_lqr_pid)
+
+    q = sub.add_parser("observer", parents=[common], help="force observer gains K1..K4")
+    q.add_argument("--method", choices=["poles", "kalman"], default="poles")
+    q.add_argument("--case", choices=["1", "2"], default="1",
+                   help="rig case: 1 (no mass) or 2 (0.64 kg mass)")
+    q.add_argument("--motor", default="identified", help="datasheet|identified|FILE")
+    q.add_argument("--params", help="JSON/YAML file overriding rig parameters "
+                   "(drive_kp, drive_ki, k1, r, mass, K, ratio)")
+    q.add_argument("--drive-kp", type=float, default=None, help="speed-loop kp [V.s/rad]")
+    q.add_argument("--drive-ki", type=float, default=None, help="speed-loop ki [V/rad]")
+    q.add_argument("--k1", type=float, default=None, help="spring stiffness [N/m]")
+    q.add_argument("--r", type=float, default=None, help="pulley radius [m]")
+    q.add_argument("--mass", type=float, default=None, help="mass [kg]")
+    q.add_argument("--K", type=float, default=None, help="force per shaft angle [N/rad]")
+    q.add_argument("--ratio", type=float, default=None, help="target speed per volt "
+                   "[rad/s per V]")
+    q.add_argument("--poles", help="observer poles, e.g. -50,-60,-70+10j,-70-10j [1/s]")
+    q.add_argument("--speedup", type=float, default=5.0,
+                   help="without --poles: observer poles = speedup x plant poles "
+                        "(real parts, min 20 1/s)")
+    q.add_argument("--process-noise", default="1e-4,1e-4,1,1",
+                   help="kalman: noise intensities on xi, theta, w, i")
+    q.add_argument("--measurement-noise", default="0.01",
+                   help="kalman: force noise intensity [N^2 s]")
+    q.set_defaults(func=_tune_observer)
+
+    q = sub.add_parser("controller", parents=[common],
+                       help="optimize the force controller's gains on a scenario")
+    q.add_argument("scenario", metavar="SCENARIO.yaml")
+    q.add_argument("--objective", choices=["itae", "settling"], default="itae")
+    q.add_argument("--overshoot", type=float, default=0.2,
+                   help="overshoot bound (fraction of the step, default 0.2)")
+    q.add_argument("--budget", type=int, default=40, help="scenario runs allowed")
+    q.add_argument("--method", choices=["nelder-mead", "de"], default="nelder-mead")
+    q.add_argument("--controller", help="controller component (default: the one with kp, ki, kd)")
+    q.add_argument("--signal", help="measured force signal (default from the scenario's expect:)")
+    q.add_argument("--reference", help="reference signal (default from expect:)")
+    q.add_argument("--window", help="time window t0,t1 [s] for the metrics")
+    q.add_argument("--stop", type=float, help="shorter stop time [s] for the runs")
+    q.add_argument("--out", help="write tuned gains + metrics (YAML or JSON by suffix)")
+    q.add_argument("--seed", type=int, default=0)
+    q.set_defaults(func=_tune_controller)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the plugin's commands alone: ``python -m cosim.analysis.cli identify p1z X.csv``."""
+    parser = argparse.ArgumentParser(prog="cosim")
+    register(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except UserError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

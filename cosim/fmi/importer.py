@@ -1,0 +1,521 @@
+"""Import FMI 2.0 / 3.0 co-simulation FMUs as :class:`cosim.component.Component`.
+
+Built on fmpy's low-level classes (``FMU2Slave``, ``FMU3Slave``) for loading the
+shared library, but the hot loop (``do_step``, batched get/set) calls the C
+functions directly with ctypes arrays precomputed per tuple of value
+references, so one step of an FMU with one input and one output is three C
+calls and no per-variable Python work.
+
+Every FMI status worse than warning becomes a :class:`ComponentError` naming the
+FMU file, the instance and the simulation time (s), with the FMU's last error
+log message. A missing/corrupt file or a bad model description is a
+:class:`UserError` located at the file.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import logging
+import os
+import shutil
+import tempfile
+import weakref
+import zipfile
+from ctypes import POINTER, byref, c_char_p, c_double, c_int, c_size_t, c_uint, c_void_p
+from typing import Any, Callable, Mapping, Sequence
+
+from ..component import (Causality, Component, ComponentError, ModelDescription, Variability,
+                         Variable, VarType)
+from ..errors import UserError
+
+log = logging.getLogger("cosim.fmi")
+
+_STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
+_LEVEL = [logging.INFO, logging.WARNING, logging.WARNING, logging.ERROR, logging.CRITICAL,
+          logging.INFO]
+
+# FMI type name -> (cosim VarType, FMI 3 function suffix)
+_FMI3_TYPES = {
+    "Float64": (VarType.REAL, "Float64"), "Float32": (VarType.REAL, "Float32"),
+    "Int8": (VarType.INTEGER, "Int8"), "UInt8": (VarType.INTEGER, "UInt8"),
+    "Int16": (VarType.INTEGER, "Int16"), "UInt16": (VarType.INTEGER, "UInt16"),
+    "Int32": (VarType.INTEGER, "Int32"), "UInt32": (VarType.INTEGER, "UInt32"),
+    "Int64": (VarType.INTEGER, "Int64"), "UInt64": (VarType.INTEGER, "UInt64"),
+    "Enumeration": (VarType.INTEGER, "Int64"),
+    "Boolean": (VarType.BOOLEAN, "Boolean"), "String": (VarType.STRING, "String"),
+}
+_FMI2_TYPES = {"Real": (VarType.REAL, "Real"), "Integer": (VarType.INTEGER, "Integer"),
+               "Enumeration": (VarType.INTEGER, "Integer"),
+               "Boolean": (VarType.BOOLEAN, "Boolean"), "String": (VarType.STRING, "String")}
+_CAUSALITY = {"structuralParameter": Causality.PARAMETER}
+
+
+def _fmi3_ctype(suffix: str):
+    from fmpy import fmi3
+    return getattr(fmi3, "fmi3" + suffix)
+
+
+def _fmi2_ctype(suffix: str):
+    from fmpy import fmi2
+    return getattr(fmi2, "fmi2" + suffix)
+
+
+def _parse_start(vtype: VarType, text: str | None) -> Any:
+    if text is None:
+        return None
+    if vtype == VarType.REAL:
+        return float(text)
+    if vtype == VarType.INTEGER:
+        return int(text)
+    if vtype == VarType.BOOLEAN:
+        return text.strip() in ("true", "1")
+    return text
+
+
+def read_description(path: str | os.PathLike, fmpy_md=None) -> tuple[ModelDescription, Any]:
+    """The cosim :class:`ModelDescription` of an FMU file, and fmpy's own.
+
+    Raises :class:`UserError` (at ``path``) for a missing or unreadable file, a
+    bad zip, an invalid model description or an FMU without co-simulation.
+    """
+    import fmpy
+    from fmpy.model_description import ValidationError
+
+    path = os.fspath(path)
+    if fmpy_md is None:
+        if not os.path.isfile(path):
+            raise UserError("FMU file not found", path)
+        if not zipfile.is_zipfile(path):
+            raise UserError("not an FMU: the file is not a zip archive", path)
+        try:
+            fmpy_md = fmpy.read_model_description(path, validate=True)
+        except ValidationError as e:
+            raise UserError("invalid modelDescription.xml: " + "; ".join(e.problems), path) from None
+        except KeyError:
+            raise UserError("not an FMU: the archive has no modelDescription.xml", path) from None
+        except Exception as e:  # lxml syntax errors, bad attribute values, ...
+            raise UserError(f"cannot read modelDescription.xml: {e}", path) from None
+    md = fmpy_md
+    if md.coSimulation is None:
+        raise UserError(f"FMU '{md.modelName}' has no CoSimulation interface "
+                        "(model exchange only FMUs are not supported)", path)
+    fmi3 = md.fmiVersion.startswith("3")
+    types = _FMI3_TYPES if fmi3 else _FMI2_TYPES
+
+    deps: dict[str, tuple[str, ...] | None] = {}
+    inputs = {v.name for v in md.modelVariables if v.causality == "input"}
+    for u in md.outputs:
+        if u.dependencies is None:
+            deps[u.variable.name] = None
+        else:
+            deps[u.variable.name] = tuple(d.name for d in u.dependencies if d.name in inputs)
+
+    variables = []
+    for v in md.modelVariables:
+        if v.type not in types:
+            log.warning("%s: variable '%s' of type %s is not supported; skipped",
+                        path, v.name, v.type)
+            continue
+        if getattr(v, "dimensions", None):
+            log.warning("%s: array variable '%s' is not supported; skipped", path, v.name)
+            continue
+        vtype = types[v.type][0]
+        unit = v.unit or (v.declaredType.unit if v.declaredType is not None else None) or ""
+        causality = _CAUSALITY.get(v.causality) or Causality(v.causality)
+        try:
+            start = _parse_start(vtype, v.start)
+        except ValueError:
+            raise UserError(f"variable '{v.name}': bad start value {v.start!r}", path) from None
+        variables.append(Variable(
+            name=v.name, causality=causality, variability=Variability(v.variability),
+            type=vtype, unit=unit, start=start, description=v.description or "",
+            min=float(v.min) if v.min not in (None, "") and vtype == VarType.REAL else None,
+            max=float(v.max) if v.max not in (None, "") and vtype == VarType.REAL else None,
+            vr=v.valueReference,
+            depends_on=deps.get(v.name, None) if causality == Causality.OUTPUT else ()))
+    de = md.defaultExperiment
+    step = float(de.stepSize) if de is not None and de.stepSize else None
+    return ModelDescription(type_name=md.modelName, variables=variables,
+                            description=md.description or "",
+                            can_get_and_set_state=bool(md.coSimulation.canGetAndSetFMUstate),
+                            default_step=step), fmpy_md
+
+
+class FmuState:
+    """An FMU state snapshot (an opaque pointer owned by the FMU instance)."""
+
+    __slots__ = ("ptr", "time", "_free", "__weakref__")
+
+    def __init__(self, ptr: c_void_p, free: Callable[[c_void_p], None], time: float):
+        self.ptr = ptr
+        self.time = time  # s
+        self._free = free
+
+    def release(self) -> None:
+        if self._free is not None and self.ptr:
+            self._free(self.ptr)
+        self._free = None
+
+    def __del__(self):
+        try:
+            self.release()
+        except Exception:
+            pass
+
+
+class FmuComponent(Component):
+    """A co-simulation FMU (FMI 2.0 or 3.0) as a cosim component.
+
+    ``parameters`` (name -> value) are applied right after instantiation (start
+    values of parameters, inputs or exact/approx locals). The archive is
+    unpacked once into a temporary directory that :meth:`free` removes.
+    """
+
+    def __init__(self, path: str | os.PathLike, name: str,
+                 parameters: Mapping[str, Any] | None = None, *,
+                 logging_on: bool | None = None):
+        from fmpy import extract
+        from fmpy.fmi2 import FMU2Slave
+        from fmpy.fmi3 import FMU3Slave
+
+        self.path = os.fspath(path)
+        self.name = name
+        self.time = 0.0
+        self.description, self.fmpy_md = read_description(self.path)
+        md = self.fmpy_md
+        self.fmi3 = md.fmiVersion.startswith("3")
+        self._types = _FMI3_TYPES if self.fmi3 else _FMI2_TYPES
+        self._fmi_type_of = {v.valueReference: v.type for v in md.modelVariables}
+        self._last_error = ""
+        self._freed = False
+        self._states: "weakref.WeakSet[FmuState]" = weakref.WeakSet()
+        self._start, self._stop, self._tol = 0.0, None, None
+        self._instantiated = False
+        self._get_cache: dict[tuple, Callable] = {}
+        self._set_cache: dict[tuple, Callable] = {}
+
+        try:
+            self.unzip_dir = extract(self.path, tempfile.mkdtemp(prefix=f"cosim_fmu_{name}_"))
+        except Exception as e:
+            raise UserError(f"cannot unpack FMU: {e}", self.path) from None
+        self._cleanup = weakref.finalize(self, shutil.rmtree, str(self.unzip_dir), True)
+        if logging_on is None:
+            logging_on = log.isEnabledFor(logging.DEBUG)
+        ident = md.coSimulation.modelIdentifier
+        try:
+            cls = FMU3Slave if self.fmi3 else FMU2Slave
+            self._fmu = cls(guid=md.guid, unzipDirectory=str(self.unzip_dir),
+                            modelIdentifier=ident, instanceName=name)
+        except Exception as e:
+            self._cleanup()
+            raise UserError(f"cannot load the FMU's binary for this platform: {e}", self.path) from None
+        f = self._fmu._functions
+        self._f = f
+        try:
+            if self.fmi3:
+                self._instantiate3(logging_on)
+            else:
+                self._instantiate2(logging_on)
+        except Exception:
+            self._cleanup()
+            raise
+        self._instantiated = True
+        self._c = self._fmu.component
+        self._do_step_c = f["fmi3DoStep" if self.fmi3 else "fmi2DoStep"]
+        if self.fmi3:
+            self._b1, self._b2, self._b3 = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()
+            self._tlast = c_double()
+            self._step_refs = (byref(self._b1), byref(self._b2), byref(self._b3),
+                               byref(self._tlast))
+        if parameters:
+            self._apply_parameters(parameters)
+
+    # instantiation -----------------------------------------------------------
+    def _log_message(self, status: int, category: bytes | None, message: bytes | None) -> None:
+        text = (message or b"").decode("utf-8", "replace")
+        cat = (category or b"").decode("utf-8", "replace")
+        level = _LEVEL[status] if 0 <= status < len(_LEVEL) else logging.ERROR
+        if status >= 2:
+            self._last_error = text
+        log.log(level, "%s [%s] %s%s", self.name, _STATUS[status] if status < 6 else status,
+                f"{cat}: " if cat else "", text)
+
+    def _instantiate2(self, logging_on: bool) -> None:
+        from fmpy import calloc, free
+        from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+        from fmpy.logging import addLoggerProxy
+
+        def logger(env, instance, status, category, message):
+            self._log_message(status, category, message)
+
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(logger)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(byref(cb))  # formats the variadic message in C
+        self._callbacks = cb
+        try:
+            self._fmu.instantiate(callbacks=cb, loggingOn=logging_on)
+        except Exception as e:
+            raise self._error(f"fmi2Instantiate failed ({e})") from None
+
+    def _instantiate3(self, logging_on: bool) -> None:
+        def logger(env, status, category, message):
+            self._log_message(status, category, message)
+        try:
+            self._fmu.instantiate(loggingOn=logging_on, logMessage=logger)
+        except Exception as e:
+            raise self._error(f"fmi3InstantiateCoSimulation failed ({e})") from None
+
+    def _apply_parameters(self, parameters: Mapping[str, Any]) -> None:
+        for key, value in parameters.items():
+            try:
+                var = self.description.variable(key)
+            except KeyError as e:
+                raise UserError(e.args[0], f"{self.path}: parameters.{key}") from None
+            if var.causality not in (Causality.PARAMETER, Causality.INPUT, Causality.LOCAL) \
+                    or var.variability == Variability.CONSTANT:
+                raise UserError(f"'{key}' is {var.variability.value} {var.causality.value}; "
+                                "only parameters, inputs and locals take a start value",
+                                f"{self.path}: parameters.{key}")
+            try:
+                value = {VarType.REAL: float, VarType.INTEGER: int, VarType.BOOLEAN: bool,
+                         VarType.STRING: str}[var.type](value)
+            except (TypeError, ValueError):
+                raise UserError(f"expected a {var.type.value}, got {value!r}",
+                                f"{self.path}: parameters.{key}") from None
+            self._setter(var.type)([var.vr], [value])
+
+    # errors ------------------------------------------------------------------
+    def _error(self, what: str) -> ComponentError:
+        msg = f"FMU '{os.path.basename(self.path)}': {what}"
+        if self._last_error:
+            msg += f": {self._last_error}"
+        self._last_error = ""
+        return ComponentError(msg, self.name, self.time)
+
+    def _check(self, status: int, fname: str) -> None:
+        if status > 1:
+            label = _STATUS[status] if 0 <= status < 6 else f"illegal status {status}"
+            raise self._error(f"{fname} returned {'fmi3' if self.fmi3 else 'fmi2'}{label}")
+
+    def _call(self, fname: str, *args) -> int:
+        """Call an FMI function by name (lifecycle calls), checking the status."""
+        if self._freed:
+            raise ComponentError(f"FMU '{os.path.basename(self.path)}': {fname} after free",
+                                 self.name, self.time)
+        status = self._f[fname](self._c, *args)
+        self._check(status, fname)
+        return status
+
+    # lifecycle -----------------------------------------------------------------
+    def setup_experiment(self, start=0.0, stop=None, tolerance=None):
+        self._start, self._stop, self._tol = start, stop, tolerance
+        self.time = start
+        if not self.fmi3:
+            self._call("fmi2SetupExperiment", tolerance is not None, tolerance or 0.0,
+                       start, stop is not None, stop or 0.0)
+
+    def enter_initialization_mode(self):
+        if self.fmi3:
+            self._call("fmi3EnterInitializationMode", self._tol is not None, self._tol or 0.0,
+                       self._start, self._stop is not None, self._stop or 0.0)
+        else:
+            self._call("fmi2EnterInitializationMode")
+
+    def exit_initialization_mode(self):
+        self._call("fmi3ExitInitializationMode" if self.fmi3 else "fmi2ExitInitializationMode")
+
+    def do_step(self, t, dt):
+        if self.fmi3:
+            status = self._do_step_c(self._c, t, dt, True, *self._step_refs)
+            if status > 1:
+                self._check(status, "fmi3DoStep")
+            if self._b2.value:
+                raise self._error("the FMU requested to terminate the simulation")
+        else:
+            status = self._do_step_c(self._c, t, dt, 1)
+            if status > 1:
+                self._check(status, "fmi2DoStep")
+        self.time = t + dt
+
+    def terminate(self):
+        if not self._freed:
+            self._call("fmi3Terminate" if self.fmi3 else "fmi2Terminate")
+
+    def free(self):
+        """Free the instance, unload the library and remove the unpacked files."""
+        if self._freed:
+            return
+        for s in list(self._states):
+            s.release()
+        if self._instantiated:
+            self._fmu.freeInstance()
+        self._freed = True
+        self._cleanup()
+
+    # batched values -------------------------------------------------------------
+    def _groups(self, vrs: tuple) -> list[tuple[str, list[int]]]:
+        """Split ``vrs`` into runs by FMI function suffix (one run in the usual case)."""
+        groups: dict[str, list[int]] = {}
+        for i, vr in enumerate(vrs):
+            try:
+                ftype = self._fmi_type_of[vr]
+            except KeyError:
+                raise ComponentError(f"FMU '{os.path.basename(self.path)}' has no variable "
+                                     f"with value reference {vr}", self.name, self.time) from None
+            groups.setdefault(self._types[ftype][1], []).append(i)
+        return list(groups.items())
+
+    def _ctype(self, suffix: str):
+        return _fmi3_ctype(suffix) if self.fmi3 else _fmi2_ctype(suffix)
+
+    def _make_getter(self, vrs: tuple, vtype: VarType) -> Callable[[], list]:
+        prefix = "fmi3Get" if self.fmi3 else "fmi2Get"
+        c = self._c
+        parts = []
+        for suffix, idx in self._groups(vrs):
+            n = len(idx)
+            vra = (c_uint * n)(*[vrs[i] for i in idx])
+            vals = (self._ctype(suffix) * n)()
+            fn = self._f[prefix + suffix]
+            args = (c, vra, n, vals, n) if self.fmi3 else (c, vra, n, vals)
+            parts.append((fn, args, vals, idx, prefix + suffix))
+        check = self._check
+        conv = {VarType.STRING: lambda xs: [x.decode("utf-8") if x else "" for x in xs],
+                VarType.BOOLEAN: lambda xs: [bool(x) for x in xs]}.get(vtype)
+        if len(parts) == 1 and conv is None:
+            fn, args, vals, _, fname = parts[0]
+
+            def get():
+                status = fn(*args)
+                if status > 1:
+                    check(status, fname)
+                return vals[:]
+            return get
+
+        def get_many():
+            out = [None] * len(vrs)
+            for fn, args, vals, idx, fname in parts:
+                status = fn(*args)
+                if status > 1:
+                    check(status, fname)
+                got = conv(vals[:]) if conv else vals[:]
+                for i, v in zip(idx, got):
+                    out[i] = v
+            return out
+        return get_many
+
+    def _make_setter(self, vrs: tuple, vtype: VarType) -> Callable[[Sequence], None]:
+        prefix = "fmi3Set" if self.fmi3 else "fmi2Set"
+        c = self._c
+        parts = []
+        for suffix, idx in self._groups(vrs):
+            n = len(idx)
+            vra = (c_uint * n)(*[vrs[i] for i in idx])
+            vals = (self._ctype(suffix) * n)()
+            fn = self._f[prefix + suffix]
+            args = (c, vra, n, vals, n) if self.fmi3 else (c, vra, n, vals)
+            parts.append((fn, args, vals, idx, prefix + suffix))
+        check = self._check
+        if len(parts) == 1 and vtype in (VarType.REAL, VarType.INTEGER):
+            fn, args, vals, _, fname = parts[0]
+
+            def set_(values):
+                vals[:] = values
+                status = fn(*args)
+                if status > 1:
+                    check(status, fname)
+            return set_
+
+        keep = []  # keep encoded strings alive during the call
+
+        def set_many(values):
+            for fn, args, vals, idx, fname in parts:
+                if vtype == VarType.STRING:
+                    keep[:] = [str(values[i]).encode("utf-8") for i in idx]
+                    vals[:] = keep
+                elif vtype == VarType.BOOLEAN:
+                    vals[:] = [bool(values[i]) for i in idx]
+                else:
+                    vals[:] = [values[i] for i in idx]
+                status = fn(*args)
+                if status > 1:
+                    check(status, fname)
+        return set_many
+
+    def _get(self, vrs, vtype):
+        key = (vtype, tuple(vrs))
+        g = self._get_cache.get(key)
+        if g is None:
+            g = self._get_cache[key] = self._make_getter(key[1], vtype)
+        return g()
+
+    def _set(self, vrs, values, vtype):
+        key = (vtype, tuple(vrs))
+        s = self._set_cache.get(key)
+        if s is None:
+            s = self._set_cache[key] = self._make_setter(key[1], vtype)
+        s(values)
+
+    def get_real(self, vrs):
+        return self._get(vrs, VarType.REAL)
+
+    def set_real(self, vrs, values):
+        self._set(vrs, values, VarType.REAL)
+
+    def get_integer(self, vrs):
+        return self._get(vrs, VarType.INTEGER)
+
+    def set_integer(self, vrs, values):
+        self._set(vrs, values, VarType.INTEGER)
+
+    def get_boolean(self, vrs):
+        return self._get(vrs, VarType.BOOLEAN)
+
+    def set_boolean(self, vrs, values):
+        self._set(vrs, values, VarType.BOOLEAN)
+
+    def get_string(self, vrs):
+        return self._get(vrs, VarType.STRING)
+
+    def set_string(self, vrs, values):
+        self._set(vrs, values, VarType.STRING)
+
+    def getter(self, vrs: Sequence[int], vtype: VarType = VarType.REAL) -> Callable[[], list]:
+        """A bound no-argument getter for ``vrs`` (for masters that cache it)."""
+        return self._make_getter(tuple(vrs), vtype)
+
+    def setter(self, vrs: Sequence[int], vtype: VarType = VarType.REAL) -> Callable[[Sequence], None]:
+        """A bound one-argument setter for ``vrs`` (for masters that cache it)."""
+        return self._make_setter(tuple(vrs), vtype)
+
+    # state ------------------------------------------------------------------------
+    def _require_state(self):
+        if not self.description.can_get_and_set_state:
+            raise ComponentError(f"FMU '{os.path.basename(self.path)}' cannot get/set its "
+                                 "state (canGetAndSetFMUstate is false)", self.name, self.time)
+
+    def get_state(self) -> FmuState:
+        """Snapshot the FMU state; the snapshot is freed when dropped or on :meth:`free`."""
+        self._require_state()
+        ptr = c_void_p()
+        self._call("fmi3GetFMUState" if self.fmi3 else "fmi2GetFMUstate", byref(ptr))
+        fname = "fmi3FreeFMUState" if self.fmi3 else "fmi2FreeFMUstate"
+        fn = self._f[fname]
+        c = self._c
+        state = FmuState(ptr, lambda p: fn(c, byref(p)), self.time)
+        self._states.add(state)
+        return state
+
+    def set_state(self, state: FmuState) -> None:
+        self._require_state()
+        if not isinstance(state, FmuState) or not state.ptr:
+            raise ComponentError("set_state: not a state of this FMU", self.name, self.time)
+        self._call("fmi3SetFMUState" if self.fmi3 else "fmi2SetFMUstate", state.ptr)
+        self.time = state.time
+
+    def __repr__(self):
+        return (f"FmuComponent({self.path!r}, {self.name!r}, FMI "
+                f"{self.fmpy_md.fmiVersion})")

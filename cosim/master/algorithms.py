@@ -1,0 +1,207 @@
+"""Master algorithms: how one macro step moves every component from t to t + h.
+
+Both algorithms work on a compiled :class:`Plan` (value references resolved,
+connections grouped per destination, gains folded), so the hot loop makes one
+batched get and one batched set per component and type.
+
+* **Jacobi**: inputs of every due component come from the outputs all
+  components had at t; then all due components step. Components that define
+  ``do_step_begin``/``do_step_end`` (remote ones) are stepped concurrently.
+* **Gauss-Seidel**: components step in order; each one's inputs are gathered
+  right before its step, so it sees the t + h outputs of those before it.
+
+Multi-rate: a component with step ``k h`` steps when ``n % k == 0`` (n = macro
+step index) from t to t + k h; between its steps its outputs are held. The
+outputs of a component with k > 1 are published when the master reaches the
+component's time (read before its next step), so no component sees the future.
+Extrapolation ``linear`` extrapolates held outputs of slower components from
+their last two published values.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+from ..component import ComponentError, VarType
+
+ALGORITHMS = ("jacobi", "gauss-seidel")
+
+
+@dataclass
+class Plan:
+    comps: list            # Component, in stepping order
+    names: list[str]
+    ratios: list[int]      # component step / base step
+    dts: list[float]       # component step, s
+    reads: list[list]      # per component: [(cache key, getter, vrs)]
+    writes: list[list]     # per component: [(setter, vrs, gather)]
+    cache: list            # cache key -> list of output values
+    cache_time: list       # cache key -> time (ns) the values belong to
+    cache_prev: list       # cache key -> previous values (linear extrapolation)
+    base_ns: int
+    async_mask: list[bool] = field(default_factory=list)
+
+
+def _getter(comp, vtype: VarType) -> Callable:
+    return {VarType.REAL: comp.get_real, VarType.INTEGER: comp.get_integer,
+            VarType.BOOLEAN: comp.get_boolean, VarType.STRING: comp.get_string}[vtype]
+
+
+def _setter(comp, vtype: VarType) -> Callable:
+    return {VarType.REAL: comp.set_real, VarType.INTEGER: comp.set_integer,
+            VarType.BOOLEAN: comp.set_boolean, VarType.STRING: comp.set_string}[vtype]
+
+
+def compile_plan(system, order: list[str], base_ns: int, step_ns: dict[str, int],
+                 extrapolation: str = "none") -> Plan:
+    """Resolve the system's connections into per-component batched reads and writes."""
+    index = {n: i for i, n in enumerate(order)}
+    comps = [system.entries[n].component for n in order]
+    ratios = [step_ns[n] // base_ns for n in order]
+    # outputs each source must publish, grouped by type
+    published: dict[tuple[int, VarType], list[int]] = {}
+    for c in system.connections:
+        key = (index[c.src], c.src_var.type)
+        vrs = published.setdefault(key, [])
+        if c.src_var.vr not in vrs:
+            vrs.append(c.src_var.vr)
+    keys = {k: i for i, k in enumerate(published)}
+    cache: list = [None] * len(keys)
+    reads: list[list] = [[] for _ in comps]
+    for (ci, vtype), vrs in published.items():
+        reads[ci].append((keys[(ci, vtype)], _getter(comps[ci], vtype), tuple(vrs)))
+    cache_time = [0] * len(keys)
+    cache_prev: list = [None] * len(keys)
+
+    writes: list[list] = [[] for _ in comps]
+    grouped: dict[tuple[int, VarType], list] = {}
+    for c in system.connections:
+        grouped.setdefault((index[c.dst], c.dst_var.type), []).append(c)
+    for (di, vtype), conns in grouped.items():
+        vrs = tuple(c.dst_var.vr for c in conns)
+        srcs = []
+        for c in conns:
+            k = keys[(index[c.src], c.src_var.type)]
+            srcs.append((k, published[(index[c.src], c.src_var.type)].index(c.src_var.vr),
+                         c.gain, c.offset, ratios[index[c.src]] > 1))
+        gather = _make_gather(srcs, cache, cache_time, cache_prev, extrapolation)
+        writes[di].append((_setter(comps[di], vtype), vrs, gather))
+    return Plan(comps, list(order), ratios, [step_ns[n] / 1e9 for n in order], reads, writes,
+                cache, cache_time, cache_prev, base_ns,
+                [hasattr(c, "do_step_begin") and hasattr(c, "do_step_end") for c in comps])
+
+
+def _make_gather(srcs, cache, cache_time, cache_prev, extrapolation):
+    """A function (t_ns) -> input values for one destination group."""
+    if extrapolation == "linear" and any(s[4] for s in srcs):
+        def gather(t_ns):
+            out = []
+            for k, i, g, o, held in srcs:
+                v = cache[k][i]
+                prev = cache_prev[k]
+                if held and prev is not None and cache_time[k] > prev[1]:
+                    tc, tp = cache_time[k], prev[1]
+                    v = v + (v - prev[0][i]) * (t_ns - tc) / (tc - tp)
+                out.append(v * g + o)
+            return out
+        return gather
+    if all(g == 1.0 and o == 0.0 for _, _, g, o, _ in srcs):
+        pairs = [(k, i) for k, i, _, _, _ in srcs]
+        return lambda t_ns: [cache[k][i] for k, i in pairs]
+    quads = [(k, i, g, o) for k, i, g, o, _ in srcs]
+    return lambda t_ns: [cache[k][i] * g + o for k, i, g, o in quads]
+
+
+def _fail(plan: Plan, i: int, t_ns: int, exc: BaseException) -> ComponentError:
+    if isinstance(exc, ComponentError):
+        if exc.component is None:
+            exc.component = plan.names[i]
+        return exc
+    return ComponentError(f"{type(exc).__name__}: {exc}", plan.names[i], t_ns / 1e9)
+
+
+def publish(plan: Plan, i: int, t_ns: int, linear: bool) -> None:
+    """Read component i's connected outputs into the cache (they belong to t_ns)."""
+    cache = plan.cache
+    for key, get, vrs in plan.reads[i]:
+        if linear:
+            plan.cache_prev[key] = (cache[key], plan.cache_time[key])
+        cache[key] = get(vrs)
+        plan.cache_time[key] = t_ns
+
+
+def make_stepper(plan: Plan, algorithm: str, extrapolation: str = "none") -> Callable[[int, int], None]:
+    """The function ``step(n, t_ns)`` doing macro step n from t_ns to t_ns + h."""
+    if algorithm not in ALGORITHMS:
+        raise ValueError(f"unknown algorithm '{algorithm}' (expected one of {', '.join(ALGORITHMS)})")
+    linear = extrapolation == "linear"
+    cache = plan.cache
+    items = list(zip(range(len(plan.comps)), plan.comps, plan.ratios, plan.dts,
+                     plan.writes, plan.reads))
+    multirate = any(k > 1 for k in plan.ratios)
+    cache_time = plan.cache_time
+
+    if algorithm == "gauss-seidel" and not multirate and not linear:
+        def step(n: int, t_ns: int) -> None:
+            t = t_ns / 1e9
+            t1 = t_ns + plan.base_ns
+            for i, comp, _k, dt, writes, reads in items:
+                for setter, vrs, gather in writes:
+                    setter(vrs, gather(t_ns))
+                try:
+                    comp.do_step(t, dt)
+                except BaseException as e:  # noqa: BLE001 - re-raised with context
+                    raise _fail(plan, i, t_ns, e) from e
+                for key, get, vrs in reads:
+                    cache[key] = get(vrs)
+                    cache_time[key] = t1
+        return step
+
+    if algorithm == "gauss-seidel":
+        def step(n: int, t_ns: int) -> None:
+            t = t_ns / 1e9
+            for i, comp, k, dt, writes, reads in items:
+                if n % k:
+                    continue
+                if k > 1 and n:
+                    publish(plan, i, t_ns, linear)
+                for setter, vrs, gather in writes:
+                    setter(vrs, gather(t_ns))
+                try:
+                    comp.do_step(t, dt)
+                except BaseException as e:  # noqa: BLE001
+                    raise _fail(plan, i, t_ns, e) from e
+                if k == 1:
+                    publish(plan, i, t_ns + plan.base_ns, linear)
+        return step
+
+    asyncs = plan.async_mask
+
+    def step(n: int, t_ns: int) -> None:  # Jacobi
+        t = t_ns / 1e9
+        due = [it for it in items if not n % it[2]]
+        for i, comp, k, dt, writes, reads in due:
+            if k > 1 and n:
+                publish(plan, i, t_ns, linear)
+        for i, comp, k, dt, writes, reads in due:
+            for setter, vrs, gather in writes:
+                setter(vrs, gather(t_ns))
+        for i, comp, k, dt, writes, reads in due:
+            try:
+                if asyncs[i]:
+                    comp.do_step_begin(t, dt)
+                else:
+                    comp.do_step(t, dt)
+            except BaseException as e:  # noqa: BLE001
+                raise _fail(plan, i, t_ns, e) from e
+        for i, comp, k, dt, writes, reads in due:
+            if asyncs[i]:
+                try:
+                    comp.do_step_end()
+                except BaseException as e:  # noqa: BLE001
+                    raise _fail(plan, i, t_ns, e) from e
+        for i, comp, k, dt, writes, reads in due:
+            if k == 1:
+                publish(plan, i, t_ns + plan.base_ns, linear)
+    return step

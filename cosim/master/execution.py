@@ -1,0 +1,251 @@
+"""An execution: initialize a system, step it with an algorithm, observe, stop.
+
+Time is integer nanoseconds (:mod:`cosim.timebase`); the macro step n runs from
+``start + n h`` to ``start + (n + 1) h``, so there is no accumulated drift.
+Events (manipulators) apply at the start of a macro step; observers see the
+state after initialization and after every macro step. A failing component,
+a lost remote or Ctrl-C stops the run cleanly: observers are stopped (flushing
+what they hold), components are terminated, and the :class:`RunResult` says
+what happened.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+from ..component import ComponentError, VarType
+from ..errors import UserError
+from ..timebase import to_ns
+from .algorithms import ALGORITHMS, compile_plan, make_stepper, publish
+from .clock import SimulationClock
+from .system import System
+
+log = logging.getLogger("cosim.master")
+
+
+@dataclass
+class RunResult:
+    status: str                  # "completed" | "failed" | "interrupted"
+    steps: int                   # macro steps done
+    t_end: float                 # s, simulation time reached
+    wall_time: float             # s
+    error: str | None = None
+    exit_code: int = 0
+    warnings: list[str] = field(default_factory=list)
+    overruns: int = 0            # wall-clock runs: macro steps started late
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated seconds per wall-clock second."""
+        return self.sim_time / self.wall_time if self.wall_time > 0 else float("inf")
+
+    sim_time: float = 0.0        # s simulated in this run
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"status": self.status, "steps": self.steps, "t_end": self.t_end,
+                "sim_time": self.sim_time, "wall_time": self.wall_time,
+                "real_time_factor": self.real_time_factor, "error": self.error,
+                "exit_code": self.exit_code, "warnings": self.warnings,
+                "overruns": self.overruns}
+
+
+class Execution:
+    """Runs a :class:`System` (libcosim: *execution* with an *algorithm*).
+
+    ``base_step``, ``start``, ``stop`` in seconds (floats or exact decimal
+    strings). ``order`` overrides the Gauss-Seidel order (component names;
+    the rest follow in graph order). ``init_iterations`` > 1 allows algebraic
+    loops, resolved at initialization by fixed-point iteration.
+    """
+
+    def __init__(self, system: System, algorithm: str = "gauss-seidel",
+                 base_step: float | str = 1e-3, start: float | str = 0.0,
+                 stop: float | str = 10.0, clock=None, order: list[str] | None = None,
+                 extrapolation: str = "none", init_iterations: int = 1,
+                 init_tolerance: float = 1e-10):
+        if algorithm not in ALGORITHMS:
+            raise UserError(f"unknown algorithm '{algorithm}', expected one of: {', '.join(ALGORITHMS)}")
+        if extrapolation not in ("none", "linear"):
+            raise UserError(f"unknown extrapolation '{extrapolation}', expected none or linear")
+        self.system = system
+        self.algorithm = algorithm
+        self.extrapolation = extrapolation
+        self.base_ns = to_ns(base_step)
+        self.start_ns = to_ns(start)
+        self.stop_ns = to_ns(stop)
+        if self.base_ns <= 0:
+            raise UserError(f"base_step must be > 0 s, got {base_step}")
+        if self.stop_ns <= self.start_ns:
+            raise UserError(f"stop ({stop} s) must be after start ({start} s)")
+        if (self.stop_ns - self.start_ns) % self.base_ns:
+            raise UserError(f"stop - start = {(self.stop_ns - self.start_ns) / 1e9} s "
+                            f"is not a multiple of base_step {base_step} s")
+        self.step_ns: dict[str, int] = {}
+        for name, e in system.entries.items():
+            ns = self.base_ns if e.step is None else to_ns(e.step)
+            if ns <= 0 or ns % self.base_ns:
+                raise UserError(f"step of '{name}' ({e.step} s) must be a positive multiple "
+                                f"of base_step ({base_step} s)")
+            self.step_ns[name] = ns
+        self.clock = clock or SimulationClock()
+        self.order = self._order(order)
+        self.init_iterations = int(init_iterations)
+        self.init_tolerance = init_tolerance
+        self.observers: list = []
+        self.events: list = []
+        self.time_ns = self.start_ns
+        self.steps = 0
+        self.warnings: list[str] = []
+        loops = system.algebraic_loops()
+        if loops and self.init_iterations < 2:
+            text = "; ".join(" -> ".join(loop + [loop[0]]) for loop in loops)
+            raise UserError(f"algebraic loop (direct feed-through cycle): {text}. "
+                            "Break it, or set init_iterations: N to resolve it by fixed-point "
+                            "iteration at initialization")
+        for ref in system.unconnected_inputs():
+            self.warnings.append(f"input {ref} is not connected; it keeps its start value")
+
+    def _order(self, order: list[str] | None) -> list[str]:
+        default = self.system.step_order()
+        if not order:
+            return default
+        for n in order:
+            if n not in self.system.entries:
+                raise UserError(f"order names unknown component '{n}' "
+                                f"(have: {', '.join(self.system.entries)})")
+        if len(set(order)) != len(order):
+            raise UserError("order lists a component twice")
+        return list(order) + [n for n in default if n not in order]
+
+    @property
+    def time(self) -> float:
+        """Current simulation time, s."""
+        return self.time_ns / 1e9
+
+    def add_observer(self, observer) -> None:
+        self.observers.append(observer)
+
+    def add_event(self, event) -> None:
+        event.bind(self.system)
+        self.events.append(event)
+
+    # -------------------------------------------------------------------
+    def initialize(self) -> None:
+        """Set up, propagate connections through feed-through chains, exit initialization."""
+        t0, t1 = self.start_ns / 1e9, self.stop_ns / 1e9
+        comps = [e.component for e in self.system.entries.values()]
+        for c in comps:
+            c.setup_experiment(t0, t1)
+        for c in comps:
+            c.enter_initialization_mode()
+        conns = self.system.init_order()
+        for it in range(max(1, self.init_iterations)):
+            change = 0.0
+            for c in conns:
+                src = self.system.entries[c.src].component
+                dst = self.system.entries[c.dst].component
+                v = src._getter(c.src_var.type)([c.src_var.vr])[0]
+                if c.src_var.type == VarType.REAL:
+                    v = v * c.gain + c.offset
+                    old = dst.get_real([c.dst_var.vr])[0] if it else None
+                    if old is not None:
+                        change = max(change, abs(v - old))
+                dst._setter(c.dst_var.type)([c.dst_var.vr], [v])
+            if it and change <= self.init_tolerance:
+                break
+        else:
+            if self.init_iterations > 1:
+                self.warnings.append(f"initialization did not converge in {self.init_iterations} "
+                                     f"iterations (last change {change:.3g})")
+        for c in comps:
+            c.exit_initialization_mode()
+        self.plan = compile_plan(self.system, self.order, self.base_ns, self.step_ns,
+                                 self.extrapolation)
+        for i in range(len(self.plan.comps)):
+            publish(self.plan, i, self.start_ns, False)
+        self._step = make_stepper(self.plan, self.algorithm, self.extrapolation)
+
+    def run(self, until: float | None = None,
+            progress: Callable[[float], None] | None = None) -> RunResult:
+        """Initialize (once), then step to ``until`` (s) or the stop time."""
+        stop_ns = self.stop_ns if until is None else min(self.stop_ns, to_ns(until))
+        wall0 = time.perf_counter()
+        status, error, code = "completed", None, 0
+        started = False
+        t_begin = self.time_ns
+        try:
+            if not hasattr(self, "_step"):
+                self.initialize()
+                for obs in self.observers:
+                    obs.start(self)
+                started = True
+                for obs in self.observers:
+                    obs.observe(self.time_ns)
+            else:
+                started = True
+            self._loop(stop_ns, progress, wall0)
+        except ComponentError as e:
+            status, error, code = "failed", str(e), getattr(e, "exit_code", 3)
+            log.error("%s", e)
+        except KeyboardInterrupt:
+            status, error, code = "interrupted", "interrupted by user", 130
+        finally:
+            wall = time.perf_counter() - wall0
+            result = RunResult(status, self.steps, self.time_ns / 1e9, wall, error, code,
+                               list(self.warnings), self.clock.overruns,
+                               sim_time=(self.time_ns - t_begin) / 1e9)
+            if status != "completed" or self.time_ns >= self.stop_ns:
+                self._finish(result, started)
+        return result
+
+    def _loop(self, stop_ns: int, progress, wall0: float) -> None:
+        step, observers, events = self._step, self.observers, self.events
+        base, start = self.base_ns, self.start_ns
+        clock = self.clock
+        n = (self.time_ns - start) // base
+        n_stop = (stop_ns - start) // base
+        clock.start(self.time_ns)
+        next_report = wall0 + 0.2
+        while n < n_stop:
+            t_ns = start + n * base
+            clock.wait_until(t_ns)
+            if events:
+                self._apply_events(t_ns)
+            step(n, t_ns)
+            n += 1
+            self.time_ns = start + n * base
+            self.steps += 1
+            for obs in observers:
+                obs.observe(self.time_ns)
+            if progress is not None and not n & 255:
+                now = time.perf_counter()
+                if now >= next_report:
+                    next_report = now + 0.2
+                    progress((self.time_ns - start) / (self.stop_ns - start))
+
+    def _apply_events(self, t_ns: int) -> None:
+        for ev in self.events:
+            try:
+                ev.apply(t_ns)
+            except ComponentError:
+                raise
+            except Exception as e:  # noqa: BLE001
+                raise ComponentError(f"event {ev}: {e}", None, t_ns / 1e9) from e
+
+    def _finish(self, result: RunResult, started: bool) -> None:
+        if started:
+            for obs in self.observers:
+                try:
+                    obs.stop(result)
+                except Exception as e:  # noqa: BLE001 - keep stopping the others
+                    log.error("observer %s failed to stop: %s", obs, e)
+                    result.warnings.append(f"observer failed to stop: {e}")
+        for e in self.system.entries.values():
+            for call in (e.component.terminate, e.component.free):
+                try:
+                    call()
+                except Exception as ex:  # noqa: BLE001
+                    result.warnings.append(f"{e.name}: {call.__name__} failed: {ex}")

@@ -1,0 +1,255 @@
+"""Observers: they watch an execution and record it (libcosim: *observers*).
+
+Protocol: ``start(execution)`` after initialization, ``observe(t_ns)`` after
+initialization and after every macro step, ``stop(result)`` at the end (also
+after a failure). Columns are ``time`` (s) and ``component.variable``.
+
+:class:`Recorder` writes Parquet (or CSV) in chunks while the run goes on:
+every chunk is a complete part file in ``recording.parts/``, so a run killed
+mid-way loses at most the rows since the last chunk; at a clean end the parts
+are consolidated into ``recording.parquet``. :func:`read_recording` reads
+either form. A ``metadata.json`` beside it holds the scenario text, cosim
+version, step sizes, units, start time and wall time.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import shutil
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, Sequence
+
+from . import __version__
+from .component import Causality, VarType
+from .errors import UserError
+
+RECORDING = "recording"
+
+
+class Sampler:
+    """Resolves "comp.var" names to batched reads grouped per component and type."""
+
+    def __init__(self, variables: Sequence[str] | None = None):
+        self.requested = list(variables) if variables else None
+
+    def bind(self, system) -> None:
+        if self.requested is None:
+            refs = [f"{n}.{v.name}" for n, e in system.entries.items()
+                    for v in e.component.description.outputs]
+        else:
+            refs = []
+            for r in self.requested:
+                if r.endswith(".*"):
+                    comp = r[:-2]
+                    refs += [f"{comp}.{v.name}" for v in
+                             system.component(comp).description.outputs]
+                else:
+                    refs.append(r)
+        groups: dict = {}
+        self.names: list[str] = []
+        self.units: dict[str, str] = {}
+        for r in refs:
+            cname, var = system.variable(r)
+            if var.type == VarType.STRING:
+                raise UserError(f"cannot record String variable {r}")
+            key = (cname, var.type)
+            groups.setdefault(key, []).append(var.vr)
+            self.names.append(r)
+            self.units[r] = var.unit
+        # column positions follow the group order
+        self.reads = []
+        order = []
+        for (cname, vtype), vrs in groups.items():
+            comp = system.component(cname)
+            getter = comp._getter(vtype)
+            self.reads.append((getter, tuple(vrs)))
+            order += [f"{cname}.{comp.description.by_vr[vr].name}" for vr in vrs]
+        self.columns = ["time"] + order
+
+    def sample(self, t_ns: int) -> list:
+        row = [t_ns / 1e9]
+        for get, vrs in self.reads:
+            row.extend(get(vrs))
+        return row
+
+
+class MemoryRecorder:
+    """Keeps every ``decimation``-th sample in memory; :meth:`frame` gives a DataFrame."""
+
+    def __init__(self, variables: Sequence[str] | None = None, decimation: int = 1):
+        if decimation < 1:
+            raise UserError(f"decimation must be >= 1, got {decimation}")
+        self.sampler = Sampler(variables)
+        self.decimation = decimation
+        self.rows: list[list] = []
+        self._count = 0
+
+    def start(self, execution) -> None:
+        self.sampler.bind(execution.system)
+
+    def observe(self, t_ns: int) -> None:
+        if self._count % self.decimation == 0:
+            self.rows.append(self.sampler.sample(t_ns))
+        self._count += 1
+
+    def stop(self, result) -> None:
+        pass
+
+    def frame(self):
+        import pandas as pd
+        return pd.DataFrame(self.rows, columns=self.sampler.columns)
+
+
+class Recorder(MemoryRecorder):
+    """Writes samples to ``directory`` as Parquet (default) or CSV, in chunks.
+
+    ``chunk_rows`` rows, or ``chunk_seconds`` of wall time, whichever comes
+    first, make one chunk.
+    """
+
+    def __init__(self, directory: str | os.PathLike, variables: Sequence[str] | None = None,
+                 decimation: int = 1, format: str = "parquet", chunk_rows: int = 20000,
+                 chunk_seconds: float = 2.0, metadata: dict[str, Any] | None = None):
+        super().__init__(variables, decimation)
+        if format not in ("parquet", "csv"):
+            raise UserError(f"recording format '{format}' unknown, expected parquet or csv")
+        self.directory = Path(directory)
+        self.format = format
+        self.chunk_rows = chunk_rows
+        self.chunk_seconds = chunk_seconds
+        self.metadata = dict(metadata or {})
+        self.parts = 0
+        self.rows_written = 0
+
+    @property
+    def path(self) -> Path:
+        return self.directory / f"{RECORDING}.{self.format}"
+
+    @property
+    def parts_dir(self) -> Path:
+        return self.directory / f"{RECORDING}.parts"
+
+    def start(self, execution) -> None:
+        super().start(execution)
+        self.directory.mkdir(parents=True, exist_ok=True)
+        for stale in (self.path, self.parts_dir):
+            if stale.is_dir():
+                shutil.rmtree(stale)
+            elif stale.exists():
+                stale.unlink()
+        self._wall0 = time.time()
+        self._last_flush = time.perf_counter()
+        ex = execution
+        self.metadata.update({
+            "cosim_version": __version__,
+            "python": platform.python_version(),
+            "started": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "algorithm": ex.algorithm,
+            "base_step": ex.base_ns / 1e9,
+            "start": ex.start_ns / 1e9,
+            "stop": ex.stop_ns / 1e9,
+            "steps": {n: ns / 1e9 for n, ns in ex.step_ns.items()},
+            "order": ex.order,
+            "decimation": self.decimation,
+            "format": self.format,
+            "columns": self.sampler.columns,
+            "units": {"time": "s", **self.sampler.units},
+            "status": "running",
+        })
+        self._write_metadata()
+        if self.format == "csv":
+            with open(self.path, "w") as f:
+                f.write(",".join(self.sampler.columns) + "\n")
+
+    def observe(self, t_ns: int) -> None:
+        if self._count % self.decimation == 0:
+            self.rows.append(self.sampler.sample(t_ns))
+            if len(self.rows) >= self.chunk_rows or (
+                    not len(self.rows) & 255 and
+                    time.perf_counter() - self._last_flush > self.chunk_seconds):
+                self.flush()
+        self._count += 1
+
+    def flush(self) -> None:
+        """Write the rows held in memory as one chunk."""
+        self._last_flush = time.perf_counter()
+        if not self.rows:
+            return
+        if self.format == "csv":
+            with open(self.path, "a") as f:
+                for row in self.rows:
+                    f.write(",".join(repr(float(v)) for v in row) + "\n")
+                f.flush()
+                os.fsync(f.fileno())
+        else:
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+            self.parts_dir.mkdir(exist_ok=True)
+            cols = list(zip(*self.rows))
+            table = pa.table({name: pa.array(col, type=pa.float64())
+                              for name, col in zip(self.sampler.columns, cols)})
+            tmp = self.parts_dir / f".part-{self.parts:05d}.tmp"
+            pq.write_table(table, tmp)
+            os.replace(tmp, self.parts_dir / f"part-{self.parts:05d}.parquet")
+        self.parts += 1
+        self.rows_written += len(self.rows)
+        self.rows = []
+
+    def stop(self, result) -> None:
+        self.flush()
+        if self.format == "parquet":
+            self._consolidate()
+        self.metadata.update({
+            "status": getattr(result, "status", "unknown"),
+            "error": getattr(result, "error", None),
+            "t_end": getattr(result, "t_end", None),
+            "macro_steps": getattr(result, "steps", None),
+            "wall_time": time.time() - self._wall0,
+            "rows": self.rows_written,
+        })
+        self._write_metadata()
+
+    def _consolidate(self) -> None:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+        parts = sorted(self.parts_dir.glob("part-*.parquet")) if self.parts_dir.exists() else []
+        if parts:
+            table = pa.concat_tables([pq.read_table(p) for p in parts])
+        else:
+            table = pa.table({c: pa.array([], type=pa.float64()) for c in self.sampler.columns})
+        units = {"time": "s", **self.sampler.units}
+        table = table.replace_schema_metadata({b"cosim.units": json.dumps(units).encode()})
+        tmp = self.directory / f".{RECORDING}.tmp"
+        pq.write_table(table, tmp)
+        os.replace(tmp, self.path)
+        shutil.rmtree(self.parts_dir, ignore_errors=True)
+
+    def _write_metadata(self) -> None:
+        tmp = self.directory / ".metadata.json.tmp"
+        tmp.write_text(json.dumps(self.metadata, indent=2, default=str))
+        os.replace(tmp, self.directory / "metadata.json")
+
+
+def read_recording(path: str | os.PathLike):
+    """A recording as a DataFrame: a results directory, a .parquet/.csv file or a parts folder."""
+    import pandas as pd
+    p = Path(path)
+    if p.is_dir() and not p.name.endswith(".parts"):
+        for cand in (p / f"{RECORDING}.parquet", p / f"{RECORDING}.csv", p / f"{RECORDING}.parts"):
+            if cand.exists():
+                return read_recording(cand)
+        raise UserError(f"no recording in {p}")
+    if p.is_dir():
+        parts = sorted(p.glob("part-*.parquet"))
+        if not parts:
+            raise UserError(f"{p} holds no flushed chunks")
+        return pd.concat([pd.read_parquet(x) for x in parts], ignore_index=True)
+    if not p.exists():
+        raise UserError(f"recording {p} does not exist")
+    if p.suffix == ".csv":
+        return pd.read_csv(p)
+    return pd.read_parquet(p)
