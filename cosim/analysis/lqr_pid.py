@@ -91,6 +91,10 @@ def design(params: dict, q=(100.0, 5000.0, 0.0), r: float = 1.0,
     K = np.linalg.solve(Rm, B.T @ P)  # 1x3
     ki, kp, kd = (-K).ravel()
     poles = np.linalg.eigvals(A - B @ K)
+    if not np.all(poles.real < 0):
+        raise UserError("Riccati equation has no stabilizing solution (closed-loop poles "
+                        f"{', '.join(f'{p:.3g}' for p in poles)}); the integral state "
+                        "needs a weight > 0", "--q")
     return LqrPid(ki=float(ki), kp=float(kp), kd=float(kd), poles=poles, K=K, P=P,
                   A=A, B=B, Q=Q, R=Rm, abc=(a, b, c),
                   riccati_residual=riccati_residual(A, B, Q, Rm, P))
@@ -137,7 +141,7 @@ def plot_step(path: str, params: dict, res: LqrPid, load_inertia: float = 0.0) -
     a1.legend()
     a1.grid(True, alpha=0.3)
     a2.plot(t, u)
-    a2.set_ylabel("u_a [V per rad/s]")
+    a2.set_ylabel("u_a [V per rad/s]\n(kick at t=0 not shown)")
     a2.set_xlabel("time [s]")
     a2.grid(True, alpha=0.3)
     fig.suptitle(f"LQR-PID: ki={res.ki:.4g}, kp={res.kp:.4g}, kd={res.kd:.4g}")
