@@ -40,11 +40,12 @@ def simulate(u: np.ndarray, dt: float, Kp: float, Tz: float, Tp1: float,
     else:
         raise ValueError(f"hold must be one of {HOLDS}")
     # x: first-order lag state, x' = (u - x)/Tp1; y = Kp (Tz/Tp1 u + (1 - Tz/Tp1) x)
-    if y0_rest:
-        zi = scipy.signal.lfiltic(b, [1.0, -phi], y=[u[0]], x=[u[0]])
-        x, _ = scipy.signal.lfilter(b, [1.0, -phi], u, zi=zi)
-    else:
-        x = scipy.signal.lfilter(b, [1.0, -phi], u)
+    # x[k] = phi x[k-1] + b0 u[k] + b1 u[k-1]; choose the past x[-1] (with u[-1] = u[0])
+    # so that x[0] is the wanted initial state
+    x0 = u[0] if y0_rest else 0.0
+    x_past = (x0 - (b[0] + b[1]) * u[0]) / phi
+    zi = scipy.signal.lfiltic(b, [1.0, -phi], y=[x_past], x=[u[0]])
+    x, _ = scipy.signal.lfilter(b, [1.0, -phi], u, zi=zi)
     return Kp * ((Tz / Tp1) * u + (1.0 - Tz / Tp1) * x)
 
 
