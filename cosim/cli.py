@@ -1,0 +1,234 @@
+"""The ``cosim`` command: a thin layer over the library.
+
+Exit status: 0 success, 1 failed expectations (``cosim test``), 2 bad input
+(a located message, no traceback), 3 a component failed during the run,
+4 a remote component was lost, 130 interrupted. ``COSIM_DEBUG=1`` shows
+tracebacks of internal errors.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import logging
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+from . import __version__
+from .errors import UserError
+
+PLUGINS = ("cosim.fmi.cli", "cosim.bus.cli", "cosim.analysis.cli")
+
+
+class Progress:
+    """A one-line progress bar on stderr, only when it is a terminal."""
+
+    def __init__(self, stream=sys.stderr):
+        self.stream = stream
+        self.active = stream.isatty()
+        self.shown = False
+
+    def __call__(self, fraction: float) -> None:
+        if not self.active:
+            return
+        n = int(30 * fraction)
+        self.stream.write(f"\r[{'#' * n}{' ' * (30 - n)}] {100 * fraction:5.1f} %")
+        self.stream.flush()
+        self.shown = True
+
+    def close(self) -> None:
+        if self.shown:
+            self.stream.write("\r" + " " * 42 + "\r")
+            self.stream.flush()
+
+
+def _print_summary(s: dict) -> None:
+    print(f"scenario  {s['scenario']}  ({s['file']})")
+    print(f"status    {s['status']}" + (f": {s['error']}" if s.get("error") else ""))
+    print(f"steps     {s['steps']}  simulated {s['sim_time']:.6g} s in {s['wall_time']:.3g} s "
+          f"wall  ({s['real_time_factor']:.1f}x real time)")
+    for o in s.get("expectations", []):
+        mark = "pass" if o["passed"] else "FAIL"
+        print(f"  {mark:4}  {o['name']:40} {o['value']:10.4g}  {o['limit']}")
+    for w in s.get("warnings", []):
+        print(f"warning   {w}")
+    print(f"output    {s['output']}")
+    if s.get("figure"):
+        print(f"figure    {s['figure']}")
+
+
+def cmd_run(args) -> int:
+    from .scenario import run_scenario
+    prog = Progress()
+    try:
+        s = run_scenario(args.scenario, args.output, args.until, progress=prog,
+                         plot=not args.no_plot)
+    finally:
+        prog.close()
+    if args.json:
+        print(json.dumps(s, indent=2, default=str))
+    else:
+        _print_summary(s)
+    return s["exit_code"]
+
+
+def cmd_validate(args) -> int:
+    from .scenario import build, load
+    sc, src = load(args.scenario)
+    ex = build(sc, src)
+    try:
+        for ref in [e.signal for e in sc.expect] + [e.reference for e in sc.expect
+                                                    if isinstance(e.reference, str)]:
+            ex.system.variable(ref)
+    finally:
+        for e in ex.system.entries.values():
+            e.component.free()
+    for w in ex.warnings:
+        print(f"warning: {w}")
+    print(f"{args.scenario}: ok ({len(sc.components)} components, "
+          f"{len(sc.connections)} connections, {ex.algorithm}, order {' -> '.join(ex.order)})")
+    return 0
+
+
+def _scenario_files(paths: list[str]) -> list[Path]:
+    files: list[Path] = []
+    for p in paths or ["scenarios"]:
+        path = Path(p)
+        if path.is_dir():
+            files += sorted(path.glob("*.yaml")) + sorted(path.glob("*.yml"))
+        elif path.exists():
+            files.append(path)
+        else:
+            raise UserError(f"{p} does not exist")
+    return files
+
+
+def cmd_test(args) -> int:
+    import yaml
+    from .scenario import run_scenario
+    rows, failed, results = [], 0, []
+    files = _scenario_files(args.paths)
+    tmp = tempfile.mkdtemp(prefix="cosim-test-")
+    for f in files:
+        try:
+            has_expect = bool((yaml.safe_load(f.read_text()) or {}).get("expect"))
+        except yaml.YAMLError:
+            has_expect = True  # let the loader report it
+        if not has_expect:
+            continue
+        out = Path(args.output or tmp) / f.stem
+        try:
+            s = run_scenario(f, out, plot=False)
+        except UserError as e:
+            rows.append((f.name, "(scenario)", "", "", f"ERROR {e}"))
+            results.append({"file": str(f), "error": str(e), "passed": False})
+            failed += 1
+            continue
+        results.append(s)
+        if s["status"] != "completed":
+            rows.append((f.name, "(run)", "", "", f"ERROR {s['error']}"))
+            failed += 1
+        for o in s["expectations"]:
+            rows.append((f.name, o["name"], f"{o['value']:.4g}", o["limit"],
+                         "pass" if o["passed"] else "FAIL"))
+            failed += not o["passed"]
+    if args.json:
+        print(json.dumps({"passed": failed == 0, "failures": failed, "scenarios": results},
+                         indent=2, default=str))
+    else:
+        w = [max([len(r[i]) for r in rows] + [h]) for i, h in enumerate((8, 11, 5, 5))]
+        print(f"{'scenario':{w[0]}}  {'expectation':{w[1]}}  {'value':>{w[2]}}  {'limit':{w[3]}}  result")
+        for r in rows:
+            print(f"{r[0]:{w[0]}}  {r[1]:{w[1]}}  {r[2]:>{w[2]}}  {r[3]:{w[3]}}  {r[4]}")
+        print(f"{len(rows) - failed} passed, {failed} failed")
+    return 1 if failed else 0
+
+
+def cmd_list(args) -> int:
+    from . import registry
+    types = registry.types()
+    if args.type:
+        types = {args.type: registry.lookup(args.type)}
+    out = {}
+    for name, cls in types.items():
+        md = cls.model_description()
+        out[name] = {"description": md.description,
+                     "variables": [{"name": v.name, "causality": v.causality.value,
+                                    "type": v.type.value, "unit": v.unit, "start": v.start,
+                                    "description": v.description} for v in md.variables]}
+    if args.json:
+        print(json.dumps(out, indent=2, default=str))
+        return 0
+    for name, d in out.items():
+        print(f"{name}: {d['description']}")
+        if args.type or args.verbose:
+            for v in d["variables"]:
+                unit = f" [{v['unit']}]" if v["unit"] else ""
+                print(f"    {v['causality']:10} {v['name']}{unit} = {v['start']!r}  {v['description']}")
+    return 0
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="cosim", description=__doc__.split("\n")[0])
+    p.add_argument("--version", action="version", version=f"cosim {__version__}")
+    p.add_argument("-v", "--verbose", action="store_true", help="log more")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    r = sub.add_parser("run", help="run a scenario")
+    r.add_argument("scenario")
+    r.add_argument("-o", "--output", help="results directory (default results/<name>)")
+    r.add_argument("--until", type=float, help="stop early at this time (s)")
+    r.add_argument("--json", action="store_true", help="print the summary as JSON")
+    r.add_argument("--no-plot", action="store_true", help="skip the figure")
+    r.set_defaults(func=cmd_run)
+
+    v = sub.add_parser("validate", help="check a scenario without running it")
+    v.add_argument("scenario")
+    v.set_defaults(func=cmd_validate)
+
+    t = sub.add_parser("test", help="run scenarios with expect: blocks (regression)")
+    t.add_argument("paths", nargs="*", help="files or folders (default scenarios/)")
+    t.add_argument("-o", "--output", help="keep results here")
+    t.add_argument("--json", action="store_true")
+    t.set_defaults(func=cmd_test)
+
+    ls = sub.add_parser("list", help="available component types")
+    ls.add_argument("type", nargs="?")
+    ls.add_argument("--json", action="store_true")
+    ls.add_argument("-v", "--verbose", action="store_true", help="show variables")
+    ls.set_defaults(func=cmd_list)
+
+    for mod in PLUGINS:
+        try:
+            importlib.import_module(mod).register(sub)
+        except ModuleNotFoundError as e:
+            if not (e.name and mod.startswith(e.name)):
+                raise
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
+                        format="%(levelname)s %(name)s: %(message)s")
+    try:
+        return int(args.func(args) or 0)
+    except UserError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except Exception as e:  # noqa: BLE001 - an internal error: say so, briefly
+        if os.environ.get("COSIM_DEBUG"):
+            raise
+        print(f"internal error: {type(e).__name__}: {e} (set COSIM_DEBUG=1 for a traceback)",
+              file=sys.stderr)
+        return 70
+
+
+if __name__ == "__main__":
+    sys.exit(main())

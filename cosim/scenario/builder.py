@@ -1,0 +1,132 @@
+"""Turn a validated scenario into an :class:`~cosim.master.Execution`.
+
+Component sources: ``type:`` (a registered native type, :mod:`cosim.registry`),
+``fmu:`` (:class:`cosim.fmi.FmuComponent`) and ``remote:``
+(:func:`cosim.bus.remote_from_scenario`). Relative paths (``fmu:`` and any
+String parameter called ``file`` or ending in ``_file``) are taken relative to
+the scenario file. Every error names the scenario line and key.
+"""
+
+from __future__ import annotations
+
+import re
+import uuid
+from pathlib import Path
+
+from .. import registry
+from ..errors import UserError
+from ..events import Event
+from ..master import Execution, System, WallClock
+from .loader import Source
+from .schema import ConnectionSpec, Scenario
+
+_ARROW = re.compile(r"^\s*(\S+)\s*->\s*(\S+)\s*$")
+
+
+def _resolve_paths(params: dict, base: Path) -> dict:
+    out = dict(params)
+    for k, v in params.items():
+        if isinstance(v, str) and (k == "file" or k.endswith("_file")) and v:
+            p = Path(v)
+            out[k] = str(p if p.is_absolute() else (base / p))
+    return out
+
+
+def make_component(name: str, spec, base: Path, src: Source, run_id: str):
+    where = src.where("components", name)
+    params = _resolve_paths(spec.parameters, base)
+    if spec.remote:
+        from ..bus import remote_from_scenario
+        data = spec.model_dump(exclude_none=True)
+        data["parameters"] = params
+        if spec.fmu:
+            data["fmu"] = str(base / spec.fmu)
+        try:
+            return remote_from_scenario(name, data, run_id, base)
+        except UserError as e:
+            raise UserError(e.message, where) from None
+    if spec.fmu:
+        from ..fmi import FmuComponent
+        path = Path(spec.fmu)
+        path = path if path.is_absolute() else base / path
+        try:
+            return FmuComponent(str(path), name, params)
+        except UserError as e:
+            raise UserError(e.message, src.where("components", name, "fmu")) from None
+    try:
+        cls = registry.lookup(spec.type)
+    except KeyError as e:
+        raise UserError(e.args[0], src.where("components", name, "type")) from None
+    md = cls.model_description()
+    for key in params:
+        if key not in md.by_name:
+            try:
+                md.variable(key)
+            except KeyError as e:
+                raise UserError(e.args[0], src.where("components", name, "parameters", key)) from None
+    try:
+        return cls(name, params)
+    except UserError as e:
+        raise UserError(e.message, src.where("components", name, "parameters")) from None
+    except (ValueError, TypeError, KeyError) as e:
+        msg = e.args[0] if e.args else str(e)
+        raise UserError(f"invalid parameters for '{spec.type}': {msg}",
+                        src.where("components", name, "parameters")) from None
+
+
+def connection_ends(item) -> tuple[str, str, float, float]:
+    if isinstance(item, ConnectionSpec):
+        return item.src, item.dst, item.gain, item.offset
+    m = _ARROW.match(item)
+    if not m:
+        raise UserError(f"'{item}' is not a connection 'component.output -> component.input'")
+    return m.group(1), m.group(2), 1.0, 0.0
+
+
+def build(scenario: Scenario, src: Source, run_id: str | None = None,
+          clock=None) -> Execution:
+    """The execution for ``scenario``; components are created and connected."""
+    base = src.path.parent
+    run_id = run_id or uuid.uuid4().hex[:12]
+    system = System()
+    try:
+        for name, spec in scenario.components.items():
+            try:
+                comp = make_component(name, spec, base, src, run_id)
+                system.add(name, comp, spec.step)
+            except UserError as e:
+                raise UserError(e.message, e.where or src.where("components", name)) from None
+        for i, item in enumerate(scenario.connections):
+            try:
+                system.connect(*connection_ends(item))
+            except UserError as e:
+                raise UserError(e.message, src.where("connections", i)) from None
+        if clock is None and scenario.real_time:
+            speed = 1.0 if scenario.real_time is True else float(scenario.real_time)
+            clock = WallClock(speed)
+        try:
+            ex = Execution(system, scenario.algorithm, scenario.base_step, scenario.start,
+                           scenario.stop, clock=clock, order=scenario.order,
+                           extrapolation=scenario.extrapolation,
+                           init_iterations=scenario.init_iterations)
+        except UserError as e:
+            key = ("order",) if "order" in e.message else (
+                ("connections",) if "loop" in e.message else
+                ("components",) if "step of" in e.message else ("base_step",))
+            raise UserError(e.message, src.where(*key)) from None
+        for i, ev in enumerate(scenario.events):
+            action = next(k for k in ("set", "add", "ramp") if getattr(ev, k) is not None)
+            try:
+                ex.add_event(Event(ev.target, action, getattr(ev, action), ev.at, ev.when,
+                                   ev.duration))
+            except UserError as e:
+                raise UserError(e.message, src.where("events", i)) from None
+    except BaseException:
+        for e in system.entries.values():
+            try:
+                e.component.free()
+            except Exception:  # noqa: BLE001 - already failing
+                pass
+        raise
+    ex.run_id = run_id
+    return ex

@@ -1,0 +1,94 @@
+"""Run a scenario file end to end: build, record, run, check expectations, plot, summarize.
+
+Writes into the output directory: the recording (``recording.parquet`` or
+``.csv``), ``metadata.json``, ``summary.json`` (status, run statistics, metric
+values and expectation outcomes) and, when the scenario has a ``plot:`` block,
+the figure.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Callable
+
+from .. import metrics
+from ..observers import Recorder, read_recording
+from .builder import build
+from .loader import load
+
+
+def _signals_needed(sc) -> list[str]:
+    names = []
+    for e in sc.expect:
+        names.append(e.signal)
+        if isinstance(e.reference, str):
+            names.append(e.reference)
+    if sc.plot:
+        for p in sc.plot.panels:
+            names += p.signals + (list(p.error) if p.error else [])
+    for ev in sc.events:
+        pass
+    return names
+
+
+def default_output(path: str | os.PathLike, name: str | None) -> Path:
+    return Path("results") / (name or Path(path).stem)
+
+
+def run_scenario(path: str | os.PathLike, out_dir: str | os.PathLike | None = None,
+                 until: float | None = None, progress: Callable[[float], None] | None = None,
+                 plot: bool = True, observers=(), clock=None) -> dict:
+    """Run the scenario at ``path``; returns the summary (also written to summary.json)."""
+    sc, src = load(path)
+    out = Path(out_dir) if out_dir else default_output(path, sc.name)
+    ex = build(sc, src, clock=clock)
+    variables = sc.record.variables
+    if variables is not None:
+        variables = list(dict.fromkeys(variables + _signals_needed(sc)))
+    for ref in _signals_needed(sc):  # fail early on a misspelt signal
+        ex.system.variable(ref)
+    rec = Recorder(out, variables, sc.record.decimation, sc.record.format, sc.record.chunk_rows,
+                   metadata={"scenario_file": str(path), "scenario": src.text,
+                             "run_id": getattr(ex, "run_id", None)})
+    ex.add_observer(rec)
+    for obs in observers:
+        ex.add_observer(obs)
+    result = ex.run(until=until, progress=progress)
+    summary = {"scenario": sc.name or Path(path).stem, "file": str(path),
+               "output": str(out), **result.as_dict(),
+               "recording": str(rec.path if rec.path.exists() else rec.parts_dir),
+               "expectations": [], "passed": None}
+    df = None
+    try:
+        df = read_recording(out)
+    except Exception as e:  # noqa: BLE001 - nothing recorded: the summary says so
+        summary["warnings"].append(f"no recording readable: {e}")
+    if result.status == "completed" and df is not None and until is None:
+        outcomes = []
+        for e in sc.expect:
+            o = metrics.check(df, e.metric, e.signal, e.reference, e.window, e.band, e.max, e.min)
+            d = o.as_dict()
+            d["name"] = e.name or f"{e.metric}({e.signal})"
+            outcomes.append(d)
+        summary["expectations"] = outcomes
+        summary["passed"] = all(o["passed"] for o in outcomes)
+    elif sc.expect:
+        summary["passed"] = False if result.status != "completed" else None
+    if plot and sc.plot and df is not None and len(df) > 1:
+        from ..plotting import plot_recording
+        fig_path = out / sc.plot.file
+        plot_recording(df, sc.plot, fig_path, title=sc.plot.title or sc.name,
+                       units=rec.metadata.get("units", {}), notes=_notes(summary))
+        summary["figure"] = str(fig_path)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=str))
+    return summary
+
+
+def _notes(summary: dict) -> list[str]:
+    lines = []
+    for o in summary.get("expectations", []):
+        mark = "pass" if o["passed"] else "FAIL"
+        lines.append(f"{o['name']} = {o['value']:.4g} ({o['limit']}) {mark}")
+    return lines

@@ -1,0 +1,128 @@
+"""The scenario file schema (pydantic). See docs/design.md for an example."""
+
+from __future__ import annotations
+
+from typing import Any, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+
+class _Spec(BaseModel):
+    model_config = ConfigDict(extra="forbid", populate_by_name=True)
+
+
+class ComponentSpec(_Spec):
+    type: str | None = None
+    fmu: str | None = None
+    parameters: dict[str, Any] = Field(default_factory=dict)
+    step: float | None = None
+    remote: Union[bool, dict[str, Any], None] = None
+
+    @model_validator(mode="after")
+    def _one_source(self):
+        if (self.type is None) == (self.fmu is None):
+            raise ValueError("give exactly one of 'type' (a component type) or 'fmu' (a path)")
+        if self.step is not None and not self.step > 0:
+            raise ValueError(f"step must be > 0 s, got {self.step}")
+        return self
+
+
+class ConnectionSpec(_Spec):
+    src: str = Field(alias="from")
+    dst: str = Field(alias="to")
+    gain: float = 1.0
+    offset: float = 0.0
+
+
+class RecordSpec(_Spec):
+    variables: list[str] | None = None
+    decimation: int = Field(1, ge=1)
+    format: Literal["parquet", "csv"] = "parquet"
+    chunk_rows: int = Field(20000, ge=1)
+
+
+class EventSpec(_Spec):
+    target: str
+    at: float | None = None
+    when: str | None = None
+    set: float | None = None
+    add: float | None = None
+    ramp: float | None = None
+    duration: float = 0.0
+
+    @model_validator(mode="after")
+    def _one_action(self):
+        given = [k for k in ("set", "add", "ramp") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError("give exactly one of set, add or ramp")
+        if (self.at is None) == (self.when is None):
+            raise ValueError("give exactly one of 'at' (s) or 'when' (a condition)")
+        return self
+
+
+class ExpectSpec(_Spec):
+    metric: str
+    signal: str
+    reference: str | float | None = None
+    window: tuple[float, float] | None = None
+    band: float = Field(0.02, gt=0)
+    max: float | None = None
+    min: float | None = None
+    name: str | None = None
+
+    @model_validator(mode="after")
+    def _bounds(self):
+        if self.max is None and self.min is None:
+            raise ValueError("give a bound: max and/or min")
+        if self.window and not self.window[1] > self.window[0]:
+            raise ValueError("window must be [start, end] with end > start")
+        return self
+
+
+class PanelSpec(_Spec):
+    title: str = ""
+    ylabel: str = ""
+    signals: list[str] = Field(default_factory=list)
+    error: tuple[str, str] | None = None   # plots signal - reference
+    labels: dict[str, str] = Field(default_factory=dict)
+
+
+class PlotSpec(_Spec):
+    title: str | None = None
+    file: str = "figure.png"
+    window: tuple[float, float] | None = None
+    panels: list[PanelSpec]
+
+
+class Scenario(_Spec):
+    name: str | None = None
+    description: str = ""
+    start: float = 0.0
+    stop: float
+    base_step: float
+    algorithm: Literal["jacobi", "gauss-seidel"] = "gauss-seidel"
+    order: list[str] | None = None
+    extrapolation: Literal["none", "linear"] = "none"
+    init_iterations: int = Field(1, ge=1)
+    real_time: Union[bool, float] = False
+    components: dict[str, ComponentSpec]
+    connections: list[Union[str, ConnectionSpec]] = Field(default_factory=list)
+    record: RecordSpec = Field(default_factory=RecordSpec)
+    events: list[EventSpec] = Field(default_factory=list)
+    expect: list[ExpectSpec] = Field(default_factory=list)
+    plot: PlotSpec | None = None
+
+    @field_validator("base_step")
+    @classmethod
+    def _positive(cls, v):
+        if not v > 0:
+            raise ValueError(f"base_step must be > 0 s, got {v}")
+        return v
+
+    @model_validator(mode="after")
+    def _times(self):
+        if not self.stop > self.start:
+            raise ValueError(f"stop ({self.stop} s) must be after start ({self.start} s)")
+        if not self.components:
+            raise ValueError("components: at least one component is needed")
+        return self
