@@ -246,53 +246,66 @@ def generate(spec: FmuSpec, check: bool = False) -> list[Path]:
 
 
 # compile + package -------------------------------------------------------------------
-def _compile(spec: FmuSpec, fmi_version: int, gen_dir: Path, out_lib: Path) -> None:
-    wrapper = COMMON / ("fmi2_cs.c" if fmi_version == 2 else "fmi3_cs.c")
-    cmd = ["gcc", "-shared", "-fPIC", "-O2", "-std=c99", "-Wall", "-Wno-unused-parameter",
-           "-fvisibility=default", f"-I{gen_dir}", f"-I{spec.source_dir}", f"-I{COMMON}",
-           f"-I{fmi_headers()}", str(wrapper),
-           *[str(spec.source_dir / s) for s in spec.sources], "-o", str(out_lib), "-lm"]
-    res = subprocess.run(cmd, capture_output=True, text=True)
-    if res.returncode != 0:
-        raise UserError(f"gcc failed (exit {res.returncode}):\n{res.stderr.strip()}\n"
-                        f"command: {' '.join(cmd)}", str(spec.source_dir))
+def package_fmu(model_description: str, c_files: Iterable[str | os.PathLike],
+                include_dirs: Iterable[str | os.PathLike], target: str | os.PathLike,
+                where: str = "") -> Path:
+    """Compile ``c_files`` with gcc and zip them with ``model_description`` into ``target``.
+
+    The model identifier and FMI version (2 or 3) are read from the XML; the C
+    sources are copied to ``sources/``. ``where`` locates compiler errors.
+    """
+    import re
+    import fmpy
+
+    ident = re.search(r'modelIdentifier="([^"]+)"', model_description)
+    version = re.search(r'fmiVersion="([23])', model_description)
+    if not ident or not version:
+        raise UserError("model description has no modelIdentifier or fmiVersion 2/3", where)
+    ident, fmi3 = ident.group(1), version.group(1) == "3"
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    c_files = [Path(f) for f in c_files]
+    with tempfile.TemporaryDirectory(prefix="cosim_fmu_build_") as tmp:
+        root = Path(tmp) / "fmu"
+        lib_dir = root / "binaries" / (fmpy.platform_tuple if fmi3 else fmpy.platform)
+        lib_dir.mkdir(parents=True)
+        cmd = ["gcc", "-shared", "-fPIC", "-O2", "-std=c99", "-Wall", "-Wno-unused-parameter",
+               "-Wno-unused-variable", *[f"-I{d}" for d in include_dirs], f"-I{fmi_headers()}",
+               *map(str, c_files), "-o", str(lib_dir / (ident + fmpy.sharedLibraryExtension)), "-lm"]
+        res = subprocess.run(cmd, capture_output=True, text=True)
+        if res.returncode != 0:
+            raise UserError(f"gcc failed (exit {res.returncode}):\n{res.stderr.strip()}\n"
+                            f"command: {' '.join(cmd)}", where)
+        (root / "modelDescription.xml").write_text(model_description)
+        (root / "sources").mkdir()
+        for f in c_files:
+            shutil.copy(f, root / "sources" / f.name)
+        partial = Path(tmp) / "out.fmu"
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:
+            for p in sorted(root.rglob("*")):
+                if p.is_file():
+                    zf.write(p, p.relative_to(root).as_posix())
+        shutil.move(str(partial), target)
+    return target
 
 
 def build_fmu(model_dir: str | os.PathLike, out_dir: str | os.PathLike | None = None,
               fmi_version: int = 2) -> Path:
     """Compile one model directory into ``<out_dir>/<identifier>[_fmi3].fmu``; returns the path.
 
-    The generated ``vars.h``/``modelDescription.xml`` used for the build come from
-    the variable list, not from the checked-in copies (see :func:`generate`).
+    ``vars.h`` and ``modelDescription.xml`` for the build are rendered from the
+    variable list, not taken from the checked-in copies (see :func:`generate`).
     """
-    import fmpy
-
     spec = load_spec(model_dir)
     out_dir = Path(out_dir or BUILD_DIR)
-    out_dir.mkdir(parents=True, exist_ok=True)
     suffix = "" if fmi_version == 2 else "_fmi3"
-    target = out_dir / f"{spec.model_identifier}{suffix}.fmu"
-    with tempfile.TemporaryDirectory(prefix="cosim_fmu_build_") as tmp:
-        tmp = Path(tmp)
-        gen = tmp / "gen"
-        gen.mkdir()
-        (gen / "vars.h").write_text(render_vars_h(spec))
-        platform = fmpy.platform if fmi_version == 2 else fmpy.platform_tuple
-        lib_dir = tmp / "fmu" / "binaries" / platform
-        lib_dir.mkdir(parents=True)
-        _compile(spec, fmi_version, gen, lib_dir / (spec.model_identifier + fmpy.sharedLibraryExtension))
-        (tmp / "fmu" / "modelDescription.xml").write_text(render_model_description(spec, fmi_version))
-        src_dir = tmp / "fmu" / "sources"
-        src_dir.mkdir()
-        for f in [*spec.sources]:
-            shutil.copy(spec.source_dir / f, src_dir / Path(f).name)
-        partial = tmp / "out.fmu"
-        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:
-            for p in sorted((tmp / "fmu").rglob("*")):
-                if p.is_file():
-                    zf.write(p, p.relative_to(tmp / "fmu").as_posix())
-        shutil.move(str(partial), target)  # atomic enough: readers never see a half file
-    return target
+    with tempfile.TemporaryDirectory(prefix="cosim_fmu_gen_") as gen:
+        (Path(gen) / "vars.h").write_text(render_vars_h(spec))
+        wrapper = COMMON / ("fmi2_cs.c" if fmi_version == 2 else "fmi3_cs.c")
+        return package_fmu(render_model_description(spec, fmi_version),
+                           [wrapper, *[spec.source_dir / s for s in spec.sources]],
+                           [gen, spec.source_dir, COMMON],
+                           out_dir / f"{spec.model_identifier}{suffix}.fmu", str(spec.source_dir))
 
 
 def model_dirs(root: str | os.PathLike = FMU_SRC) -> list[Path]:

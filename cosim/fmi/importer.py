@@ -222,6 +222,8 @@ class FmuComponent(Component):
         self._instantiated = True
         self._c = self._fmu.component
         self._do_step_c = f["fmi3DoStep" if self.fmi3 else "fmi2DoStep"]
+        # noSetFMUStatePriorToCurrentPoint: only promise it when rollback is impossible
+        self._no_prior = not self.description.can_get_and_set_state
         if self.fmi3:
             self._b1, self._b2, self._b3 = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()
             self._tlast = c_double()
@@ -329,13 +331,13 @@ class FmuComponent(Component):
 
     def do_step(self, t, dt):
         if self.fmi3:
-            status = self._do_step_c(self._c, t, dt, True, *self._step_refs)
+            status = self._do_step_c(self._c, t, dt, self._no_prior, *self._step_refs)
             if status > 1:
                 self._check(status, "fmi3DoStep")
             if self._b2.value:
                 raise self._error("the FMU requested to terminate the simulation")
         else:
-            status = self._do_step_c(self._c, t, dt, 1)
+            status = self._do_step_c(self._c, t, dt, self._no_prior)
             if status > 1:
                 self._check(status, "fmi2DoStep")
         self.time = t + dt
@@ -356,15 +358,20 @@ class FmuComponent(Component):
         self._cleanup()
 
     # batched values -------------------------------------------------------------
-    def _groups(self, vrs: tuple) -> list[tuple[str, list[int]]]:
-        """Split ``vrs`` into runs by FMI function suffix (one run in the usual case)."""
+    def _groups(self, vrs: tuple, vtype: VarType) -> list[tuple[str, list[int]]]:
+        """Split ``vrs`` into runs by FMI function suffix (one run in the usual case).
+
+        FMI 2 value references are only unique per type, so there the function
+        follows from ``vtype``; FMI 3 ones are unique, and Float32/Int8/... differ.
+        """
+        if not self.fmi3:
+            return [(vtype.value, list(range(len(vrs))))]
         groups: dict[str, list[int]] = {}
         for i, vr in enumerate(vrs):
-            try:
-                ftype = self._fmi_type_of[vr]
-            except KeyError:
-                raise ComponentError(f"FMU '{os.path.basename(self.path)}' has no variable "
-                                     f"with value reference {vr}", self.name, self.time) from None
+            ftype = self._fmi_type_of.get(vr)
+            if ftype is None or self._types[ftype][0] != vtype:
+                raise ComponentError(f"FMU '{os.path.basename(self.path)}' has no {vtype.value} "
+                                     f"variable with value reference {vr}", self.name, self.time)
             groups.setdefault(self._types[ftype][1], []).append(i)
         return list(groups.items())
 
@@ -375,7 +382,7 @@ class FmuComponent(Component):
         prefix = "fmi3Get" if self.fmi3 else "fmi2Get"
         c = self._c
         parts = []
-        for suffix, idx in self._groups(vrs):
+        for suffix, idx in self._groups(vrs, vtype):
             n = len(idx)
             vra = (c_uint * n)(*[vrs[i] for i in idx])
             vals = (self._ctype(suffix) * n)()
@@ -411,7 +418,7 @@ class FmuComponent(Component):
         prefix = "fmi3Set" if self.fmi3 else "fmi2Set"
         c = self._c
         parts = []
-        for suffix, idx in self._groups(vrs):
+        for suffix, idx in self._groups(vrs, vtype):
             n = len(idx)
             vra = (c_uint * n)(*[vrs[i] for i in idx])
             vals = (self._ctype(suffix) * n)()
