@@ -49,6 +49,7 @@ class Sampler:
                              system.component(comp).description.outputs]
                 else:
                     refs.append(r)
+        refs = list(dict.fromkeys(refs))
         groups: dict = {}
         self.names: list[str] = []
         self.units: dict[str, str] = {}
@@ -68,12 +69,17 @@ class Sampler:
             getter = comp._getter(vtype)
             self.reads.append((getter, tuple(vrs)))
             order += [f"{cname}.{comp.description.by_vr[vr].name}" for vr in vrs]
-        self.columns = ["time"] + order
+        self.columns = ["time"] + self.names
+        pos = {n: i + 1 for i, n in enumerate(order)}
+        perm = [0] + [pos[n] for n in self.names]
+        self._perm = None if perm == list(range(len(perm))) else perm
 
     def sample(self, t_ns: int) -> list:
         row = [t_ns / 1e9]
         for get, vrs in self.reads:
             row.extend(get(vrs))
+        if self._perm is not None:
+            row = [row[i] for i in self._perm]
         return row
 
 

@@ -1,7 +1,7 @@
 """Reference signal sources, as ordinary components with one output ``y``.
 
-Each source defines ``value(t)`` (t in s); its output after a step from t to
-t + dt is ``value(t + dt)``, and after initialization ``value(start)``. Units
+Each source defines ``signal(t)`` (t in s); its output after a step from t to
+t + dt is ``signal(t + dt)``, and after initialization ``signal(start)``. Units
 are whatever the consumer expects (the ``unit`` parameter is documentation).
 """
 
@@ -21,14 +21,14 @@ INF = float("inf")
 class Source(NativeComponent):
     variables = [Real("y", "output", 0.0, description="signal value")]
 
-    def value(self, t: float) -> float:
+    def signal(self, t: float) -> float:
         raise NotImplementedError
 
     def initialize(self):
-        self.y = self.value(self.time)
+        self.y = self.signal(self.time)
 
     def step(self, t, dt):
-        self.y = self.value(t + dt)
+        self.y = self.signal(t + dt)
 
 
 @register
@@ -37,8 +37,8 @@ class Constant(Source):
     type_name = "constant"
     variables = [Real("value", "parameter", 0.0, variability="tunable")] + Source.variables
 
-    def value(self, t):
-        return self.__dict__["value"]
+    def signal(self, t):
+        return self.value
 
 
 @register
@@ -48,7 +48,7 @@ class Step(Source):
     variables = [Real("initial", "parameter", 0.0), Real("final", "parameter", 1.0),
                  Real("step_time", "parameter", 1.0, "s")] + Source.variables
 
-    def value(self, t):
+    def signal(self, t):
         return self.final if t >= self.step_time - 1e-12 else self.initial
 
 
@@ -84,7 +84,7 @@ class Sine(_Sine, Source):
         if not self.period > 0:
             raise ValueError(f"period must be > 0 s, got {self.period}")
 
-    def value(self, t):
+    def signal(self, t):
         return self.sine(t)
 
 
@@ -98,7 +98,7 @@ class SampledSine(_Sine, Source):
         if not (self.period > 0 and self.sample_time > 0):
             raise ValueError("period and sample_time must be > 0 s")
 
-    def value(self, t):
+    def signal(self, t):
         k = math.floor(t / self.sample_time + 1e-9)
         return self.sine(k * self.sample_time)
 
@@ -137,7 +137,7 @@ class Table(Source):
             raise UserError(f"{path}: column '{self.time_column}' must be non-empty and increasing")
         self._t, self._y = t, y
 
-    def value(self, t):
+    def signal(self, t):
         ts, ys = self._t, self._y
         i = bisect.bisect_right(ts, t + 1e-12)
         if i == 0:

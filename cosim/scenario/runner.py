@@ -28,8 +28,6 @@ def _signals_needed(sc) -> list[str]:
     if sc.plot:
         for p in sc.plot.panels:
             names += p.signals + (list(p.error) if p.error else [])
-    for ev in sc.events:
-        pass
     return names
 
 
@@ -45,8 +43,9 @@ def run_scenario(path: str | os.PathLike, out_dir: str | os.PathLike | None = No
     out = Path(out_dir) if out_dir else default_output(path, sc.name)
     ex = build(sc, src, clock=clock)
     variables = sc.record.variables
-    if variables is not None:
-        variables = list(dict.fromkeys(variables + _signals_needed(sc)))
+    if variables is None:
+        variables = [f"{name}.*" for name in sc.components]
+    variables = list(dict.fromkeys(variables + _signals_needed(sc)))
     for ref in _signals_needed(sc):  # fail early on a misspelt signal
         ex.system.variable(ref)
     rec = Recorder(out, variables, sc.record.decimation, sc.record.format, sc.record.chunk_rows,
