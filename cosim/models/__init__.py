@@ -1,0 +1,13 @@
+"""The thesis rig's physics as native components (MODELS.md sections 4-6).
+
+Types: ``wave_sine`` (oscillator), ``heave_vessel`` (spring, mass and the elastic
+tension-only line), ``motor_winch`` (drive, motor, gearhead, pulley), ``force_ring``
+(sensor), ``force_observer`` (Luenberger observer), ``force_controller`` (PID),
+``lookup_mooring`` (hysteretic force table).  :mod:`cosim.models.monolithic` is an
+independent single-ODE model of the same rig used as the fidelity oracle.
+
+Sign convention of the rig: positions positive *down* from the roof; tensions positive;
+positive winch command winds line in and raises the tension.
+"""
+
+from . import controller, mooring, observer, sensor, vessel, wave, winch  # noqa: F401

@@ -1,0 +1,132 @@
+"""``force_observer``: Luenberger observer of the line force (MODELS.md section 5).
+
+A copy of the rig model - drive target filter, PI speed loop, motor, and the
+*stiff-line* vessel (x = x0 + l, l = r theta n_s / N: the line neither stretches nor
+goes slack in the copy) - driven by the same analog command ``u`` [V] the winch gets,
+with output injection on the force residual f_tilde = f_meas - f_hat::
+
+    d/dt [xi, theta, w, i]_hat = model(...) + [K1, K2, K3, K4] f_tilde
+    T_s   = k1 (x0 + l_hat - z_meas - y0) - m g           spring/gravity part [N]
+    f_hat = T_s + m (r n_s / N) dw_hat/dt                   (+ mass inertia, case 2)
+    (J + m r^2 n_s^2 / (N^2 eta)) dw_hat/dt = -K_f w_hat + K_T i_hat - r n_s/(N eta) T_s
+
+so f_hat = K theta_hat + C eta3 + F0 with K = k1 r n_s / N, C = -k1 (z_meas is the
+measured oscillator position, down positive, i.e. C = +k1 on the upward heave eta3),
+F0 = k1 (x0 - y0) - m g, plus the inertia term that the study's formula omits (zero in
+case 1).
+
+Sign slip fixed: the study prints the observer's speed equation with +K_f w_hat; the
+copy uses the plant's -K_f w_hat (the same :func:`cosim.models.drive.motor_rhs` as the
+winch), otherwise the copy's friction would feed energy in and the estimate drift.
+
+Gains.  The rig's K1..K4 (7000, 4300, 3300, 7000 / 1500, 1900, 1800, 1500) are in the
+rig's own units and do not transfer.  Here the default (K1..K4 = NaN) is
+K2 = omega_o / K, K1 = K3 = K4 = 0: the force-estimate error then decays at ``omega_o``
+[rad/s] (default 60).  Injection into w and i is pointless with this copy: its drive
+loop (46 000 rad/s) cancels any speed/current correction within a fraction of a
+millisecond, and the speed follows the target anyway.  Larger omega_o follows
+unmodelled effects faster but passes more sensor noise (error std ~ sqrt(omega_o h / 2)
+of the raw noise for sample time h).
+
+``init_from_measurement`` (default 1): at initialization the angle is set so that
+f_hat = f_meas (bumpless start); otherwise it starts from ``l_start``.
+Outputs ``f_hat`` and ``f_tilde`` have feed-through from ``z_meas`` (and f_tilde from
+``f_meas``).  Parameters are the winch's (same names, same ``parameter_set``) and the
+vessel's ``m, k1, y0, x0, g``.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..component import Integer, NativeComponent, Real
+from ..registry import register
+from .drive import (drive_rk4, motor_constants, motor_parameter_variables, motor_rhs,
+                    resolve_motor_parameters, substeps_for)
+from .vessel import rig_parameter_variables
+
+_NAN = float("nan")
+
+
+@register
+class ForceObserver(NativeComponent):
+    """Luenberger observer of the line force on a copy of the stiff-line rig model."""
+
+    type_name = "force_observer"
+    variables = motor_parameter_variables() + rig_parameter_variables() + [
+        Real("K1", "parameter", _NAN, "rad/(N.s)", "injection into xi (NaN: 0)"),
+        Real("K2", "parameter", _NAN, "rad/(N.s)", "injection into theta (NaN: omega_o/K)"),
+        Real("K3", "parameter", _NAN, "rad/(N.s2)", "injection into w (NaN: 0)"),
+        Real("K4", "parameter", _NAN, "A/(N.s)", "injection into i (NaN: 0)"),
+        Real("omega_o", "parameter", 60.0, "rad/s", "estimate-error decay rate for default K2"),
+        Real("l_start", "parameter", 0.0, "m", "initial line wound in (if not from measurement)"),
+        Integer("init_from_measurement", start=1, description="1: start with f_hat = f_meas"),
+        Real("u", "input", 0.0, "V", "analog command sent to the winch"),
+        Real("f_meas", "input", 0.0, "N", "measured line force"),
+        Real("z_meas", "input", 0.5, "m", "measured oscillator position (down from roof)"),
+        Real("f_hat", "output", 0.0, "N", "estimated line force", depends_on=("z_meas",)),
+        Real("f_tilde", "output", 0.0, "N", "residual f_meas - f_hat",
+             depends_on=("z_meas", "f_meas")),
+        Real("l_hat", "output", 0.0, "m", "estimated line wound in"),
+        Real("w_hat", "output", 0.0, "rad/s", "estimated shaft speed"),
+        Real("i_hat", "output", 0.0, "A", "estimated armature current"),
+        Real("theta_hat", "local", 0.0, "rad"),
+        Real("xi_hat", "local", 0.0, "rad"),
+        Real("q_hat", "local", 0.0, "V"),
+    ]
+
+    def check_parameters(self):
+        resolve_motor_parameters(self)
+        if self.k1 <= 0 or self.m < 0:
+            raise ValueError("k1 must be > 0 and m >= 0")
+
+    def initialize(self):
+        resolve_motor_parameters(self)
+        c = self._c = motor_constants(self)
+        beta = c[16]                                    # line metres per shaft radian
+        alpha = c[15]                                   # drum torque per newton
+        self._kT = self.k1 * beta                       # K: N per shaft radian
+        self._F0 = self.k1 * (self.x0 - self.y0) - self.m * self.g
+        self._mb = self.m * beta
+        self._J = self.J_m + alpha * self.m * beta
+        k = [self.K1, self.K2, self.K3, self.K4]
+        default = [0.0, self.omega_o / self._kT, 0.0, 0.0]
+        self._K = tuple(d if math.isnan(v) else v for v, d in zip(k, default))
+        self._n = {}
+        u_in = max(-self.u_max, min(self.u_max, self.u))
+        self.q_hat = u_in
+        self.w_hat = 0.0
+        if self.init_from_measurement:
+            # at rest f_hat = K theta + F0 - k1 z  ->  solve for theta
+            self.theta_hat = (self.f_meas - self._F0 + self.k1 * self.z_meas) / self._kT
+        else:
+            self.theta_hat = self.l_start / beta
+        # at rest: holding current for the load and the drive integrator that supplies it
+        t_s = self._F0 - self.k1 * self.z_meas + self._kT * self.theta_hat
+        self.i_hat = alpha * t_s / self.K_T
+        self.xi_hat = self.R_a * self.i_hat / self.drive_ki if self.drive_ki > 0 else 0.0
+        self._outputs(u_in)
+
+    def _outputs(self, u_in):
+        c = self._c
+        T = self._F0 - self.k1 * self.z_meas + self._kT * self.theta_hat
+        dw = motor_rhs(c, self.q_hat, self.xi_hat, self.w_hat, self.i_hat, u_in, T, self._J)[3]
+        self.f_hat = T + self._mb * dw
+        self.f_tilde = self.f_meas - self.f_hat
+        self.l_hat = c[16] * self.theta_hat
+
+    def step(self, t, dt):
+        n = self._n.get(dt)
+        if n is None:
+            n = self._n[dt] = substeps_for(dt, self.max_substep)
+        c = self._c
+        u_in = self.u
+        if u_in > c[0]:
+            u_in = c[0]
+        elif u_in < -c[0]:
+            u_in = -c[0]
+        T0 = self._F0 - self.k1 * self.z_meas
+        (self.q_hat, self.xi_hat, self.theta_hat, self.w_hat, self.i_hat) = drive_rk4(
+            c, self.q_hat, self.xi_hat, self.theta_hat, self.w_hat, self.i_hat, u_in, n,
+            dt / n, self._J, T0, self._kT, self._mb, self._K, self.f_meas)
+        self._outputs(u_in)

@@ -1,0 +1,99 @@
+"""``force_ring``: the force-ring load cell with its amplifier and the ADC.
+
+Signal chain for the true force ``f`` [N] (tension positive) at each step::
+
+    f_n   = f + bias + noise_std * N(0, 1)          (white, one sample per step, seeded)
+    u     = (f_n - intercept) / slope               amplifier output [V]
+    u_q   = quantization * round(u / quantization)  ADC (quantization = LSB [V]; 0: off)
+    u_meas(t) = u_q(t - delay)                      pure delay, whole steps
+    f_meas    = slope * u_meas + intercept          calibrated force [N]
+
+Calibration f = slope U + intercept (MODELS.md section 7): the defaults are the
+least-squares fit of /shared/reference/force_ring_calibration.csv (mV converted to V):
+slope = -14.527 N/V, intercept = -3.633 N (residual std 0.06 N) - the amplifier output
+falls as the tension rises.
+
+Noise: numpy ``default_rng(seed)`` normal samples, drawn in blocks of 4096 so the hot path
+is a list pop; the same seed gives the same sequence.  The noise is per sample, so its
+spectral density depends on the step (sensor sampling) rate.
+
+Delay: ``delay_steps`` whole steps, or ``delay`` seconds rounded to whole steps of the
+first step size (``delay_steps`` wins if both are set).  The outputs are declared
+feed-through from ``f`` (they are, with no delay).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+from ..component import Integer, NativeComponent, Real
+from ..registry import register
+
+CAL_SLOPE = -14.52718515     # N/V
+CAL_INTERCEPT = -3.63278505  # N
+
+
+@register
+class ForceRing(NativeComponent):
+    """Force ring: calibration, bias, white noise, quantization, delay."""
+
+    type_name = "force_ring"
+    variables = [
+        Real("slope", "parameter", CAL_SLOPE, "N/V", "calibration slope"),
+        Real("intercept", "parameter", CAL_INTERCEPT, "N", "calibration intercept"),
+        Real("noise_std", "parameter", 0.0, "N", "white-noise std (per sample, in force)"),
+        Real("bias", "parameter", 0.0, "N", "measurement bias (in force)", variability="tunable"),
+        Real("quantization", "parameter", 0.0, "V", "ADC step (LSB); 0: none"),
+        Real("delay", "parameter", 0.0, "s", "pure delay, rounded to whole steps"),
+        Integer("delay_steps", start=0, description="pure delay in steps (overrides delay)"),
+        Integer("seed", start=0, description="noise seed (numpy default_rng)"),
+        Real("f", "input", 0.0, "N", "true force (tension positive)"),
+        Real("u_meas", "output", 0.0, "V", "amplifier output after ADC and delay",
+             depends_on=("f",)),
+        Real("f_meas", "output", 0.0, "N", "calibrated measured force", depends_on=("f",)),
+    ]
+
+    def check_parameters(self):
+        if self.slope == 0:
+            raise ValueError("slope must be nonzero")
+        if self.noise_std < 0 or self.quantization < 0 or self.delay < 0 or self.delay_steps < 0:
+            raise ValueError("noise_std, quantization, delay and delay_steps must be >= 0")
+
+    def _voltage(self, f):
+        u = (f - self.intercept) / self.slope
+        lsb = self.quantization
+        if lsb > 0.0:
+            u = lsb * round(u / lsb)
+        return u
+
+    def initialize(self):
+        import numpy as np
+        self._rng = np.random.default_rng(self.seed)
+        self._noise = []
+        self._buf = None                      # sized on the first step (needs dt)
+        u = self._voltage(self.f + self.bias)  # noiseless initial value
+        self._u0 = u
+        self.u_meas = u
+        self.f_meas = self.slope * u + self.intercept
+
+    def _draw(self):
+        noise = self._noise
+        if not noise:
+            noise.extend(self._rng.standard_normal(4096).tolist())
+            noise.reverse()
+        return noise.pop()
+
+    def step(self, t, dt):
+        f = self.f + self.bias
+        if self.noise_std > 0.0:
+            f += self.noise_std * self._draw()
+        u = self._voltage(f)
+        buf = self._buf
+        if buf is None:
+            n = self.delay_steps or int(round(self.delay / dt))
+            buf = self._buf = deque([self._u0] * n) if n > 0 else False
+        if buf:
+            buf.append(u)
+            u = buf.popleft()
+        self.u_meas = u
+        self.f_meas = self.slope * u + self.intercept

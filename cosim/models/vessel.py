@@ -1,0 +1,186 @@
+"""``heave_vessel``: the heave rig's spring, mass and line (MODELS.md section 4).
+
+Geometry (all positions positive *downward* from the fixed roof, metres)::
+
+    roof
+     |  z      oscillator (wave generator) point the spring hangs from  -> input z_osc
+     |  spring k1, natural length y0:  f_spring = k1 (x - z - y0)   (tension > 0)
+     |  x      the mass m (case 2) or the massless spring/line junction (case 1)
+     |  line, elastic, tension only:  stretch s = x0 + l_w - x
+     |         T = max(0, k_line s + c_line ds/dt) if s > 0, else 0 (slack)
+     v  winch drum below; l_w = line wound in (input from the winch), v_w = dl_w/dt
+
+Mass (m > 0):  m x'' = m g + T - k1 (x - z - y0)   (T pulls down, the spring pulls up).
+Case 1 (m = 0): the junction is massless, so f_spring = T at all times; while taut this
+is the first-order law c_line x' = k_line (x0 + l_w - x) + c_line v_w - k1 (x - z - y0)
+(time constant c_line / (k1 + k_line), 1 ms with the defaults).  When that balance
+would need the line to push (f_spring < 0) or the line is geometrically slack
+(x0 + l_w <= z + y0), the line is slack: T = 0 and the spring sits at its natural length,
+x = z + y0 (the massless junction snaps there; no impact, no blow-up).
+
+Why the line lives here and not in its own component or in the winch
+--------------------------------------------------------------------
+* Case 1 has no mass between spring and line: spring force and line tension are one
+  algebraic balance.  Splitting spring and line into two components would make an
+  algebraic loop (x needs T, T needs x) through the master.
+* The line is the stiffest element of the rig (k_line = 2e4 N/m against k1 = 50 N/m; with
+  the 0.64 kg mass it rings at 177 rad/s).  Inside this component it is integrated with
+  the mass by RK4 substeps (case 2) or exactly (case 1), so no stiff spring is coupled
+  explicitly through the master.  What crosses the master is the drum's *kinematics*
+  (l_w, v_w, from the winch's states, no feed-through) and the tension T back.  The drum
+  side is a stiff speed servo (the drive's PI loop), so the tension held over one step
+  barely changes its motion: the explicit coupling is weak and a 1 kHz Gauss-Seidel run
+  is stable (tests/models/test_models_fidelity.py).
+* Putting the line in the winch instead would hand the mass a tension held for a step
+  from a spring whose other end is the mass itself - an explicit stiff coupling
+  (omega h = 0.18 at 1 ms) and, in case 1, again an algebraic loop.
+
+Outputs ``T`` and ``f_spring`` have direct feed-through from ``l_w``, ``v_w`` and
+``z_osc`` (declared), ``x`` and ``v`` too in case 1.  The force ring measures ``f_spring``
+in case 1 (it hangs on the oscillator) and ``T`` in case 2 (between mass and line); in
+case 1 both are equal.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..component import NativeComponent, Real
+from ..registry import register
+
+_FT = ("z_osc", "l_w", "v_w")
+
+
+def rig_parameter_variables():
+    """Rig geometry/spring/mass parameters shared by ``heave_vessel`` and ``force_observer``."""
+    return [
+        Real("m", "parameter", 0.0, "kg", "vessel mass; 0 = case 1 (massless junction)"),
+        Real("k1", "parameter", 50.0, "N/m", "spring stiffness (stands in for rho g A_wp)"),
+        Real("y0", "parameter", 0.3, "m", "spring natural length"),
+        Real("x0", "parameter", 0.8, "m", "junction/mass position where the line is just "
+             "taut with l_w = 0"),
+        Real("g", "parameter", 9.81, "m/s2", "gravity"),
+    ]
+
+
+@register
+class HeaveVessel(NativeComponent):
+    """Mass-spring heave rig with an elastic tension-only line to the winch."""
+
+    type_name = "heave_vessel"
+    variables = rig_parameter_variables() + [
+        Real("k_line", "parameter", 2.0e4, "N/m", "line stiffness"),
+        Real("c_line", "parameter", 20.0, "N.s/m", "line damping"),
+        Real("max_substep", "parameter", 2.5e-4, "s", "largest RK4 substep (m > 0)"),
+        Real("z_osc", "input", 0.5, "m", "oscillator position (down from roof)"),
+        Real("l_w", "input", 0.0, "m", "line wound in on the winch drum"),
+        Real("v_w", "input", 0.0, "m/s", "winding speed"),
+        Real("x", "output", 0.8, "m", "mass / junction position (down from roof)",
+             depends_on=_FT),
+        Real("v", "output", 0.0, "m/s", "mass / junction velocity (down positive)",
+             depends_on=_FT),
+        Real("T", "output", 0.0, "N", "line tension (>= 0)", depends_on=_FT),
+        Real("f_spring", "output", 0.0, "N", "spring force = force on the oscillator "
+             "(tension positive)", depends_on=_FT),
+        Real("slack", "output", 0.0, "1", "1 while the line is slack", depends_on=_FT),
+    ]
+
+    def check_parameters(self):
+        for k in ("k1", "k_line", "max_substep"):
+            if not getattr(self, k) > 0:
+                raise ValueError(f"{k} must be > 0, got {getattr(self, k)}")
+        if self.m < 0 or self.c_line < 0:
+            raise ValueError("m and c_line must be >= 0")
+
+    # -- helpers -----------------------------------------------------------
+    def tension(self, x, v, l_w, v_w):
+        """Line tension [N] for mass state (x, v) and drum (l_w, v_w); tension only."""
+        s = self.x0 + l_w - x
+        if s <= 0.0:
+            return 0.0
+        t = self.k_line * s + self.c_line * (v_w - v)
+        return t if t > 0.0 else 0.0
+
+    def static_position(self, z, l_w):
+        """Equilibrium x at rest (v = v_w = 0) for oscillator z and drum l_w."""
+        k1, kl = self.k1, self.k_line
+        x_taut = (self.m * self.g + kl * (self.x0 + l_w) + k1 * (z + self.y0)) / (k1 + kl)
+        if self.x0 + l_w - x_taut > 0.0:
+            return x_taut
+        return z + self.y0 + self.m * self.g / k1
+
+    def initialize(self):
+        self._n = {}
+        self.x = self.static_position(self.z_osc, self.l_w)
+        self.v = 0.0
+        self.slack = 0.0
+        if self.m == 0.0:
+            self._massless(0.0)
+        else:
+            self._outputs()
+
+    def _outputs(self):
+        self.T = self.tension(self.x, self.v, self.l_w, self.v_w)
+        self.f_spring = self.k1 * (self.x - self.z_osc - self.y0)
+        self.slack = 0.0 if self.T > 0.0 else 1.0
+
+    def _massless(self, dt):
+        """Case 1: advance the massless junction exactly over dt with the inputs held."""
+        k1, kl, c = self.k1, self.k_line, self.c_line
+        z, l_w, v_w = self.z_osc, self.l_w, self.v_w
+        x_free = z + self.y0
+        if self.x0 + l_w - x_free <= 0.0:          # line geometrically slack
+            self.x, self.v = x_free, 0.0
+            self.T = self.f_spring = 0.0
+            self.slack = 1.0
+            return
+        k = k1 + kl
+        x_eq = (kl * (self.x0 + l_w) + c * v_w + k1 * x_free) / k
+        x = self.x
+        if self.slack or x < x_free:                # re-engaging: start from the free point
+            x = x_free
+        decay = math.exp(-k * dt / c) if c > 0.0 else 0.0
+        x = x_eq + (x - x_eq) * decay
+        f = k1 * (x - x_free)
+        if f <= 0.0:                                # the line would have to push
+            self.x, self.v = x_free, 0.0
+            self.T = self.f_spring = 0.0
+            self.slack = 1.0
+            return
+        self.x = x
+        self.v = (kl * (self.x0 + l_w - x) + c * v_w - k1 * (x - x_free)) / c if c > 0 else v_w
+        self.T = self.f_spring = f
+        self.slack = 0.0
+
+    def step(self, t, dt):
+        if self.m == 0.0:
+            self._massless(dt)
+            return
+        n = self._n.get(dt)
+        if n is None:
+            n = self._n[dt] = max(1, int(math.ceil(dt / self.max_substep - 1e-9)))
+        h = dt / n
+        h2 = 0.5 * h
+        m, g, k1, y0 = self.m, self.g, self.k1, self.y0
+        z, l_w, v_w = self.z_osc, self.l_w, self.v_w
+        kl, cl, xl = self.k_line, self.c_line, self.x0 + l_w
+
+        def acc(x, v):
+            s = xl - x
+            t_ = 0.0
+            if s > 0.0:
+                t_ = kl * s + cl * (v_w - v)
+                if t_ < 0.0:
+                    t_ = 0.0
+            return g + (t_ - k1 * (x - z - y0)) / m
+
+        x, v = self.x, self.v
+        for _ in range(n):
+            a1 = acc(x, v)
+            a2 = acc(x + h2 * v, v + h2 * a1)
+            a3 = acc(x + h2 * (v + h2 * a1), v + h2 * a2)
+            a4 = acc(x + h * (v + h2 * a2), v + h * a3)
+            x, v = (x + h * (v + h * (a1 + a2 + a3) / 6.0),
+                    v + h * (a1 + 2.0 * (a2 + a3) + a4) / 6.0)
+        self.x, self.v = x, v
+        self._outputs()

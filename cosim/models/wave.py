@@ -1,0 +1,81 @@
+"""``wave_sine``: the rig's wave generator (oscillator), the point the spring hangs from.
+
+Position positive *downward* from the roof (MODELS.md section 4)::
+
+    z(t) = bias + amplitude sin(2 pi t / period + phase)      [m], bias > amplitude
+
+``heave`` is the same motion in the ship convention, positive *up* from the mean:
+heave = -(z - bias) [m], heave_rate = -dz/dt [m/s].  This is what a mooring table and
+the observer's heave measurement use.
+
+Optional table source: ``table`` names a CSV file with columns ``time`` [s] and ``z``
+[m] (positions, down); z is linearly interpolated, dz is the slope of the current
+segment, and the ends are held.  (Generic signal sources live in :mod:`cosim.signals`.)
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+
+from ..component import NativeComponent, Real, String
+from ..registry import register
+
+
+@register
+class WaveSine(NativeComponent):
+    """Oscillator heave z = bias + amplitude sin(2 pi t / period + phase) (down positive)."""
+
+    type_name = "wave_sine"
+    variables = [
+        Real("amplitude", "parameter", 0.057, "m", "oscillation amplitude b", variability="tunable"),
+        Real("period", "parameter", 1.55, "s", "oscillation period"),
+        Real("bias", "parameter", 0.5, "m", "mean position a (down from roof)", variability="tunable"),
+        Real("phase", "parameter", 0.0, "rad", "phase at t = 0"),
+        String("table", start="", description="optional CSV (time [s], z [m]) instead of the sine"),
+        Real("z", "output", 0.5, "m", "oscillator position (down from roof)"),
+        Real("dz", "output", 0.0, "m/s", "oscillator velocity (down positive)"),
+        Real("heave", "output", 0.0, "m", "heave, up positive from the mean: -(z - bias)"),
+        Real("heave_rate", "output", 0.0, "m/s", "heave velocity, up positive"),
+    ]
+
+    def check_parameters(self):
+        if not self.period > 0:
+            raise ValueError(f"period must be > 0 s, got {self.period}")
+        self._t = self._z = None
+        if self.table:
+            import csv
+            with open(self.table, newline="") as fh:
+                rows = list(csv.DictReader(fh))
+            try:
+                self._t = [float(r["time"]) for r in rows]
+                self._z = [float(r["z"]) for r in rows]
+            except KeyError as e:
+                raise ValueError(f"{self.table}: needs columns 'time' and 'z' ({e})") from None
+            if len(self._t) < 2 or any(b <= a for a, b in zip(self._t, self._t[1:])):
+                raise ValueError(f"{self.table}: 'time' must have >= 2 increasing values")
+
+    def _eval(self, t):
+        if self._t is not None:
+            ts, zs = self._t, self._z
+            i = bisect.bisect_right(ts, t)
+            if i <= 0:
+                return zs[0], 0.0
+            if i >= len(ts):
+                return zs[-1], 0.0
+            slope = (zs[i] - zs[i - 1]) / (ts[i] - ts[i - 1])
+            return zs[i - 1] + slope * (t - ts[i - 1]), slope
+        w = 2.0 * math.pi / self.period
+        arg = w * t + self.phase
+        return self.bias + self.amplitude * math.sin(arg), self.amplitude * w * math.cos(arg)
+
+    def _set(self, t):
+        self.z, self.dz = self._eval(t)
+        self.heave = self.bias - self.z
+        self.heave_rate = -self.dz
+
+    def initialize(self):
+        self._set(self.time)
+
+    def step(self, t, dt):
+        self._set(t + dt)
