@@ -219,6 +219,21 @@ class Component:
     def set_string(self, vrs: Sequence[int], values: Sequence[str]) -> None:
         raise NotImplementedError
 
+    # prepared batched access (the master's hot loop) --------------------
+    def reader(self, vtype: VarType, vrs: Sequence[int]):
+        """A function ``() -> values`` of the variables ``vrs`` (after initialization).
+
+        The default calls ``get_<type>(vrs)``; subclasses may return something
+        faster (precomputed FMI value-reference arrays, attribute getters).
+        """
+        get, vrs = self._getter(vtype), tuple(vrs)
+        return lambda: get(vrs)
+
+    def writer(self, vtype: VarType, vrs: Sequence[int]):
+        """A function ``(values) -> None`` setting the variables ``vrs``."""
+        set_, vrs = self._setter(vtype), tuple(vrs)
+        return lambda values: set_(vrs, values)
+
     # state (rollback), optional ------------------------------------------
     @property
     def can_get_and_set_state(self) -> bool:
@@ -395,6 +410,22 @@ class NativeComponent(Component):
             self._dirty = True
 
     set_integer = set_boolean = set_string = set_real
+
+    def reader(self, vtype, vrs):
+        names = [self._names[i] for i in vrs]
+        if len(names) == 1:
+            one = operator.attrgetter(names[0])
+            return lambda: (one(self),)
+        get = operator.attrgetter(*names)
+        return lambda: get(self)
+
+    def writer(self, vtype, vrs):
+        names = tuple(self._names[i] for i in vrs)
+        d = self.__dict__
+        if len(names) == 1:
+            name = names[0]
+            return lambda values: d.__setitem__(name, values[0])
+        return lambda values: d.update(zip(names, values))
 
     def get_state(self):
         state = {k: v for k, v in self.__dict__.items()

@@ -66,8 +66,7 @@ class Sampler:
         order = []
         for (cname, vtype), vrs in groups.items():
             comp = system.component(cname)
-            getter = comp._getter(vtype)
-            self.reads.append((getter, tuple(vrs)))
+            self.reads.append(comp.reader(vtype, tuple(vrs)))
             order += [f"{cname}.{comp.description.by_vr[vr].name}" for vr in vrs]
         self.columns = ["time"] + self.names
         pos = {n: i + 1 for i, n in enumerate(order)}
@@ -76,8 +75,8 @@ class Sampler:
 
     def sample(self, t_ns: int) -> list:
         row = [t_ns / 1e9]
-        for get, vrs in self.reads:
-            row.extend(get(vrs))
+        for read in self.reads:
+            row.extend(read())
         if self._perm is not None:
             row = [row[i] for i in self._perm]
         return row

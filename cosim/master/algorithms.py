@@ -34,23 +34,13 @@ class Plan:
     names: list[str]
     ratios: list[int]      # component step / base step
     dts: list[float]       # component step, s
-    reads: list[list]      # per component: [(cache key, getter, vrs)]
-    writes: list[list]     # per component: [(setter, vrs, gather)]
+    reads: list[list]      # per component: [(cache key, reader)]
+    writes: list[list]     # per component: [(writer, gather)]
     cache: list            # cache key -> list of output values
     cache_time: list       # cache key -> time (ns) the values belong to
     cache_prev: list       # cache key -> previous values (linear extrapolation)
     base_ns: int
     async_mask: list[bool] = field(default_factory=list)
-
-
-def _getter(comp, vtype: VarType) -> Callable:
-    return {VarType.REAL: comp.get_real, VarType.INTEGER: comp.get_integer,
-            VarType.BOOLEAN: comp.get_boolean, VarType.STRING: comp.get_string}[vtype]
-
-
-def _setter(comp, vtype: VarType) -> Callable:
-    return {VarType.REAL: comp.set_real, VarType.INTEGER: comp.set_integer,
-            VarType.BOOLEAN: comp.set_boolean, VarType.STRING: comp.set_string}[vtype]
 
 
 def compile_plan(system, order: list[str], base_ns: int, step_ns: dict[str, int],
@@ -70,7 +60,7 @@ def compile_plan(system, order: list[str], base_ns: int, step_ns: dict[str, int]
     cache: list = [None] * len(keys)
     reads: list[list] = [[] for _ in comps]
     for (ci, vtype), vrs in published.items():
-        reads[ci].append((keys[(ci, vtype)], _getter(comps[ci], vtype), tuple(vrs)))
+        reads[ci].append((keys[(ci, vtype)], comps[ci].reader(vtype, tuple(vrs))))
     cache_time = [0] * len(keys)
     cache_prev: list = [None] * len(keys)
 
@@ -86,7 +76,7 @@ def compile_plan(system, order: list[str], base_ns: int, step_ns: dict[str, int]
             srcs.append((k, published[(index[c.src], c.src_var.type)].index(c.src_var.vr),
                          c.gain, c.offset, ratios[index[c.src]] > 1))
         gather = _make_gather(srcs, cache, cache_time, cache_prev, extrapolation)
-        writes[di].append((_setter(comps[di], vtype), vrs, gather))
+        writes[di].append((comps[di].writer(vtype, vrs), gather))
     return Plan(comps, list(order), ratios, [step_ns[n] / 1e9 for n in order], reads, writes,
                 cache, cache_time, cache_prev, base_ns,
                 [hasattr(c, "do_step_begin") and hasattr(c, "do_step_end") for c in comps])
@@ -124,10 +114,10 @@ def _fail(plan: Plan, i: int, t_ns: int, exc: BaseException) -> ComponentError:
 def publish(plan: Plan, i: int, t_ns: int, linear: bool) -> None:
     """Read component i's connected outputs into the cache (they belong to t_ns)."""
     cache = plan.cache
-    for key, get, vrs in plan.reads[i]:
+    for key, read in plan.reads[i]:
         if linear:
             plan.cache_prev[key] = (cache[key], plan.cache_time[key])
-        cache[key] = get(vrs)
+        cache[key] = read()
         plan.cache_time[key] = t_ns
 
 
@@ -147,14 +137,14 @@ def make_stepper(plan: Plan, algorithm: str, extrapolation: str = "none") -> Cal
             t = t_ns / 1e9
             t1 = t_ns + plan.base_ns
             for i, comp, _k, dt, writes, reads in items:
-                for setter, vrs, gather in writes:
-                    setter(vrs, gather(t_ns))
+                for write, gather in writes:
+                    write(gather(t_ns))
                 try:
                     comp.do_step(t, dt)
                 except BaseException as e:  # noqa: BLE001 - re-raised with context
                     raise _fail(plan, i, t_ns, e) from e
-                for key, get, vrs in reads:
-                    cache[key] = get(vrs)
+                for key, read in reads:
+                    cache[key] = read()
                     cache_time[key] = t1
         return step
 
@@ -166,8 +156,8 @@ def make_stepper(plan: Plan, algorithm: str, extrapolation: str = "none") -> Cal
                     continue
                 if k > 1 and n:
                     publish(plan, i, t_ns, linear)
-                for setter, vrs, gather in writes:
-                    setter(vrs, gather(t_ns))
+                for write, gather in writes:
+                    write(gather(t_ns))
                 try:
                     comp.do_step(t, dt)
                 except BaseException as e:  # noqa: BLE001
@@ -185,8 +175,8 @@ def make_stepper(plan: Plan, algorithm: str, extrapolation: str = "none") -> Cal
             if k > 1 and n:
                 publish(plan, i, t_ns, linear)
         for i, comp, k, dt, writes, reads in due:
-            for setter, vrs, gather in writes:
-                setter(vrs, gather(t_ns))
+            for write, gather in writes:
+                write(gather(t_ns))
         for i, comp, k, dt, writes, reads in due:
             try:
                 if asyncs[i]:

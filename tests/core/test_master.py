@@ -255,3 +255,36 @@ def test_wall_clock_paces_real_time():
     result = ex.run()
     assert 0.29 <= result.wall_time < 1.0
     assert result.real_time_factor == pytest.approx(1.0, rel=0.2)
+
+
+def test_state_rollback_reproduces_trajectory():
+    ex, rec = osc.build("gauss-seidel", 0.01, stop=2.0)
+    ex.run(until=1.0)
+    a, b = ex.system.component("a"), ex.system.component("b")
+    saved = a.get_state(), b.get_state()
+    ex.run(until=1.5)
+    x_first = a.x, b.x
+    a.set_state(saved[0])
+    b.set_state(saved[1])
+    for n in range(50):            # redo 1.0 -> 1.5 by hand, Gauss-Seidel
+        t = 1.0 + n * 0.01
+        a.x_other = b.x
+        a.do_step(t, 0.01)
+        b.x_other = a.x
+        b.do_step(t, 0.01)
+    assert (a.x, b.x) == x_first
+
+
+def test_failing_component_flushes_recording(tmp_path):
+    from cosim.observers import Recorder, read_recording
+    import json
+    s = System()
+    s.add("boom", Exploder("boom"))
+    ex = Execution(s, base_step=0.1, stop=2.0)
+    ex.add_observer(Recorder(tmp_path, chunk_rows=1000))
+    result = ex.run()
+    assert result.status == "failed"
+    df = read_recording(tmp_path / "recording.parquet")
+    assert list(df["boom.y"]) == pytest.approx([0.0, 0.0, 0.1, 0.2, 0.3, 0.4])
+    meta = json.loads((tmp_path / "metadata.json").read_text())
+    assert meta["status"] == "failed" and "diverged" in meta["error"]
