@@ -3,13 +3,15 @@
  * A model directory holds model.c (the physics) and the generated vars.h
  * (value references VR_<name>, N_VARS, START_VALUES; generated from the
  * Python twin's variable list by tools/build_fmus.py, never edited by hand).
- * All variables (Real, Integer, Boolean) are stored as doubles in v[], indexed
- * by value reference; the model's hidden states live in s[].
+ * All Real, Integer and Boolean variables are stored as doubles in v[], indexed
+ * by value reference, Strings in str[] by slot; the model's hidden states live in s[].
  */
 #ifndef COSIM_MODEL_H
 #define COSIM_MODEL_H
 
 #include "vars.h"
+
+#include <string.h>
 
 #ifndef N_STATES
 #define N_STATES 0
@@ -18,12 +20,22 @@
 typedef struct {
     double v[N_VARS];            /* variables by value reference (SI units) */
     double s[N_STATES + 1];      /* hidden states of the model */
+    char str[N_STRINGS + 1][STRING_SIZE];  /* String variables by slot */
     double time;                 /* s */
     char msg[512];               /* error message set by the model */
 } ModelData;
 
-/* variable by name: V(x) is m->v[VR_x] */
+/* variable by name: V(x) is m->v[VR_x]; S(s) is the String variable s */
 #define V(name) (m->v[VR_##name])
+#define S(name) (m->str[SLOT_##name])
+
+/* all variables at their start values */
+static void model_defaults(ModelData *m) {
+    int i;
+    memset(m, 0, sizeof *m);
+    for (i = 0; i < N_VARS; i++) m->v[i] = START_VALUES[i];
+    for (i = 0; i < N_STRINGS; i++) strncpy(m->str[i], STRING_START[i], STRING_SIZE - 1);
+}
 
 /* Compute derived quantities, initial states and outputs from parameters and
  * inputs (run at exit of initialization mode, and before outputs are read in

@@ -72,7 +72,6 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
                               fmi2String resources, const fmi2CallbackFunctions *cb,
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
     Instance *c;
-    int i;
     (void)resources; (void)visible;
     if (!cb || !cb->logger) return NULL;
     if (type != fmi2CoSimulation) {
@@ -91,7 +90,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
     strcpy(c->name, name ? name : "");
     c->cb = *cb;
     c->logging = loggingOn;
-    for (i = 0; i < N_VARS; i++) c->m.v[i] = START_VALUES[i];
+    model_defaults(&c->m);
     c->mode = ST_INSTANTIATED;
     return c;
 }
@@ -141,10 +140,8 @@ fmi2Status fmi2Terminate(fmi2Component c) {
 
 fmi2Status fmi2Reset(fmi2Component c) {
     Instance *x = (Instance *)c;
-    int i;
     if (!x) return fmi2Error;
-    memset(&x->m, 0, sizeof x->m);
-    for (i = 0; i < N_VARS; i++) x->m.v[i] = START_VALUES[i];
+    model_defaults(&x->m);
     x->mode = ST_INSTANTIATED;
     return fmi2OK;
 }
@@ -174,8 +171,11 @@ fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 }
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[]) {
-    (void)value;
-    return check_vr((Instance *)c, vr, nvr, 'S', 0, "fmi2GetString");
+    Instance *x = (Instance *)c;
+    size_t i;
+    if (check_vr(x, vr, nvr, 'S', 0, "fmi2GetString")) return fmi2Error;
+    for (i = 0; i < nvr; i++) value[i] = x->m.str[STRING_SLOT[vr[i]]];
+    return fmi2OK;
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
@@ -206,8 +206,16 @@ fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[]) {
-    (void)value;
-    return check_vr((Instance *)c, vr, nvr, 'S', 1, "fmi2SetString");
+    Instance *x = (Instance *)c;
+    size_t i;
+    if (check_vr(x, vr, nvr, 'S', 1, "fmi2SetString")) return fmi2Error;
+    for (i = 0; i < nvr; i++) {
+        if (!value[i] || strlen(value[i]) >= STRING_SIZE)
+            FAIL(x, "fmi2SetString: '%s' needs a string shorter than %d", VAR_NAME[vr[i]], STRING_SIZE);
+        strcpy(x->m.str[STRING_SLOT[vr[i]]], value[i]);
+    }
+    x->dirty = 1;
+    return fmi2OK;
 }
 
 /* FMU state: a heap copy of ModelData */

@@ -34,6 +34,8 @@ static void logmsg(Instance *c, fmi3Status status, const char *category, const c
                           return fmi3Error; } while (0)
 #define UNSUPPORTED(c, fn) FAIL(c, "%s is not supported", fn)
 
+#define HAVE_fmi3GetString
+#define HAVE_fmi3SetString
 #include "fmi3_stubs.inc"
 
 static fmi3Status check_vr(Instance *c, const fmi3ValueReference vr[], size_t nvr, char type,
@@ -77,7 +79,6 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3
         fmi3InstanceEnvironment env, fmi3LogMessageCallback logger,
         fmi3IntermediateUpdateCallback intermediateUpdate) {
     Instance *c;
-    int i;
     (void)name; (void)resources; (void)visible; (void)earlyReturnAllowed; (void)required;
     (void)nRequired; (void)intermediateUpdate;
     if (!token || strcmp(token, MODEL_GUID) != 0) {
@@ -93,7 +94,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3
     c->env = env;
     c->logger = logger;
     c->logging = loggingOn;
-    for (i = 0; i < N_VARS; i++) c->m.v[i] = START_VALUES[i];
+    model_defaults(&c->m);
     c->mode = ST_INSTANTIATED;
     return c;
 }
@@ -136,10 +137,8 @@ fmi3Status fmi3Terminate(fmi3Instance c) {
 
 fmi3Status fmi3Reset(fmi3Instance c) {
     Instance *x = (Instance *)c;
-    int i;
     if (!x) return fmi3Error;
-    memset(&x->m, 0, sizeof x->m);
-    for (i = 0; i < N_VARS; i++) x->m.v[i] = START_VALUES[i];
+    model_defaults(&x->m);
     x->mode = ST_INSTANTIATED;
     return fmi3OK;
 }
@@ -169,6 +168,27 @@ GETTER(fmi3GetBoolean, fmi3Boolean, 'B', AS_BOOL)
 SETTER(fmi3SetFloat64, fmi3Float64, 'R', AS_F64)
 SETTER(fmi3SetInt32, fmi3Int32, 'I', (double))
 SETTER(fmi3SetBoolean, fmi3Boolean, 'B', FROM_BOOL)
+
+fmi3Status fmi3GetString(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3String values[], size_t nValues) {
+    Instance *x = (Instance *)c;
+    size_t i;
+    if (check_vr(x, vr, nvr, 'S', 0, "fmi3GetString")) return fmi3Error;
+    for (i = 0; i < nvr; i++) values[i] = x->m.str[STRING_SLOT[vr[i]]];
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetString(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3String values[], size_t nValues) {
+    Instance *x = (Instance *)c;
+    size_t i;
+    if (check_vr(x, vr, nvr, 'S', 1, "fmi3SetString")) return fmi3Error;
+    for (i = 0; i < nvr; i++) {
+        if (!values[i] || strlen(values[i]) >= STRING_SIZE)
+            FAIL(x, "fmi3SetString: '%s' needs a string shorter than %d", VAR_NAME[vr[i]], STRING_SIZE);
+        strcpy(x->m.str[STRING_SLOT[vr[i]]], values[i]);
+    }
+    x->dirty = 1;
+    return fmi3OK;
+}
 
 fmi3Status fmi3GetFMUState(fmi3Instance c, fmi3FMUState *state) {
     if (!c || !state) return fmi3Error;

@@ -2,10 +2,14 @@
 #ifndef VARS_H
 #define VARS_H
 
+#include <math.h>
+
 #define MODEL_IDENTIFIER "lag"
 #define MODEL_GUID "{4c6d1574-033a-5fbc-b5a2-53f7d3050b1e}"
 #define N_VARS 4
 #define N_STATES 0
+#define N_STRINGS 0
+#define STRING_SIZE 256
 
 #define VR_k 0
 #define VR_T 1  /* s */
@@ -16,5 +20,8 @@ static const double START_VALUES[N_VARS] = {1.0, 0.05, 0.0, 0.0};
 static const char VAR_TYPE[N_VARS + 1] = "RRRR";
 static const char VAR_SETTABLE[N_VARS] = {1, 1, 1, 0};
 static const char *const VAR_NAME[N_VARS] = {"k", "T", "u", "y"};
+/* string slot of each variable (-1: not a String) */
+static const int STRING_SLOT[N_VARS] = {-1, -1, -1, -1};
+static const char *const STRING_START[N_STRINGS + 1] = {0};
 
 #endif
