@@ -490,12 +490,12 @@ class FmuComponent(Component):
     def set_string(self, vrs, values):
         self._set(vrs, values, VarType.STRING)
 
-    def getter(self, vrs: Sequence[int], vtype: VarType = VarType.REAL) -> Callable[[], list]:
-        """A bound no-argument getter for ``vrs`` (for masters that cache it)."""
+    def reader(self, vtype: VarType, vrs: Sequence[int]) -> Callable[[], list]:
+        """A prepared ``() -> values`` for ``vrs`` (one C call per FMI type)."""
         return self._make_getter(tuple(vrs), vtype)
 
-    def setter(self, vrs: Sequence[int], vtype: VarType = VarType.REAL) -> Callable[[Sequence], None]:
-        """A bound one-argument setter for ``vrs`` (for masters that cache it)."""
+    def writer(self, vtype: VarType, vrs: Sequence[int]) -> Callable[[Sequence], None]:
+        """A prepared ``(values) -> None`` for ``vrs`` (one C call per FMI type)."""
         return self._make_setter(tuple(vrs), vtype)
 
     # state ------------------------------------------------------------------------
