@@ -71,7 +71,11 @@ def _identify_motor(args) -> int:
                               w_col=args.speed_col, i_col=args.current_col,
                               free=free, fixed=fixed, start=start,
                               speed_scale=motor.speed_scale(args.speed_unit),
-                              plot=args.plot)
+                              input_scale=motor.speed_scale(args.input_unit or args.speed_unit)
+                              / args.shaft_ratio,
+                              hold=args.hold, plot=args.plot,
+                              target=_floats(args.target_model, "--target-model", 3)
+                              if args.target_model else None)
     if args.json:
         _print_json(res.as_json())
     else:
@@ -180,8 +184,10 @@ def register(subparsers) -> None:
     q.add_argument("--time-col", default="time", help="time column [s] (default time)")
     q.add_argument("--input-col", default="u_ai", help="input column [V] (default u_ai)")
     q.add_argument("--output-col", default="w0", help="target speed column (default w0)")
-    q.add_argument("--hold", choices=["zoh", "foh"], default="zoh",
-                   help="input between samples: held (zoh, default) or linear (foh)")
+    q.add_argument("--hold", choices=["zoh", "zoh-prior", "foh"], default="zoh",
+                   help="input between samples: sample k held until the next (zoh, default), "
+                        "held since the previous sample (zoh-prior: a cosim recording of "
+                        "the input) or linear (foh)")
     q.set_defaults(func=_identify_p1z)
 
     q = sub.add_parser("motor", parents=[common],
@@ -191,8 +197,20 @@ def register(subparsers) -> None:
     q.add_argument("--input-col", default="w0", help="target speed column (default w0)")
     q.add_argument("--speed-col", default="w", help="shaft speed column (default w)")
     q.add_argument("--current-col", default="i", help="armature current column [A] (default i)")
-    q.add_argument("--speed-unit", default="rad/s", help="unit of the speed columns "
+    q.add_argument("--speed-unit", default="rad/s", help="unit of the speed column "
                    "(rad/s or rpm, default rad/s)")
+    q.add_argument("--input-unit", help="unit of the target-speed column (default: "
+                   "--speed-unit)")
+    q.add_argument("--shaft-ratio", type=float, default=1.0,
+                   help="divide the target speed by this (a target in motor speed for a "
+                        "pulley-side model: 43)")
+    q.add_argument("--hold", choices=["zoh", "zoh-prior", "foh"], default="foh",
+                   help="target speed between samples: linear (foh, default) or held "
+                        "(zoh: from the sample on; zoh-prior: up to the sample)")
+    q.add_argument("--target-model", metavar="KP,TZ,TP1",
+                   help="the input column is the analog voltage [V], filtered by this known "
+                        "target model (Kp in the target-speed unit per V, Tz, Tp1 in s; "
+                        "e.g. from identify p1z)")
     q.add_argument("--free", help="comma-separated parameters to estimate "
                    "(default R_a,K_E,K_f,L_a,K_T)")
     q.add_argument("--fixed", help="known values, e.g. J_m=3.4e-6,kp=0.05,ki=2")

@@ -20,20 +20,25 @@ import scipy.signal
 
 from cosim.errors import UserError
 
-HOLDS = ("zoh", "foh")
+HOLDS = ("zoh", "zoh-prior", "foh")
 
 
 def simulate(u: np.ndarray, dt: float, Kp: float, Tz: float, Tp1: float,
              hold: str = "zoh", y0_rest: bool = True) -> np.ndarray:
     """Output of Kp (1 + Tz s)/(1 + Tp1 s) for input samples ``u`` every ``dt`` s.
 
-    ``hold``: the input between samples is held (``zoh``) or linear (``foh``).
+    ``hold``: ``zoh`` - sample k is held over [t_k, t_k+1) (a DAC updated when
+    sampled); ``zoh-prior`` - sample k was held over (t_k-1, t_k] (a cosim
+    recording of a component's input, or a logger of the command applied since
+    the last sample); ``foh`` - the input is linear between samples.
     The filter state starts at equilibrium with ``u[0]`` (``y0_rest``) or at 0.
     """
     u = np.asarray(u, float)
     phi = np.exp(-dt / Tp1)
     if hold == "zoh":
         b = [0.0, 1.0 - phi]
+    elif hold == "zoh-prior":
+        b = [1.0 - phi, 0.0]
     elif hold == "foh":
         beta = 1.0 - (Tp1 / dt) * (1.0 - phi)
         b = [beta, 1.0 - phi - beta]

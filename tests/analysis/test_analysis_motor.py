@@ -51,7 +51,8 @@ def data():
 
 def test_recovers_motor_parameters(data):
     t, w0, w, i = data
-    res = motor.identify(t, w0, w, i, fixed={k: TRUE[k] for k in ("J_m", "kp", "ki")})
+    res = motor.identify(t, w0, w, i, fixed={k: TRUE[k] for k in ("J_m", "kp", "ki")},
+                         hold="zoh")  # the RK4 oracle holds w0 over each sample
     # stated tolerance: 5 % relative and within 4 standard deviations
     for k in motor.DEFAULT_FREE:
         assert res.parameters[k] == pytest.approx(TRUE[k], rel=0.05), k
@@ -64,7 +65,8 @@ def test_recovers_motor_parameters(data):
 def test_recovers_speed_loop_gains_with_motor_known(data):
     t, w0, w, i = data
     fixed = {k: TRUE[k] for k in ("R_a", "K_E", "K_f", "J_m")}
-    res = motor.identify(t, w0, w, i, free=["L_a", "K_T", "kp", "ki"], fixed=fixed)
+    res = motor.identify(t, w0, w, i, free=["L_a", "K_T", "kp", "ki"], fixed=fixed,
+                         hold="zoh")
     for k in ("L_a", "K_T", "kp", "ki"):
         assert res.parameters[k] == pytest.approx(TRUE[k], rel=0.05), k
 
@@ -73,7 +75,7 @@ def test_unidentifiable_choice_is_user_error(data):
     t, w0, w, i = data
     with pytest.raises(UserError, match="not identifiable.*K_T.*J_m|not identifiable.*J_m.*K_T"):
         motor.identify(t, w0, w, i, free=["R_a", "K_E", "K_f", "L_a", "K_T", "J_m"],
-                       fixed={"kp": 0.5, "ki": 5.0})
+                       fixed={"kp": 0.5, "ki": 5.0}, hold="zoh")
     with pytest.raises(UserError, match="give values .*J_m"):
         motor.identify(t, w0, w, i, fixed={"kp": 0.5, "ki": 5.0})
 
@@ -87,7 +89,8 @@ def test_cli_json_plot_rpm(tmp_path, capsys, data):
     png = tmp_path / "m.png"
     rc = main(["identify", "motor", str(p), "--input-col", "target_rpm", "--speed-col",
                "speed_rpm", "--current-col", "current", "--speed-unit", "rpm",
-               "--fixed", "J_m=0.00213,kp=0.5,ki=5", "--json", "--plot", str(png)])
+               "--fixed", "J_m=0.00213,kp=0.5,ki=5", "--hold", "zoh", "--json",
+               "--plot", str(png)])
     assert rc == 0
     out = json.loads(capsys.readouterr().out)
     assert out["parameters"]["K_T"] == pytest.approx(TRUE["K_T"], rel=0.05)
