@@ -31,7 +31,7 @@ from ..errors import UserError
 log = logging.getLogger("cosim.fmi")
 
 _STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
-_LEVEL = [logging.INFO, logging.WARNING, logging.WARNING, logging.ERROR, logging.CRITICAL,
+_LEVEL = [logging.DEBUG, logging.WARNING, logging.WARNING, logging.ERROR, logging.CRITICAL,
           logging.INFO]
 
 # FMI type name -> (cosim VarType, FMI 3 function suffix)
