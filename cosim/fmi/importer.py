@@ -188,6 +188,7 @@ class FmuComponent(Component):
         self._fmi_type_of = {v.valueReference: v.type for v in md.modelVariables}
         self._last_error = ""
         self._freed = False
+        self._failed = False
         self._states: "weakref.WeakSet[FmuState]" = weakref.WeakSet()
         self._start, self._stop, self._tol = 0.0, None, None
         self._instantiated = False
@@ -299,6 +300,8 @@ class FmuComponent(Component):
 
     def _check(self, status: int, fname: str) -> None:
         if status > 1:
+            if status >= 3:
+                self._failed = True      # FMI: no terminate after Error/Fatal
             label = _STATUS[status] if 0 <= status < 6 else f"illegal status {status}"
             raise self._error(f"{fname} returned {'fmi3' if self.fmi3 else 'fmi2'}{label}")
 
@@ -343,7 +346,7 @@ class FmuComponent(Component):
         self.time = t + dt
 
     def terminate(self):
-        if not self._freed:
+        if not self._freed and not self._failed:
             self._call("fmi3Terminate" if self.fmi3 else "fmi2Terminate")
 
     def free(self):

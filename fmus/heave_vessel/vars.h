@@ -5,7 +5,7 @@
 #include <math.h>
 
 #define MODEL_IDENTIFIER "heave_vessel"
-#define MODEL_GUID "{68c0de32-1ec5-50c0-bc05-bcdd3077d6ca}"
+#define MODEL_GUID "{ffe10c45-411d-55e4-9875-e24afb7e7c67}"
 #define N_VARS 16
 #define N_STATES 0
 #define N_STRINGS 0
@@ -28,7 +28,7 @@
 #define VR_f_spring 14  /* N */
 #define VR_slack 15  /* 1 */
 
-static const double START_VALUES[N_VARS] = {0.0, 50.0, 0.3, 0.8, 9.81, 20000.0, 20.0, 0.00025, 0.5, 0.0, 0.0, 0.8, 0.0, 0.0, 0.0, 0.0};
+static const double START_VALUES[N_VARS] = {0.0, 50.0, 0.3, 0.8, 9.81, 20000.0, 100.0, 0.00025, 0.5, 0.0, 0.0, 0.8, 0.0, 0.0, 0.0, 0.0};
 static const char VAR_TYPE[N_VARS + 1] = "RRRRRRRRRRRRRRRR";
 static const char VAR_SETTABLE[N_VARS] = {1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0, 0};
 static const char *const VAR_NAME[N_VARS] = {"m", "k1", "y0", "x0", "g", "k_line", "c_line", "max_substep", "z_osc", "l_w", "v_w", "x", "v", "T", "f_spring", "slack"};
