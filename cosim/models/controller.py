@@ -7,13 +7,16 @@
                                          and e would drive it further
     D = kd d(-f_fb)/dt through a first-order filter of time constant td_filter
         (derivative on the feedback, not the error: no kick on reference steps)
+    u_out = first-order low-pass of u, time constant tu_filter (0: off) - a roll-off
+        that keeps command steps from ringing the stiff line against the mass (case 2)
 
 Sampling: one PID update per step at t + dt with the inputs present when the step is
 taken (a sample-compute-hold controller; give the component ``step: 0.01`` for the
 rig's 100 Hz).  ``u`` and ``e`` therefore have direct feed-through from the inputs.
 
-Bumpless start: at initialization I = u_start - kp e(0) so that u(0) = u_start, and the
-derivative filter starts on the current f_fb.  Manual mode: while ``enable`` < 0.5 the
+Bumpless start: at initialization I = u_start - kp e(0) so that u(0) = u_start (only
+with ki != 0: without an integrator that offset would never decay), and the derivative
+filter starts on the current f_fb.  Manual mode: while ``enable`` < 0.5 the
 output is ``u_manual`` and I tracks u_manual - kp e, so re-enabling does not bump.
 
 Units: kp V/N, ki V/(N s), kd V s/N.  Gains of the scenarios are documented there.
@@ -37,6 +40,7 @@ class ForceController(NativeComponent):
         Real("ki", "parameter", 60.0, "V/(N.s)", "integral gain", variability="tunable"),
         Real("kd", "parameter", 0.0, "V.s/N", "derivative gain (on -f_fb)", variability="tunable"),
         Real("td_filter", "parameter", 0.005, "s", "derivative filter time constant"),
+        Real("tu_filter", "parameter", 0.0, "s", "output low-pass time constant (0: off)"),
         Real("u_max", "parameter", 10.0, "V", "output limit (+-)"),
         Real("u_start", "parameter", 0.0, "V", "output at the start (bumpless)"),
         Real("f_ref", "input", 0.0, "N", "force reference"),
@@ -47,11 +51,12 @@ class ForceController(NativeComponent):
         Real("e", "output", 0.0, "N", "force error f_ref - f_fb", depends_on=_FT),
         Real("integral", "local", 0.0, "V", "integrator state"),
         Real("d_term", "local", 0.0, "V", "filtered derivative term"),
+        Real("u_pid", "local", 0.0, "V", "PID output before the output filter"),
     ]
 
     def check_parameters(self):
-        if not self.u_max > 0 or self.td_filter < 0:
-            raise ValueError("u_max must be > 0 and td_filter >= 0")
+        if not self.u_max > 0 or self.td_filter < 0 or self.tu_filter < 0:
+            raise ValueError("u_max must be > 0, td_filter and tu_filter >= 0")
 
     def _clamp(self, u):
         lim = self.u_max
@@ -61,8 +66,9 @@ class ForceController(NativeComponent):
         self.e = self.f_ref - self.f_fb
         self._y_prev = self.f_fb
         self.d_term = 0.0
-        self.integral = self.u_start - self.kp * self.e
-        self.u = self._clamp(self.u_start if self.enable >= 0.5 else self.u_manual)
+        # bumpless only with an integrator; a P(D) controller starts at kp e(0)
+        self.integral = self.u_start - self.kp * self.e if self.ki != 0.0 else 0.0
+        self.u = self.u_pid = self._clamp(self.u_start if self.enable >= 0.5 else self.u_manual)
 
     def step(self, t, dt):
         e = self.f_ref - self.f_fb
@@ -72,8 +78,9 @@ class ForceController(NativeComponent):
         self._y_prev = y
         self.e = e
         if self.enable < 0.5:
-            self.u = self._clamp(self.u_manual)
-            self.integral = self.u - self.kp * e - self.d_term
+            u = self._clamp(self.u_manual)
+            self.integral = u - self.kp * e - self.d_term if self.ki != 0.0 else 0.0
+            self._output(u, dt)
             return
         i_new = self.integral + self.ki * e * dt
         u_raw = self.kp * e + i_new + self.d_term
@@ -82,4 +89,9 @@ class ForceController(NativeComponent):
             i_new = self.integral              # saturated and winding up: hold I
             u = self._clamp(self.kp * e + i_new + self.d_term)
         self.integral = i_new
-        self.u = u
+        self._output(u, dt)
+
+    def _output(self, u, dt):
+        self.u_pid = u
+        tf = self.tu_filter
+        self.u = u if tf <= 0.0 else (tf * self.u + dt * u) / (tf + dt)

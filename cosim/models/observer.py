@@ -7,13 +7,23 @@ with output injection on the force residual f_tilde = f_meas - f_hat::
 
     d/dt [xi, theta, w, i]_hat = model(...) + [K1, K2, K3, K4] f_tilde
     T_s   = k1 (x0 + l_hat - z_meas - y0) - m g           spring/gravity part [N]
-    f_hat = T_s + m (r n_s / N) dw_hat/dt                   (+ mass inertia, case 2)
+    f_hat = T_s                                             estimate [N]
+    f_pred = T_s + m (r n_s / N) dw_hat/dt                  predicted measurement [N]
+    f_tilde = f_meas - f_pred                               residual [N]
     (J + m r^2 n_s^2 / (N^2 eta)) dw_hat/dt = -K_f w_hat + K_T i_hat - r n_s/(N eta) T_s
 
-so f_hat = K theta_hat + C eta3 + F0 with K = k1 r n_s / N, C = -k1 (z_meas is the
-measured oscillator position, down positive, i.e. C = +k1 on the upward heave eta3),
-F0 = k1 (x0 - y0) - m g, plus the inertia term that the study's formula omits (zero in
-case 1).
+so f_hat = K theta_hat + C eta3 + F0 as in the study, with K = k1 r n_s / N, C = -k1
+(z_meas is the measured oscillator position, down positive, i.e. C = +k1 on the upward
+heave eta3), F0 = k1 (x0 - y0) - m g.
+
+Case 2 (m > 0): the measured line force also carries the mass's inertia force m x''.
+The copy predicts it (``f_pred``) so that the residual is not polluted by every
+acceleration the controller commands; but ``f_hat`` - what the controller feeds back -
+is the quasi-static part only.  With the inertia term in the fed-back estimate, the
+loop gain controller -> f_hat would rise with frequency and a PID on it is unstable at
+any useful gain (case 2, kp = 0.3 V/N diverged); with it in neither, the residual
+drags the estimate by ~0.5 N after each step and it recovers only at omega_o.  In case
+1 (m = 0) f_pred = f_hat.
 
 Sign slip fixed: the study prints the observer's speed equation with +K_f w_hat; the
 copy uses the plant's -K_f w_hat (the same :func:`cosim.models.drive.motor_rhs` as the
@@ -65,7 +75,9 @@ class ForceObserver(NativeComponent):
         Real("f_meas", "input", 0.0, "N", "measured line force"),
         Real("z_meas", "input", 0.5, "m", "measured oscillator position (down from roof)"),
         Real("f_hat", "output", 0.0, "N", "estimated line force", depends_on=("z_meas",)),
-        Real("f_tilde", "output", 0.0, "N", "residual f_meas - f_hat",
+        Real("f_pred", "output", 0.0, "N", "predicted measurement (f_hat + inertia)",
+             depends_on=("z_meas",)),
+        Real("f_tilde", "output", 0.0, "N", "residual f_meas - f_pred",
              depends_on=("z_meas", "f_meas")),
         Real("l_hat", "output", 0.0, "m", "estimated line wound in"),
         Real("w_hat", "output", 0.0, "rad/s", "estimated shaft speed"),
@@ -111,8 +123,9 @@ class ForceObserver(NativeComponent):
         c = self._c
         T = self._F0 - self.k1 * self.z_meas + self._kT * self.theta_hat
         dw = motor_rhs(c, self.q_hat, self.xi_hat, self.w_hat, self.i_hat, u_in, T, self._J)[3]
-        self.f_hat = T + self._mb * dw
-        self.f_tilde = self.f_meas - self.f_hat
+        self.f_hat = T
+        self.f_pred = T + self._mb * dw
+        self.f_tilde = self.f_meas - self.f_pred
         self.l_hat = c[16] * self.theta_hat
 
     def step(self, t, dt):

@@ -35,6 +35,13 @@ Why the line lives here and not in its own component or in the winch
   from a spring whose other end is the mass itself - an explicit stiff coupling
   (omega h = 0.18 at 1 ms) and, in case 1, again an algebraic loop.
 
+Inputs within a step: z_osc, l_w and v_w are interpolated linearly between their values
+at the previous step and now.  With Gauss-Seidel and the winch (and wave) stepped before
+the vessel - the rig's order - these are the values at t and t + h, so the drum's motion
+over the step is reproduced to second order instead of being held (holding l_w makes a
+line-stretch error of v_w h, 0.2 mm = 4 N at 1 ms in case 2).  With Jacobi the
+interpolation lags one step, like holding.
+
 Outputs ``T`` and ``f_spring`` have direct feed-through from ``l_w``, ``v_w`` and
 ``z_osc`` (declared), ``x`` and ``v`` too in case 1.  The force ring measures ``f_spring``
 in case 1 (it hangs on the oscillator) and ``T`` in case 2 (between mass and line); in
@@ -70,7 +77,7 @@ class HeaveVessel(NativeComponent):
     type_name = "heave_vessel"
     variables = rig_parameter_variables() + [
         Real("k_line", "parameter", 2.0e4, "N/m", "line stiffness"),
-        Real("c_line", "parameter", 20.0, "N.s/m", "line damping"),
+        Real("c_line", "parameter", 100.0, "N.s/m", "line damping"),
         Real("max_substep", "parameter", 2.5e-4, "s", "largest RK4 substep (m > 0)"),
         Real("z_osc", "input", 0.5, "m", "oscillator position (down from roof)"),
         Real("l_w", "input", 0.0, "m", "line wound in on the winch drum"),
@@ -114,6 +121,7 @@ class HeaveVessel(NativeComponent):
         self.x = self.static_position(self.z_osc, self.l_w)
         self.v = 0.0
         self.slack = 0.0
+        self._prev = (self.z_osc, self.l_w, self.v_w)
         if self.m == 0.0:
             self._massless(0.0)
         else:
@@ -125,36 +133,51 @@ class HeaveVessel(NativeComponent):
         self.slack = 0.0 if self.T > 0.0 else 1.0
 
     def _massless(self, dt):
-        """Case 1: advance the massless junction exactly over dt with the inputs held."""
+        """Case 1: advance the massless junction exactly over dt.
+
+        The inputs are linear in time over the step (previous -> current value), so the
+        taut-line law c x' = F(t) - k x with F linear has the closed-form solution
+        x(h) = xp(h) + (x(0) - xp(0)) exp(-k h / c), xp(t) = F(t)/k - c F'/k^2.
+        """
         k1, kl, c = self.k1, self.k_line, self.c_line
         z, l_w, v_w = self.z_osc, self.l_w, self.v_w
         x_free = z + self.y0
         if self.x0 + l_w - x_free <= 0.0:          # line geometrically slack
-            self.x, self.v = x_free, 0.0
-            self.T = self.f_spring = 0.0
-            self.slack = 1.0
+            self._slack_state(x_free)
             return
         k = k1 + kl
-        x_eq = (kl * (self.x0 + l_w) + c * v_w + k1 * x_free) / k
+        f_end = kl * (self.x0 + l_w) + c * v_w + k1 * x_free
         x = self.x
-        if self.slack or x < x_free:                # re-engaging: start from the free point
-            x = x_free
-        decay = math.exp(-k * dt / c) if c > 0.0 else 0.0
-        x = x_eq + (x - x_eq) * decay
+        if dt > 0.0:
+            zp, lp, vp = self._prev
+            f_start = kl * (self.x0 + lp) + c * vp + k1 * (zp + self.y0)
+            slope = (f_end - f_start) / dt
+            if self.slack or x < zp + self.y0:      # re-engaging: from the free point
+                x = zp + self.y0
+            if c > 0.0:
+                shift = c * slope / (k * k)
+                decay = math.exp(-k * dt / c)
+                x = f_end / k - shift + (x - (f_start / k - shift)) * decay
+            else:
+                x = f_end / k
         f = k1 * (x - x_free)
         if f <= 0.0:                                # the line would have to push
-            self.x, self.v = x_free, 0.0
-            self.T = self.f_spring = 0.0
-            self.slack = 1.0
+            self._slack_state(x_free)
             return
         self.x = x
         self.v = (kl * (self.x0 + l_w - x) + c * v_w - k1 * (x - x_free)) / c if c > 0 else v_w
         self.T = self.f_spring = f
         self.slack = 0.0
 
+    def _slack_state(self, x_free):
+        self.x, self.v = x_free, 0.0
+        self.T = self.f_spring = 0.0
+        self.slack = 1.0
+
     def step(self, t, dt):
         if self.m == 0.0:
             self._massless(dt)
+            self._prev = (self.z_osc, self.l_w, self.v_w)
             return
         n = self._n.get(dt)
         if n is None:
@@ -162,25 +185,32 @@ class HeaveVessel(NativeComponent):
         h = dt / n
         h2 = 0.5 * h
         m, g, k1, y0 = self.m, self.g, self.k1, self.y0
-        z, l_w, v_w = self.z_osc, self.l_w, self.v_w
-        kl, cl, xl = self.k_line, self.c_line, self.x0 + l_w
+        kl, cl = self.k_line, self.c_line
+        zp, lp, vp = self._prev
+        z1, l1, v1 = self.z_osc, self.l_w, self.v_w
+        # inputs linear over the step: value(tau) = p + (1 - p) * tau / dt
+        dz, dl, dv = (z1 - zp) / dt, (l1 - lp) / dt, (v1 - vp) / dt
+        xl0 = self.x0 + lp
 
-        def acc(x, v):
-            s = xl - x
+        def acc(x, v, tau):
+            s = xl0 + dl * tau - x
             t_ = 0.0
             if s > 0.0:
-                t_ = kl * s + cl * (v_w - v)
+                t_ = kl * s + cl * (vp + dv * tau - v)
                 if t_ < 0.0:
                     t_ = 0.0
-            return g + (t_ - k1 * (x - z - y0)) / m
+            return g + (t_ - k1 * (x - zp - dz * tau - y0)) / m
 
         x, v = self.x, self.v
+        tau = 0.0
         for _ in range(n):
-            a1 = acc(x, v)
-            a2 = acc(x + h2 * v, v + h2 * a1)
-            a3 = acc(x + h2 * (v + h2 * a1), v + h2 * a2)
-            a4 = acc(x + h * (v + h2 * a2), v + h * a3)
+            a1 = acc(x, v, tau)
+            a2 = acc(x + h2 * v, v + h2 * a1, tau + h2)
+            a3 = acc(x + h2 * (v + h2 * a1), v + h2 * a2, tau + h2)
+            a4 = acc(x + h * (v + h2 * a2), v + h * a3, tau + h)
             x, v = (x + h * (v + h * (a1 + a2 + a3) / 6.0),
                     v + h * (a1 + 2.0 * (a2 + a3) + a4) / 6.0)
+            tau += h
         self.x, self.v = x, v
+        self._prev = (z1, l1, v1)
         self._outputs()
