@@ -1,0 +1,101 @@
+"""Exporting native components as FMI 2.0 CS FMUs with pythonfmu."""
+import zipfile
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+from fmpy.validation import validate_fmu
+
+import fmi_demo_types  # noqa: F401  (registers fmi_test_pi, fmi_test_gain)
+from cosim import registry
+from cosim.errors import UserError
+from cosim.fmi import FmuComponent
+from cosim.fmi.export import export_fmu
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    out = tmp_path_factory.mktemp("exported")
+    return {t: export_fmu(t, out / f"{t}.fmu")
+            for t in ("fmi_test_pi", "fmi_test_gain", "force_controller")}
+
+
+@pytest.mark.parametrize("type_name", ["fmi_test_pi", "fmi_test_gain", "force_controller"])
+def test_exported_fmu_passes_fmpy_validation(exported, type_name):
+    assert validate_fmu(str(exported[type_name])) == []
+
+
+def test_exported_description_keeps_units_dependencies_and_step(exported):
+    md = FmuComponent(exported["fmi_test_pi"], "pi")
+    v = md.description.variable
+    assert v("e").unit == "N" and v("u").unit == "V"
+    assert v("u").depends_on == ("e",) and v("steps").depends_on == ()
+    assert md.description.default_step == 0.01 and md.can_get_and_set_state
+    md.free()
+
+
+def test_module_and_class_names_are_unique_per_type(exported):
+    """pythonfmu imports slaves by module name: same-named modules would share code."""
+    ids, scripts = set(), set()
+    for path in exported.values():
+        ids.add(read_model_description(str(path)).coSimulation.modelIdentifier)
+        with zipfile.ZipFile(path) as z:
+            scripts.add(z.read("resources/slavemodule.txt").decode())
+    assert len(ids) == len(scripts) == 3
+
+
+def test_two_exported_types_in_one_process_keep_their_own_code(exported):
+    """Both have parameters kp and input e; each FMU must run its own class."""
+    pi = FmuComponent(exported["fmi_test_pi"], "pi", {"kp": 1.0, "ki": 10.0})
+    gain = FmuComponent(exported["fmi_test_gain"], "gain", {"kp": 1.0})
+    for c in (pi, gain):
+        c.setup_experiment(0.0)
+        c.enter_initialization_mode()
+        c.set({"e": 1.0})
+        c.exit_initialization_mode()
+        for k in range(10):
+            c.do_step(k * 0.01, 0.01)
+    assert abs(pi.get("u") - 2.0) < 1e-12          # 1 + 10 * 0.1
+    assert gain.get("u") == 1.0
+    pi.free()
+    gain.free()
+
+
+def _native_vs_exported(fmu_path, type_name, params, inputs, steps, dt):
+    native = registry.create(type_name, "n", params)
+    fmu = FmuComponent(fmu_path, "f", params)
+    outs = [v.name for v in native.description.outputs if v.type.value == "Real"]
+    for c in (native, fmu):
+        c.setup_experiment(0.0)
+        c.enter_initialization_mode()
+        c.set(inputs(0.0))
+        c.exit_initialization_mode()
+    err = 0.0
+    for k in range(steps):
+        for c in (native, fmu):
+            c.set(inputs(k * dt))
+            c.do_step(k * dt, dt)
+        err = max(err, float(np.max(np.abs(np.subtract(native.get(outs), fmu.get(outs))))))
+    fmu.free()
+    return err
+
+
+def test_exported_force_controller_equals_native(exported):
+    def inputs(t):
+        return {"f_ref": 5.0 + 2.0 * np.sin(3 * t), "f_fb": 4.0 + np.cos(5 * t)}
+    assert _native_vs_exported(exported["force_controller"], "force_controller", {},
+                               inputs, 500, 1e-3) == 0.0
+
+
+def test_exported_fmu_runs_in_fmpy(exported):
+    inp = np.array([(0.0, 1.0), (1.0, 1.0)], dtype=[("time", float), ("e", float)])
+    res = simulate_fmu(str(exported["fmi_test_pi"]), stop_time=0.1, output_interval=0.01,
+                       input=inp, start_values={"ki": 5.0}, output=["u", "steps"])
+    assert abs(res["u"][-1] - 2.5) < 1e-12 and res["steps"][-1] == 10
+
+
+def test_export_unknown_type_is_a_user_error(tmp_path):
+    with pytest.raises(UserError, match="unknown component type"):
+        export_fmu("no_such_type", tmp_path / "x.fmu")
+    with pytest.raises(UserError, match="must end in .fmu"):
+        export_fmu("fmi_test_gain", tmp_path / "x.zip")
