@@ -13,6 +13,8 @@ import argparse
 import json
 import sys
 
+import numpy as np
+
 from cosim.errors import UserError
 
 
@@ -131,26 +133,34 @@ def _tune_lqr_pid(args) -> int:
 
 def _tune_observer(args) -> int:
     from cosim.analysis import observer
-    model = observer.rig_model(case=args.case, motor=args.motor,
-                               drive_kp=args.drive_kp, drive_ki=args.drive_ki,
-                               k1=args.k1, r=args.r, mass=args.mass, K=args.K,
-                               ratio=args.ratio, params_file=args.params)
+    model = observer.rig_model(case=args.case, motor=args.motor, params_file=args.params,
+                               drive_kp=args.drive_kp, drive_ki=args.drive_ki, k1=args.k1,
+                               r=args.radius)
     if args.method == "poles":
         poles = _complex_pairs(args.poles, "--poles") if args.poles else None
-        res = observer.place(model, poles=poles, speedup=args.speedup)
+        res = observer.place(model, poles=poles, omega=args.omega, move=args.move)
     else:
-        res = observer.kalman(model, process_noise=_floats(args.process_noise,
-                                                           "--process-noise"),
-                              measurement_noise=float(args.measurement_noise))
+        V = (float(args.measurement_noise) if args.measurement_noise is not None
+             else args.noise_std ** 2 * args.sample_time)
+        W = (_floats(args.process_noise, "--process-noise", 4) if args.process_noise
+             else [0.0, args.force_drift / model.kT ** 2, 0.0, 0.0])
+        res = observer.kalman(model, process_noise=W, measurement_noise=V)
+    if args.out:
+        observer.write_gains(args.out, res)
     if args.plot:
         observer.plot_estimate(args.plot, model, res)
     if args.json:
         _print_json(res.as_json())
     else:
-        print(f"force observer ({res.method}), states {', '.join(model.states)}")
-        print("  gains K1..K4 = " + ", ".join(f"{g:.6g}" for g in res.gains))
-        print("  observer poles: " + ", ".join(f"{p:.5g}" for p in res.poles))
-        print("  plant poles:    " + ", ".join(f"{p:.5g}" for p in res.plant_poles))
+        print(f"force observer gains ({res.method}), case {args.case}, motor '{args.motor}', "
+              f"states {', '.join(model.states)}")
+        print("  K1..K4 = " + ", ".join(f"{g:.6g}" for g in res.gains)
+              + "   [rad/(N.s), rad/(N.s), rad/(N.s2), A/(N.s)]")
+        print("  observer poles: " + ", ".join(f"{p:.5g}" for p in np.sort_complex(res.poles)))
+        print("  plant poles:    " + ", ".join(f"{p:.5g}" for p in
+                                              np.sort_complex(res.plant_poles)))
+        if res.riccati_residual is not None:
+            print(f"  Riccati residual (relative) = {res.riccati_residual:.2e}")
     return 0
 
 
@@ -243,24 +253,34 @@ def register(subparsers) -> None:
     q.add_argument("--case", choices=["1", "2"], default="1",
                    help="rig case: 1 (no mass) or 2 (0.64 kg mass)")
     q.add_argument("--motor", default="identified", help="datasheet|identified|FILE")
-    q.add_argument("--params", help="JSON/YAML file overriding rig parameters "
-                   "(drive_kp, drive_ki, k1, r, mass, K, ratio)")
-    q.add_argument("--drive-kp", type=float, default=None, help="speed-loop kp [V.s/rad]")
-    q.add_argument("--drive-ki", type=float, default=None, help="speed-loop ki [V/rad]")
-    q.add_argument("--k1", type=float, default=None, help="spring stiffness [N/m]")
-    q.add_argument("--r", type=float, default=None, help="pulley radius [m]")
-    q.add_argument("--mass", type=float, default=None, help="mass [kg]")
-    q.add_argument("--K", type=float, default=None, help="force per shaft angle [N/rad]")
-    q.add_argument("--ratio", type=float, default=None, help="target speed per volt "
-                   "[rad/s per V]")
-    q.add_argument("--poles", help="observer poles, e.g. -50,-60,-70+10j,-70-10j [1/s]")
-    q.add_argument("--speedup", type=float, default=5.0,
-                   help="without --poles: observer poles = speedup x plant poles "
-                        "(real parts, min 20 1/s)")
-    q.add_argument("--process-noise", default="1e-4,1e-4,1,1",
-                   help="kalman: noise intensities on xi, theta, w, i")
-    q.add_argument("--measurement-noise", default="0.01",
-                   help="kalman: force noise intensity [N^2 s]")
+    q.add_argument("--params", help="JSON/YAML file overriding rig/motor parameters "
+                   "(k1, r, m, drive_kp, drive_ki, gear_ratio, gear_efficiency, shaft_ratio, "
+                   "R_a, ...)")
+    q.add_argument("--drive-kp", type=float, help="speed-loop kp [V.s/rad]")
+    q.add_argument("--drive-ki", type=float, help="speed-loop ki [V/rad]")
+    q.add_argument("--k1", type=float, help="spring stiffness [N/m]")
+    q.add_argument("--radius", type=float, help="pulley radius [m]")
+    q.add_argument("--poles", help="observer poles [1/s], e.g. --poles=-60,-0.14,-150+3400j,-150-3400j "
+                        "(with '=' since they start with '-')")
+    q.add_argument("--omega", type=float, default=60.0,
+                   help="without --poles: rate [1/s] for the moved poles (default 60)")
+    q.add_argument("--move", choices=["integrator", "slow"], default="integrator",
+                   help="without --poles: move only the integrating pole (default) or "
+                        "every pole slower than --omega")
+    q.add_argument("--process-noise",
+                   help="kalman: noise intensities on xi, theta, w, i (their units^2/s; "
+                        "default: only theta, from --force-drift)")
+    q.add_argument("--force-drift", type=float, default=8e-3,
+                   help="kalman: intensity [N^2/s] of the unmodelled force drift, put on "
+                        "theta as force-drift/kT^2 (default 8e-3: ~57 rad/s with the "
+                        "default noise)")
+    q.add_argument("--noise-std", type=float, default=0.05,
+                   help="kalman: force-ring noise std [N] (default 0.05)")
+    q.add_argument("--sample-time", type=float, default=1e-3,
+                   help="kalman: sample time of that noise [s] (default 1e-3)")
+    q.add_argument("--measurement-noise", type=float,
+                   help="kalman: force-noise intensity [N^2 s] (default noise-std^2 sample-time)")
+    q.add_argument("--out", help="write the gains as JSON")
     q.set_defaults(func=_tune_observer)
 
     q = sub.add_parser("controller", parents=[common],
