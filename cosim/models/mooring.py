@@ -1,0 +1,96 @@
+"""``lookup_mooring``: the study's hysteretic mooring table (MODELS.md section 6).
+
+The table holds one steady-state period of top-node vertical force for one sinusoidal
+heave, split into the rising branch (heave velocity >= 0) and the falling branch, on a
+common heave grid.  At run time::
+
+    branch = +1 if heave_rate > 0, -1 if heave_rate < 0, unchanged if 0
+    f_ref  = scale * interp(heave, table[branch]) + offset        [N]
+
+with linear interpolation and the end values held outside the grid.  Heave is the
+vessel's vertical displacement from its mean, *up* positive (``wave_sine.heave``), the
+force is the line's pull on the vessel (tension positive).
+
+CSV format: a comment line may start with ``#``; columns ``heave`` [m, increasing],
+``force_rising`` [N], ``force_falling`` [N].  The default table
+(``cosim/models/data/mooring_table_1to70.csv``) is made by
+``tools/data/make_mooring_table.py`` for 0.057 m / 1.55 s heave at 1:70 (catenary plus
+linearized line elasticity plus a drag-like damping term; see that script) - a stopgap,
+right only for that motion, like the study's RIFLEX table.
+
+``f_ref`` has direct feed-through from ``heave`` and ``heave_rate``.
+"""
+
+from __future__ import annotations
+
+import bisect
+import csv
+from pathlib import Path
+
+from ..component import NativeComponent, Real, String
+from ..registry import register
+
+DEFAULT_TABLE = Path(__file__).with_name("data") / "mooring_table_1to70.csv"
+
+
+def read_table(path) -> tuple[list[float], list[float], list[float]]:
+    """(heave, force_rising, force_falling) lists from a mooring CSV."""
+    path = Path(path)
+    with open(path, newline="") as fh:
+        lines = [ln for ln in fh if not ln.lstrip().startswith("#") and ln.strip()]
+    rows = list(csv.DictReader(lines))
+    try:
+        h = [float(r["heave"]) for r in rows]
+        up = [float(r["force_rising"]) for r in rows]
+        down = [float(r["force_falling"]) for r in rows]
+    except (KeyError, TypeError) as e:
+        raise ValueError(f"{path}: needs columns heave, force_rising, force_falling ({e})") from None
+    if len(h) < 2 or any(b <= a for a, b in zip(h, h[1:])):
+        raise ValueError(f"{path}: 'heave' must have >= 2 strictly increasing values")
+    return h, up, down
+
+
+@register
+class LookupMooring(NativeComponent):
+    """Hysteretic heave -> top-node force table; branch by the sign of heave velocity."""
+
+    type_name = "lookup_mooring"
+    variables = [
+        String("file", start="", description="mooring CSV (empty: the built-in 1:70 table)"),
+        Real("scale", "parameter", 1.0, "1", "force multiplier"),
+        Real("offset", "parameter", 0.0, "N", "added to the force", variability="tunable"),
+        Real("heave", "input", 0.0, "m", "vessel heave, up positive from the mean"),
+        Real("heave_rate", "input", 0.0, "m/s", "heave velocity, up positive"),
+        Real("f_ref", "output", 0.0, "N", "line force reference (tension positive)",
+             depends_on=("heave", "heave_rate")),
+        Real("branch", "output", 1.0, "1", "+1 rising branch, -1 falling branch",
+             depends_on=("heave_rate",)),
+    ]
+
+    def check_parameters(self):
+        self._h, self._up, self._down = read_table(self.file or DEFAULT_TABLE)
+
+    def _lookup(self):
+        rate = self.heave_rate
+        if rate > 0.0:
+            self.branch = 1.0
+        elif rate < 0.0:
+            self.branch = -1.0
+        ys = self._up if self.branch > 0 else self._down
+        hs, h = self._h, self.heave
+        if h <= hs[0]:
+            f = ys[0]
+        elif h >= hs[-1]:
+            f = ys[-1]
+        else:
+            i = bisect.bisect_right(hs, h)
+            h0, h1 = hs[i - 1], hs[i]
+            f = ys[i - 1] + (ys[i] - ys[i - 1]) * (h - h0) / (h1 - h0)
+        self.f_ref = self.scale * f + self.offset
+
+    def initialize(self):
+        self.branch = 1.0 if self.heave_rate >= 0.0 else -1.0
+        self._lookup()
+
+    def step(self, t, dt):
+        self._lookup()
