@@ -189,6 +189,7 @@ class FmuComponent(Component):
         self._last_error = ""
         self._freed = False
         self._failed = False
+        self._live = [True]          # cleared by free(); checked by prepared readers/writers
         self._states: "weakref.WeakSet[FmuState]" = weakref.WeakSet()
         self._start, self._stop, self._tol = 0.0, None, None
         self._instantiated = False
@@ -222,14 +223,20 @@ class FmuComponent(Component):
             raise
         self._instantiated = True
         self._c = self._fmu.component
-        self._do_step_c = f["fmi3DoStep" if self.fmi3 else "fmi2DoStep"]
+        self._cv = c_void_p(self._c)
+        # do_step: raw C call with preallocated arguments (time values are assigned)
+        self._step_name = "fmi3DoStep" if self.fmi3 else "fmi2DoStep"
+        self._do_step_c = self._raw(self._step_name)
+        self._t_c, self._dt_c = c_double(), c_double()
         # noSetFMUStatePriorToCurrentPoint: only promise it when rollback is impossible
-        self._no_prior = not self.description.can_get_and_set_state
+        no_prior = not self.description.can_get_and_set_state
         if self.fmi3:
-            self._b1, self._b2, self._b3 = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()
-            self._tlast = c_double()
-            self._step_refs = (byref(self._b1), byref(self._b2), byref(self._b3),
-                               byref(self._tlast))
+            self._terminate_c = ctypes.c_bool()
+            self._step_args = (self._cv, self._t_c, self._dt_c, ctypes.c_bool(no_prior),
+                               byref(ctypes.c_bool()), byref(self._terminate_c),
+                               byref(ctypes.c_bool()), byref(c_double()))
+        else:
+            self._step_args = (self._cv, self._t_c, self._dt_c, c_int(no_prior))
         if parameters:
             self._apply_parameters(parameters)
 
@@ -305,11 +312,14 @@ class FmuComponent(Component):
             label = _STATUS[status] if 0 <= status < 6 else f"illegal status {status}"
             raise self._error(f"{fname} returned {'fmi3' if self.fmi3 else 'fmi2'}{label}")
 
+    def _after_free(self, what: str) -> ComponentError:
+        return ComponentError(f"FMU '{os.path.basename(self.path)}': {what} after free",
+                              self.name, self.time)
+
     def _call(self, fname: str, *args) -> int:
         """Call an FMI function by name (lifecycle calls), checking the status."""
         if self._freed:
-            raise ComponentError(f"FMU '{os.path.basename(self.path)}': {fname} after free",
-                                 self.name, self.time)
+            raise self._after_free(fname)
         status = self._f[fname](self._c, *args)
         self._check(status, fname)
         return status
@@ -333,16 +343,15 @@ class FmuComponent(Component):
         self._call("fmi3ExitInitializationMode" if self.fmi3 else "fmi2ExitInitializationMode")
 
     def do_step(self, t, dt):
-        if self.fmi3:
-            status = self._do_step_c(self._c, t, dt, self._no_prior, *self._step_refs)
-            if status > 1:
-                self._check(status, "fmi3DoStep")
-            if self._b2.value:
-                raise self._error("the FMU requested to terminate the simulation")
-        else:
-            status = self._do_step_c(self._c, t, dt, self._no_prior)
-            if status > 1:
-                self._check(status, "fmi2DoStep")
+        if self._freed:
+            raise self._after_free("do_step")
+        self._t_c.value = t
+        self._dt_c.value = dt
+        status = self._do_step_c(*self._step_args)
+        if status > 1:
+            self._check(status, self._step_name)
+        if self.fmi3 and self._terminate_c.value:
+            raise self._error("the FMU requested to terminate the simulation")
         self.time = t + dt
 
     def terminate(self):
@@ -355,6 +364,7 @@ class FmuComponent(Component):
             return
         for s in list(self._states):
             s.release()
+        self._live[0] = False
         if self._instantiated:
             self._fmu.freeInstance()
         self._freed = True
@@ -381,24 +391,36 @@ class FmuComponent(Component):
     def _ctype(self, suffix: str):
         return _fmi3_ctype(suffix) if self.fmi3 else _fmi2_ctype(suffix)
 
-    def _make_getter(self, vrs: tuple, vtype: VarType) -> Callable[[], list]:
-        prefix = "fmi3Get" if self.fmi3 else "fmi2Get"
-        c = self._c
+    def _raw(self, fname: str):
+        """The C function without ctypes argument conversion (args are passed pre-converted)."""
+        fn = self._fmu.dll._FuncPtr((fname, self._fmu.dll))
+        fn.restype = c_int
+        return fn
+
+    def _parts(self, vrs: tuple, vtype: VarType, prefix: str) -> list[tuple]:
+        """Per FMI type: (raw C function, its argument tuple, value array, positions, name)."""
         parts = []
         for suffix, idx in self._groups(vrs, vtype):
             n = len(idx)
             vra = (c_uint * n)(*[vrs[i] for i in idx])
             vals = (self._ctype(suffix) * n)()
-            fn = self._f[prefix + suffix]
-            args = (c, vra, n, vals, n) if self.fmi3 else (c, vra, n, vals)
-            parts.append((fn, args, vals, idx, prefix + suffix))
-        check = self._check
+            fname = prefix + suffix
+            size = c_size_t(n)
+            args = (self._cv, vra, size, vals, size) if self.fmi3 else (self._cv, vra, size, vals)
+            parts.append((self._raw(fname), args, vals, idx, fname))
+        return parts
+
+    def _make_getter(self, vrs: tuple, vtype: VarType) -> Callable[[], list]:
+        parts = self._parts(vrs, vtype, "fmi3Get" if self.fmi3 else "fmi2Get")
+        check, live, after_free = self._check, self._live, self._after_free
         conv = {VarType.STRING: lambda xs: [x.decode("utf-8") if x else "" for x in xs],
                 VarType.BOOLEAN: lambda xs: [bool(x) for x in xs]}.get(vtype)
         if len(parts) == 1 and conv is None:
             fn, args, vals, _, fname = parts[0]
 
             def get():
+                if not live[0]:
+                    raise after_free(fname)
                 status = fn(*args)
                 if status > 1:
                     check(status, fname)
@@ -406,6 +428,8 @@ class FmuComponent(Component):
             return get
 
         def get_many():
+            if not live[0]:
+                raise after_free("get")
             out = [None] * len(vrs)
             for fn, args, vals, idx, fname in parts:
                 status = fn(*args)
@@ -418,21 +442,14 @@ class FmuComponent(Component):
         return get_many
 
     def _make_setter(self, vrs: tuple, vtype: VarType) -> Callable[[Sequence], None]:
-        prefix = "fmi3Set" if self.fmi3 else "fmi2Set"
-        c = self._c
-        parts = []
-        for suffix, idx in self._groups(vrs, vtype):
-            n = len(idx)
-            vra = (c_uint * n)(*[vrs[i] for i in idx])
-            vals = (self._ctype(suffix) * n)()
-            fn = self._f[prefix + suffix]
-            args = (c, vra, n, vals, n) if self.fmi3 else (c, vra, n, vals)
-            parts.append((fn, args, vals, idx, prefix + suffix))
-        check = self._check
+        parts = self._parts(vrs, vtype, "fmi3Set" if self.fmi3 else "fmi2Set")
+        check, live, after_free = self._check, self._live, self._after_free
         if len(parts) == 1 and vtype in (VarType.REAL, VarType.INTEGER):
             fn, args, vals, _, fname = parts[0]
 
             def set_(values):
+                if not live[0]:
+                    raise after_free(fname)
                 vals[:] = values
                 status = fn(*args)
                 if status > 1:
@@ -442,6 +459,8 @@ class FmuComponent(Component):
         keep = []  # keep encoded strings alive during the call
 
         def set_many(values):
+            if not live[0]:
+                raise after_free("set")
             for fn, args, vals, idx, fname in parts:
                 if vtype == VarType.STRING:
                     keep[:] = [str(values[i]).encode("utf-8") for i in idx]
