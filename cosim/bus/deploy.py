@@ -1,0 +1,212 @@
+"""Shared sessions, spawned servers and the scenario hook ``remote_from_scenario``.
+
+A master process opens one *hub* session listening on a free loopback port;
+servers spawned with ``remote: true`` connect to it. Servers already running
+elsewhere (``remote: {name, endpoint}``) are reached through one session per
+endpoint. Sessions are reference counted and closed when the last remote
+component using them is freed.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from typing import Any, Mapping
+
+import zenoh
+
+from ..errors import UserError
+from . import keys
+from .remote import RemoteComponent, RemoteNotFound
+from .session import loopback_endpoint, make_config, open_session
+
+DEFAULT_TIMEOUT = 10.0          # s, per exchange
+DEFAULT_CONNECT_TIMEOUT = 20.0  # s, until the server is up
+
+_lock = threading.Lock()
+_sessions: dict[tuple, list] = {}   # key -> [session, refcount, endpoint]
+
+
+def acquire_session(key: tuple, make) -> tuple[zenoh.Session, str | None]:
+    """The shared session for ``key`` (made by ``make() -> (session, endpoint)``)."""
+    with _lock:
+        entry = _sessions.get(key)
+        if entry is None:
+            entry = _sessions[key] = [*make(), 0]
+        entry[2] += 1
+        return entry[0], entry[1]
+
+
+def release_session(key: tuple) -> None:
+    with _lock:
+        entry = _sessions.get(key)
+        if entry is None:
+            return
+        entry[2] -= 1
+        if entry[2] <= 0:
+            del _sessions[key]
+            entry[0].close()
+
+
+def _make_hub():
+    endpoint = loopback_endpoint()
+    return open_session(listen=[endpoint]), endpoint
+
+
+def spawn_server(name: str, run: str, connect: str, type_name: str | None = None,
+                 fmu: str | None = None, parameters: Mapping[str, Any] | None = None
+                 ) -> subprocess.Popen:
+    """Start ``cosim serve`` for one component as a child process."""
+    cmd = [sys.executable, "-m", "cosim.bus.server", "--name", name, "--run", run,
+           "--once", "--exit-with-parent", "--connect", connect,
+           "--params-json", json.dumps(dict(parameters or {}))]
+    cmd += ["--type", type_name] if type_name else ["--fmu", fmu]
+    log = tempfile.NamedTemporaryFile(prefix=f"cosim-serve-{name}-", suffix=".log", delete=False)
+    proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log, stderr=log,
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    log.close()
+    proc.log_path = log.name
+    return proc
+
+
+def stop_process(proc: subprocess.Popen, grace: float = 2.0) -> None:
+    """Wait ``grace`` s for a spawned server to exit, then kill it; remove its log."""
+    try:
+        proc.wait(grace)
+    except subprocess.TimeoutExpired:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    path = getattr(proc, "log_path", None)
+    if path and os.path.exists(path):
+        os.unlink(path)
+
+
+def _log_tail(proc: subprocess.Popen, n: int = 15) -> str:
+    try:
+        with open(proc.log_path) as f:
+            return "".join(f.readlines()[-n:]).strip()
+    except (OSError, AttributeError):
+        return ""
+
+
+def spawn_remote(name: str, run: str, type_name: str | None = None, fmu: str | None = None,
+                 parameters: Mapping[str, Any] | None = None,
+                 timeout: float = DEFAULT_TIMEOUT,
+                 connect_timeout: float = DEFAULT_CONNECT_TIMEOUT) -> RemoteComponent:
+    """Spawn a server on this host and connect to it; the server dies with ``free``."""
+    key = ("hub",)
+    session, endpoint = acquire_session(key, _make_hub)
+    proc = spawn_server(name, run, endpoint, type_name, fmu, parameters)
+
+    def on_free():
+        try:
+            stop_process(proc)
+        finally:
+            release_session(key)
+    try:
+        remote = RemoteComponent(name, session, run, timeout=timeout,
+                                 connect_timeout=connect_timeout, on_free=on_free,
+                                 alive_check=lambda: _check_process(proc, name))
+    except BaseException:
+        on_free()
+        raise
+    remote.process = proc
+    return remote
+
+
+def _check_process(proc: subprocess.Popen, name: str) -> None:
+    code = proc.poll()
+    if code is not None:
+        tail = _log_tail(proc)
+        raise RemoteNotFound(f"spawned server exited with status {code} before it was up"
+                             + (f":\n{tail}" if tail else ""), name)
+
+
+def connect_remote(name: str, run: str, endpoint: str | None = None,
+                   server_name: str | None = None, config_file: str | None = None,
+                   user: str | None = None, password: str | None = None,
+                   timeout: float = DEFAULT_TIMEOUT,
+                   connect_timeout: float = DEFAULT_CONNECT_TIMEOUT) -> RemoteComponent:
+    """Connect to a server already running (``cosim serve``) at ``endpoint``."""
+    key = ("connect", endpoint, config_file, user)
+
+    def make():
+        cfg = make_config(connect=[endpoint] if endpoint else None, listen=[],
+                          config_file=config_file, user=user, password=password,
+                          connect_timeout=connect_timeout if endpoint else None)
+        try:
+            return zenoh.open(cfg), endpoint
+        except Exception as e:
+            raise RemoteNotFound(f"cannot reach the bus at {endpoint or config_file}: {e}",
+                                 name) from None
+    session, _ = acquire_session(key, make)
+    try:
+        return RemoteComponent(name, session, run, server_name=server_name, timeout=timeout,
+                               connect_timeout=connect_timeout,
+                               on_free=lambda: release_session(key))
+    except BaseException:
+        release_session(key)
+        raise
+
+
+def remote_from_scenario(name: str, spec: Mapping[str, Any], run_id: str,
+                         base_dir: str | os.PathLike = ".") -> RemoteComponent:
+    """Build a remote component from one component's scenario mapping.
+
+    ``remote: true`` spawns ``cosim serve`` on this host with the component's
+    ``type:``/``fmu:`` and ``parameters:``; ``remote: {name, endpoint, run,
+    config, user, password_env, timeout, connect_timeout}`` connects to a server
+    already running (default name: the component's, default run: ``run_id``);
+    ``parameters:`` are then set on it before initialization.
+    """
+    if hasattr(spec, "model_dump"):
+        spec = spec.model_dump()
+    where = f"components.{name}"
+    remote = spec.get("remote")
+    params = dict(spec.get("parameters") or {})
+    keys.check_chunk(run_id, "run id")
+    if remote is True:
+        type_name, fmu = spec.get("type"), spec.get("fmu")
+        if (type_name is None) == (fmu is None):
+            raise UserError("a remote component needs exactly one of type: or fmu:", where)
+        if fmu is not None:
+            fmu = os.path.abspath(os.path.join(base_dir, fmu))
+            if not os.path.exists(fmu):
+                raise UserError(f"FMU not found: {fmu}", f"{where}.fmu")
+        keys.check_chunk(name, "component name")
+        return spawn_remote(name, run_id, type_name, fmu, params)
+    if not isinstance(remote, Mapping):
+        raise UserError(f"remote: expected true or a mapping, got {remote!r}", f"{where}.remote")
+    known = {"name", "endpoint", "run", "config", "user", "password_env", "timeout",
+             "connect_timeout"}
+    unknown = set(remote) - known
+    if unknown:
+        raise UserError(f"unknown key(s) {', '.join(sorted(unknown))}; expected "
+                        f"{', '.join(sorted(known))}", f"{where}.remote")
+    endpoint, config = remote.get("endpoint"), remote.get("config")
+    if not endpoint and not config:
+        raise UserError("give endpoint: (e.g. tcp/10.0.0.5:7447) or config: (a Zenoh "
+                        "config file)", f"{where}.remote")
+    if config:
+        config = os.path.join(base_dir, config)
+    password = None
+    if remote.get("password_env"):
+        password = os.environ.get(remote["password_env"])
+        if password is None:
+            raise UserError(f"environment variable {remote['password_env']} is not set",
+                            f"{where}.remote.password_env")
+    comp = connect_remote(name, str(remote.get("run", run_id)), endpoint,
+                          server_name=remote.get("name"), config_file=config,
+                          user=remote.get("user"), password=password,
+                          timeout=float(remote.get("timeout", DEFAULT_TIMEOUT)),
+                          connect_timeout=float(remote.get("connect_timeout",
+                                                           DEFAULT_CONNECT_TIMEOUT)))
+    if params:
+        comp.set(params)
+    return comp

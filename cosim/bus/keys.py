@@ -1,0 +1,65 @@
+"""Key expressions of the cosim bus, layout version 1.
+
+Everything a run puts on the bus lives under ``cosim/v1/<run>/``, so two runs
+on one bus never mix::
+
+    cosim/v1/<run>/<component>/in      master -> server: STEP (t, dt, inputs)
+    cosim/v1/<run>/<component>/out     server -> master: OUTPUTS after a step
+    cosim/v1/<run>/<component>/ctl     master -> server: lifecycle commands
+    cosim/v1/<run>/<component>/state   server -> master: replies to ctl
+    cosim/v1/<run>/<component>/alive   liveliness token of the server
+    cosim/v1/<run>/<component>/master  liveliness token of the attached master
+    cosim/v1/<run>/telemetry/<component>   decimated outputs of a running master
+
+``<run>`` and ``<component>`` are single key chunks (``[A-Za-z0-9_.-]+``);
+``telemetry`` is reserved as a component name. ``in`` and ``ctl`` are the
+command keys an ACL restricts to the master (see ``examples/zenoh/``).
+"""
+
+from __future__ import annotations
+
+import re
+
+from ..errors import UserError
+
+VERSION = 1
+ROOT = f"cosim/v{VERSION}"
+TELEMETRY = "telemetry"
+CHANNELS = ("in", "out", "ctl", "state", "alive", "master")
+
+_CHUNK = re.compile(r"^[A-Za-z0-9_.-]+$")
+
+
+def check_chunk(value: str, what: str) -> str:
+    """``value`` if it is a valid single key chunk, else UserError."""
+    if not isinstance(value, str) or not _CHUNK.match(value):
+        raise UserError(f"{what} {value!r} must match [A-Za-z0-9_.-]+ "
+                        "(one Zenoh key chunk, no '/', '*', '$', '?', '#')")
+    return value
+
+
+def component_key(run: str, component: str, channel: str) -> str:
+    """Key of one channel of a served component."""
+    if channel not in CHANNELS:
+        raise ValueError(f"unknown channel {channel!r}; one of {', '.join(CHANNELS)}")
+    check_chunk(run, "run id")
+    check_chunk(component, "component name")
+    if component == TELEMETRY:
+        raise UserError(f"component name '{TELEMETRY}' is reserved on the bus")
+    return f"{ROOT}/{run}/{component}/{channel}"
+
+
+def telemetry_key(run: str, component: str = "*") -> str:
+    """Key (or, with ``*``, key expression) of a run's telemetry."""
+    check_chunk(run, "run id")
+    if component != "*":
+        check_chunk(component, "component name")
+    return f"{ROOT}/{run}/{TELEMETRY}/{component}"
+
+
+def parse_telemetry_key(key: str) -> tuple[str, str]:
+    """``(run, component)`` of a telemetry key; ValueError otherwise."""
+    parts = str(key).split("/")
+    if len(parts) != 5 or "/".join(parts[:2]) != ROOT or parts[3] != TELEMETRY:
+        raise ValueError(f"not a cosim telemetry key: {key!r}")
+    return parts[2], parts[4]

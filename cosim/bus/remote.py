@@ -1,0 +1,326 @@
+"""``RemoteComponent``: a component served by ``cosim serve``, seen as a local one.
+
+Each macro step is one lockstep exchange: ``do_step`` sends a STEP (t, dt and
+the inputs cached by ``set_real``) and waits for the OUTPUTS, which
+``get_real`` then returns from the cache. ``do_step_begin``/``do_step_end``
+split that so Jacobi overlaps remote components. Lifecycle calls are CTL
+round trips. Replies are matched by sequence number; a mismatch, an ERROR, no
+reply within ``timeout`` or the loss of the server's liveliness token raise
+:class:`ComponentError` / :class:`RemoteLost` naming the component.
+"""
+
+from __future__ import annotations
+
+import itertools
+import operator
+import os
+import queue
+import threading
+import time
+from typing import Any, Sequence
+
+import zenoh
+
+from ..component import Causality, Component, ComponentError, VarType
+from . import codec, keys
+from .codec import CTL, ERROR, OUTPUTS, REPLY, STEP
+from .protocol import description_from_json, from_wire, wire_schema, wire_variables
+
+_LOST = object()
+_masters = itertools.count(1)
+
+
+class RemoteLost(ComponentError):
+    """The server of a remote component is gone or stopped answering (``cosim run`` exit 4)."""
+
+    exit_code = 4
+
+
+class RemoteNotFound(RemoteLost):
+    """No server with that name answered within the connect timeout."""
+
+
+class RemoteState:
+    """Handle of a state snapshot kept by the server."""
+
+    def __init__(self, remote: "RemoteComponent", sid: int):
+        self.remote, self.id = remote, sid
+
+    def __del__(self):  # freed on the server with the next get_state (never from GC)
+        self.remote._dead_states.append(self.id)
+
+
+class RemoteComponent(Component):
+    """Component ``name`` served as ``server_name`` in run ``run`` on ``session``."""
+
+    def __init__(self, name: str, session: zenoh.Session, run: str,
+                 server_name: str | None = None, timeout: float = 10.0,
+                 connect_timeout: float = 10.0, on_free=None, alive_check=None):
+        self.name = name
+        self.server_name = server = server_name or name
+        self.run = run
+        self.timeout = timeout
+        self._session = session
+        self._on_free = on_free
+        self._seq = 0
+        self._pending: int | None = None
+        self._init_mode = False
+        self._lost: str | None = None
+        self._dead_states: list[int] = []
+        self._up = threading.Event()
+        self._q: queue.SimpleQueue = queue.SimpleQueue()
+        key = lambda ch: keys.component_key(run, server, ch)  # noqa: E731
+        self._where = f"'{server}' in run '{run}'"
+        opts = dict(express=True, congestion_control=zenoh.CongestionControl.BLOCK)
+        self._pub_in = session.declare_publisher(key("in"), **opts)
+        self._pub_ctl = session.declare_publisher(key("ctl"), **opts)
+        put = self._q.put
+        self._subs = [session.declare_subscriber(key("out"), lambda s: put(s.payload.to_bytes())),
+                      session.declare_subscriber(key("state"), lambda s: put(s.payload.to_bytes())),
+                      session.liveliness().declare_subscriber(key("alive"), self._on_alive,
+                                                              history=True)]
+        self._token = session.liveliness().declare_token(key("master"))
+        try:
+            self._connect(connect_timeout, alive_check)
+        except BaseException:
+            self._close_bus()
+            raise
+
+    def _connect(self, connect_timeout: float, alive_check) -> None:
+        deadline = time.monotonic() + connect_timeout
+        while not self._up.wait(0.05 if alive_check else connect_timeout):
+            if alive_check is not None:
+                alive_check()
+            if time.monotonic() >= deadline:
+                break
+        if not self._up.is_set():
+            raise RemoteNotFound(f"no server {self._where} on the bus within "
+                                 f"{connect_timeout:g} s (start one with `cosim serve "
+                                 f"--name {self.server_name} --run {self.run} ...`)", self.name)
+        master = f"{os.getpid()}.{next(_masters)}"
+        reply = self._ctl("hello", {"master": master}).json()
+        self.description = description_from_json(reply["description"])
+        self.server_pid = reply.get("pid")
+        md = self.description
+        self._in_vars = wire_variables(md, Causality.INPUT)
+        self._out_vars = wire_variables(md, Causality.OUTPUT)
+        self._in_index = {v.vr: i for i, v in enumerate(self._in_vars)}
+        self._out_index = {v.vr: i for i, v in enumerate(self._out_vars)}
+        self._in_schema = wire_schema(self._in_vars)
+        self._out_schema = wire_schema(self._out_vars)
+        self._inputs = [float(v.start) if isinstance(v.start, (int, float)) else 0.0
+                        for v in self._in_vars]
+        self._outputs = [float(v.start) if isinstance(v.start, (int, float)) else 0.0
+                         for v in self._out_vars]
+
+    def _on_alive(self, sample: zenoh.Sample) -> None:
+        if sample.kind == zenoh.SampleKind.PUT:
+            self._up.set()
+        elif self._up.is_set():
+            self._lost = "server disappeared (its liveliness token was dropped)"
+            self._q.put(_LOST)
+
+    # exchanges ---------------------------------------------------------
+    def _wait(self, seq: int, what: str, time_s: float | None = None) -> codec.Message:
+        deadline = time.monotonic() + self.timeout
+        while True:
+            try:
+                item = self._q.get(timeout=max(0.0, deadline - time.monotonic()))
+            except queue.Empty:
+                self._lost = f"no reply within {self.timeout:g} s"
+                raise RemoteLost(f"no reply from server {self._where} to {what} within "
+                                 f"{self.timeout:g} s", self.name, time_s) from None
+            if item is _LOST:
+                raise RemoteLost(f"server {self._where}: {self._lost}", self.name, time_s)
+            try:
+                msg = codec.decode(item)
+            except codec.CodecError as e:
+                raise ComponentError(f"bad message from server {self._where}: {e}",
+                                     self.name, time_s) from None
+            if msg.seq == seq:
+                break
+            if msg.kind == ERROR and msg.seq == 0:  # the server could not even decode ours
+                break
+            raise ComponentError(f"sequence error: reply seq {msg.seq} to request seq {seq} "
+                                 f"({what}); a message was lost or duplicated", self.name, time_s)
+        if msg.kind == ERROR:
+            err = (msg.json() or {}).get("error", "unknown error")
+            raise ComponentError(f"{what} failed on server {self._where}: {err}", self.name, time_s)
+        return msg
+
+    def _check_alive(self, time_s: float | None = None) -> None:
+        if self._lost is not None:
+            raise RemoteLost(f"server {self._where}: {self._lost}", self.name, time_s)
+
+    def _ctl(self, op: str, body: dict | None = None, values: Sequence[float] = ()) -> codec.Message:
+        self._check_alive()
+        if self._pending is not None:  # a Jacobi step abandoned after another one failed
+            try:
+                self.do_step_end()
+            except RemoteLost:
+                raise
+            except ComponentError:
+                pass
+        self._seq += 1
+        self._pub_ctl.put(codec.encode(CTL, self._seq, values, body={"op": op, **(body or {})}))
+        msg = self._wait(self._seq, op)
+        if msg.kind != REPLY:
+            raise ComponentError(f"{op}: expected REPLY, got {codec.KIND_NAMES[msg.kind]}", self.name)
+        return msg
+
+    # lifecycle ---------------------------------------------------------
+    def setup_experiment(self, start=0.0, stop=None, tolerance=None):
+        self._ctl("setup", {"start": start, "stop": stop, "tolerance": tolerance})
+
+    def enter_initialization_mode(self):
+        self._ctl("enter_init")
+        self._init_mode = True
+
+    def exit_initialization_mode(self):
+        self._outputs = list(self._ctl("exit_init").values)
+        self._init_mode = False
+
+    def do_step(self, t, dt):
+        self.do_step_begin(t, dt)
+        self.do_step_end()
+
+    def do_step_begin(self, t: float, dt: float) -> None:
+        """Send the STEP; :meth:`do_step_end` waits for the outputs."""
+        self._check_alive(t)
+        if self._pending is not None:
+            raise ComponentError("do_step_begin twice without do_step_end", self.name, t)
+        self._seq += 1
+        self._pending, self._t = self._seq, t
+        self._pub_in.put(codec.encode(STEP, self._seq, (t, dt, *self._inputs),
+                                      round(t * 1e9), round(dt * 1e9), self._in_schema))
+
+    def do_step_end(self) -> None:
+        seq, self._pending = self._pending, None
+        if seq is None:
+            raise ComponentError("do_step_end without do_step_begin", self.name)
+        msg = self._wait(seq, "step", self._t)
+        if msg.kind != OUTPUTS or msg.schema != self._out_schema \
+                or len(msg.values) != len(self._outputs):
+            raise ComponentError(f"step: reply is not the expected OUTPUTS "
+                                 f"({codec.KIND_NAMES[msg.kind]}, {len(msg.values)} values)",
+                                 self.name, self._t)
+        self._outputs = list(msg.values)
+
+    def terminate(self):
+        if self._lost is None:
+            self._ctl("terminate")
+
+    def free(self):
+        try:
+            if self._lost is None and self._token is not None:
+                self._ctl("free")
+        finally:
+            self._close_bus()
+            if self._on_free is not None:
+                on_free, self._on_free = self._on_free, None
+                on_free()
+
+    def _close_bus(self) -> None:
+        if self._token is None:
+            return
+        self._token.undeclare()
+        self._token = None
+        for s in self._subs:
+            s.undeclare()
+        self._pub_in.undeclare()
+        self._pub_ctl.undeclare()
+
+    # values --------------------------------------------------------------
+    def _set(self, vt: VarType, vrs, values) -> None:
+        if vt != VarType.STRING and not self._init_mode:
+            idx = self._in_index
+            if all(vr in idx for vr in vrs):
+                inputs = self._inputs
+                for vr, x in zip(vrs, values):
+                    inputs[idx[vr]] = float(x)
+                return
+        vrs, values = list(vrs), list(values)
+        if vt == VarType.STRING:
+            self._ctl("set", {"type": vt.value, "vrs": vrs, "values": values})
+            return
+        for vr, x in zip(vrs, values):
+            i = self._in_index.get(vr)
+            if i is not None:
+                self._inputs[i] = float(x)
+        self._ctl("set", {"type": vt.value, "vrs": vrs}, [float(x) for x in values])
+
+    def _get(self, vt: VarType, vrs) -> list:
+        if vt != VarType.STRING and not self._init_mode:
+            idx = self._out_index
+            try:
+                out = [self._outputs[idx[vr]] for vr in vrs]
+            except KeyError:
+                pass
+            else:
+                return out if vt == VarType.REAL else [from_wire(vt, x) for x in out]
+        msg = self._ctl("get", {"type": vt.value, "vrs": list(vrs)})
+        if vt == VarType.STRING:
+            return list(msg.json()["values"])
+        return [from_wire(vt, x) for x in msg.values]
+
+    def set_real(self, vrs, values):
+        self._set(VarType.REAL, vrs, values)
+
+    def get_real(self, vrs):
+        return self._get(VarType.REAL, vrs)
+
+    def set_integer(self, vrs, values):
+        self._set(VarType.INTEGER, vrs, values)
+
+    def get_integer(self, vrs):
+        return self._get(VarType.INTEGER, vrs)
+
+    def set_boolean(self, vrs, values):
+        self._set(VarType.BOOLEAN, vrs, values)
+
+    def get_boolean(self, vrs):
+        return self._get(VarType.BOOLEAN, vrs)
+
+    def set_string(self, vrs, values):
+        self._set(VarType.STRING, vrs, values)
+
+    def get_string(self, vrs):
+        return self._get(VarType.STRING, vrs)
+
+    def reader(self, vtype, vrs):
+        idx = self._out_index
+        if vtype == VarType.STRING or not all(vr in idx for vr in vrs):
+            return super().reader(vtype, vrs)
+        pos = [idx[vr] for vr in vrs]
+        if vtype != VarType.REAL:
+            return lambda: [from_wire(vtype, self._outputs[i]) for i in pos]
+        if len(pos) == 1:
+            p = pos[0]
+            return lambda: (self._outputs[p],)
+        get = operator.itemgetter(*pos)
+        return lambda: get(self._outputs)
+
+    def writer(self, vtype, vrs):
+        idx = self._in_index
+        if vtype == VarType.STRING or not all(vr in idx for vr in vrs):
+            return super().writer(vtype, vrs)
+        pos = [idx[vr] for vr in vrs]
+        inputs = self._inputs
+
+        def write(values):
+            for i, x in zip(pos, values):
+                inputs[i] = float(x)
+        return write
+
+    # state ---------------------------------------------------------------
+    def get_state(self) -> Any:
+        if not self.can_get_and_set_state:
+            return super().get_state()
+        dead, self._dead_states[:] = list(self._dead_states), []
+        reply = self._ctl("get_state", {"free": dead}).json()
+        return RemoteState(self, reply["id"])
+
+    def set_state(self, state: Any) -> None:
+        if not isinstance(state, RemoteState) or state.remote is not self:
+            raise ComponentError("set_state: not a state of this remote component", self.name)
+        self._outputs = list(self._ctl("set_state", {"id": state.id}).values)

@@ -1,0 +1,349 @@
+"""``cosim serve``: one component on the bus, stepped in lockstep by a master.
+
+The server answers on the keys of :mod:`cosim.bus.keys`: CTL messages
+(lifecycle, see :data:`cosim.bus.protocol.OPS`) get a REPLY or ERROR on
+``state``; a STEP on ``in`` is answered with OUTPUTS (or ERROR) on ``out``.
+Every message from the master carries the next sequence number; a gap or a
+repeat is answered with an ERROR, never absorbed. One master at a time: a
+``hello`` attaches it (its liveliness token ``.../master`` is watched) and
+``free`` or the master's disappearance detaches it; then the server exits
+(``once``) or builds a fresh component and waits for the next master.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import threading
+import time
+import traceback
+from typing import Any, Callable, Mapping
+
+import zenoh
+
+from ..component import Causality, Component, VarType
+from ..errors import UserError
+from . import codec, keys
+from .codec import CTL, ERROR, OUTPUTS, REPLY, STEP
+from .protocol import description_to_json, wire_schema, wire_variables
+
+
+def make_component(name: str, type_name: str | None = None, fmu: str | None = None,
+                   parameters: Mapping[str, Any] | None = None) -> Component:
+    """A native component (registered type) or an FMU component."""
+    if (type_name is None) == (fmu is None):
+        raise UserError("give exactly one of a component type or an FMU path")
+    if type_name is not None:
+        from .. import registry
+        try:
+            return registry.create(type_name, name, parameters or {})
+        except (KeyError, ValueError, TypeError) as e:
+            raise UserError(str(e).strip("'\""), f"component '{name}'") from None
+    try:
+        from ..fmi import FmuComponent
+    except ImportError as e:
+        raise UserError(f"FMU support (cosim.fmi) is not available: {e}") from None
+    return FmuComponent(fmu, name, parameters or {})
+
+
+class Server:
+    """Serve the component made by ``factory()`` as ``name`` in run ``run``."""
+
+    def __init__(self, session: zenoh.Session, run: str, name: str,
+                 factory: Callable[[], Component], once: bool = False):
+        self.session, self.run, self.name = session, run, name
+        self.factory, self.once = factory, once
+        self.stopped = threading.Event()
+        self._lock = threading.Lock()
+        self._new_component()
+        key = lambda ch: keys.component_key(run, name, ch)  # noqa: E731
+        self._pub_out = session.declare_publisher(key("out"), express=True,
+                                                  congestion_control=zenoh.CongestionControl.BLOCK)
+        self._pub_state = session.declare_publisher(key("state"), express=True,
+                                                    congestion_control=zenoh.CongestionControl.BLOCK)
+        self._subs = [
+            session.declare_subscriber(key("in"), self._on_step),
+            session.declare_subscriber(key("ctl"), self._on_ctl),
+            session.liveliness().declare_subscriber(key("master"), self._on_master),
+        ]
+        self._token = session.liveliness().declare_token(key("alive"))
+
+    # ------------------------------------------------------------------
+    def _new_component(self) -> None:
+        self.component = self.factory()
+        md = self.component.description
+        self._in_vars = wire_variables(md, Causality.INPUT)
+        self._out_vars = wire_variables(md, Causality.OUTPUT)
+        self._in_vrs = [v.vr for v in self._in_vars]
+        self._out_vrs = [v.vr for v in self._out_vars]
+        self._in_schema = wire_schema(self._in_vars)
+        self._out_schema = wire_schema(self._out_vars)
+        self._states: dict[int, Any] = {}
+        self._attached = False
+        self._expected = 0
+        self._t = None
+
+    def _outputs(self) -> list[float]:
+        return self._get_numeric(self._out_vars, self._out_vrs)
+
+    def _get_numeric(self, variables, vrs) -> list[float]:
+        if not vrs:
+            return []
+        c = self.component
+        if all(v.type == VarType.REAL for v in variables):
+            return c.get_real(vrs)
+        return [float(c._getter(v.type)([v.vr])[0]) for v in variables]
+
+    def _check_seq(self, msg: codec.Message) -> str | None:
+        if not self._attached:
+            return "no master attached (send hello first)"
+        if msg.seq != self._expected:
+            what = ("duplicated or stale" if msg.seq < self._expected else "lost message(s) before")
+            return (f"sequence error: got seq {msg.seq}, expected {self._expected} "
+                    f"({what} this one)")
+        self._expected += 1
+        return None
+
+    def _error(self, pub, seq: int, text: str) -> None:
+        pub.put(codec.encode(ERROR, seq, body={"error": text}))
+
+    # ------------------------------------------------------------------
+    def _on_step(self, sample: zenoh.Sample) -> None:
+        with self._lock:
+            try:
+                msg = codec.decode(sample.payload.to_bytes())
+            except codec.CodecError as e:
+                return self._error(self._pub_out, 0, f"undecodable STEP: {e}")
+            problem = self._check_seq(msg)
+            if problem is None and msg.kind != STEP:
+                problem = f"expected STEP on 'in', got {codec.KIND_NAMES[msg.kind]}"
+            if problem is None and (msg.schema != self._in_schema
+                                    or len(msg.values) != 2 + len(self._in_vrs)):
+                problem = (f"input schema mismatch: got {len(msg.values) - 2} values with "
+                           f"schema {msg.schema:#x}, expected {len(self._in_vrs)} "
+                           f"({', '.join(v.name for v in self._in_vars)})")
+            if problem is not None:
+                return self._error(self._pub_out, msg.seq, problem)
+            t, dt = msg.values[0], msg.values[1]
+            try:
+                if self._in_vrs:
+                    self._set_numeric(self._in_vars, self._in_vrs, msg.values[2:])
+                self.component.do_step(t, dt)
+                out = self._outputs()
+            except Exception as e:  # the component failed; tell the master
+                return self._error(self._pub_out, msg.seq, _describe(e))
+            self._pub_out.put(codec.encode(OUTPUTS, msg.seq, out, msg.t_ns + msg.dt_ns,
+                                           msg.dt_ns, self._out_schema))
+
+    def _set_numeric(self, variables, vrs, values) -> None:
+        c = self.component
+        if all(v.type == VarType.REAL for v in variables):
+            c.set_real(vrs, values)
+        else:
+            for v, x in zip(variables, values):
+                c._setter(v.type)([v.vr], [_to_type(v.type, x)])
+
+    def _on_ctl(self, sample: zenoh.Sample) -> None:
+        with self._lock:
+            try:
+                msg = codec.decode(sample.payload.to_bytes())
+                body = msg.json() or {}
+            except codec.CodecError as e:
+                return self._error(self._pub_state, 0, f"undecodable CTL: {e}")
+            op = body.get("op")
+            if msg.kind != CTL:
+                return self._error(self._pub_state, msg.seq, "expected CTL on 'ctl'")
+            if op == "hello":
+                return self._hello(msg, body)
+            problem = self._check_seq(msg)
+            if problem is not None:
+                return self._error(self._pub_state, msg.seq, problem)
+            try:
+                values, reply = self._do(op, msg, body)
+            except Exception as e:
+                return self._error(self._pub_state, msg.seq, _describe(e))
+            self._pub_state.put(codec.encode(REPLY, msg.seq, values, body=reply))
+            if op == "free":
+                self._detach()
+
+    def _hello(self, msg: codec.Message, body: dict) -> None:
+        if self._attached:
+            return self._error(self._pub_state, msg.seq,
+                               f"'{self.name}' in run '{self.run}' is already attached to "
+                               f"master {self._master}")
+        self._attached, self._master = True, body.get("master", "?")
+        self._expected = msg.seq + 1
+        self._pub_state.put(codec.encode(REPLY, msg.seq, body={
+            "description": description_to_json(self.component.description),
+            "pid": os.getpid()}))
+
+    def _do(self, op: str, msg: codec.Message, body: dict):
+        c = self.component
+        if op == "setup":
+            c.setup_experiment(body["start"], body.get("stop"), body.get("tolerance"))
+        elif op == "enter_init":
+            c.enter_initialization_mode()
+        elif op == "exit_init":
+            c.exit_initialization_mode()
+            return self._outputs(), None
+        elif op == "set":
+            vt, vrs = VarType(body["type"]), body["vrs"]
+            values = body["values"] if vt == VarType.STRING else \
+                [_to_type(vt, x) for x in msg.values]
+            c._setter(vt)(vrs, values)
+        elif op == "get":
+            vt, vrs = VarType(body["type"]), body["vrs"]
+            values = c._getter(vt)(vrs)
+            if vt == VarType.STRING:
+                return (), {"values": list(values)}
+            return [float(x) for x in values], None
+        elif op == "get_state":
+            for dead in body.get("free", ()):
+                self._states.pop(dead, None)
+            sid = max(self._states, default=0) + 1
+            self._states[sid] = c.get_state()
+            return (), {"id": sid}
+        elif op == "set_state":
+            c.set_state(self._states[body["id"]])
+            return self._outputs(), None
+        elif op == "terminate":
+            c.terminate()
+        elif op == "free":
+            c.free()
+        else:
+            raise UserError(f"unknown operation {op!r}")
+        return (), None
+
+    def _on_master(self, sample: zenoh.Sample) -> None:
+        if sample.kind == zenoh.SampleKind.DELETE:
+            with self._lock:
+                if self._attached:
+                    print(f"cosim serve {self.name}: master {self._master} disappeared",
+                          file=sys.stderr, flush=True)
+                    try:
+                        self.component.free()
+                    except Exception:
+                        pass
+                    self._detach()
+
+    def _detach(self) -> None:
+        if self.once:
+            self.stopped.set()
+        else:
+            self._new_component()
+
+    # ------------------------------------------------------------------
+    def close(self) -> None:
+        self._token.undeclare()
+        for s in self._subs:
+            s.undeclare()
+        self._pub_out.undeclare()
+        self._pub_state.undeclare()
+
+
+def _to_type(vt: VarType, x: float):
+    if vt == VarType.INTEGER:
+        return int(x)
+    if vt == VarType.BOOLEAN:
+        return bool(x)
+    return x
+
+
+def _describe(e: BaseException) -> str:
+    if isinstance(e, (UserError, RuntimeError, ValueError, KeyError, ZeroDivisionError,
+                      ArithmeticError)):
+        return f"{type(e).__name__}: {e}"
+    return "".join(traceback.format_exception_only(type(e), e)).strip()
+
+
+def _watch_parent(stop: threading.Event, interval: float = 0.5) -> None:
+    parent = os.getppid()
+
+    def loop():
+        while not stop.wait(interval):
+            if os.getppid() != parent:
+                stop.set()
+    threading.Thread(target=loop, daemon=True, name="cosim-parent-watch").start()
+
+
+def serve(args) -> int:
+    """Handler of ``cosim serve``."""
+    from .session import config_from_args, open_session
+    keys.check_chunk(args.name, "component name")
+    keys.check_chunk(args.run, "run id")
+    params = _parse_params(args)
+    factory = lambda: make_component(args.name, args.type, args.fmu, params)  # noqa: E731
+    factory()  # fail early (exit 2) on a bad type, FMU or parameter
+    session = open_session(config_from_args(args))
+    try:
+        server = Server(session, args.run, args.name, factory, once=args.once)
+        if args.exit_with_parent:
+            _watch_parent(server.stopped)
+        print(f"cosim serve: '{args.name}' in run '{args.run}' ready "
+              f"({keys.component_key(args.run, args.name, 'in')}), pid {os.getpid()}",
+              file=sys.stderr, flush=True)
+        try:
+            while not server.stopped.wait(0.5):
+                pass
+        except KeyboardInterrupt:
+            pass
+        server.close()
+    finally:
+        session.close()
+    return 0
+
+
+def _parse_params(args) -> dict:
+    import json
+    params: dict = {}
+    if args.params_json:
+        try:
+            params.update(json.loads(args.params_json))
+        except ValueError as e:
+            raise UserError(f"not valid JSON: {e}", "--params-json") from None
+    for item in args.param or ():
+        k, sep, v = item.partition("=")
+        if not sep or not k:
+            raise UserError(f"expected NAME=VALUE, got {item!r}", "--param")
+        import yaml
+        params[k] = yaml.safe_load(v)
+    return params
+
+
+def add_parser(subparsers):
+    import argparse
+    from .session import add_arguments
+    p = subparsers.add_parser("serve", help="serve one component on the Zenoh bus",
+                              description=__doc__.split("\n\n")[0])
+    what = p.add_mutually_exclusive_group(required=True)
+    what.add_argument("--type", help="registered component type")
+    what.add_argument("--fmu", help="path to an FMU (co-simulation)")
+    p.add_argument("--name", required=True, help="name on the bus (and component name)")
+    p.add_argument("--run", default="default", help="run id namespace (default: default)")
+    p.add_argument("--param", action="append", metavar="NAME=VALUE",
+                   help="parameter (value parsed as YAML); repeatable")
+    p.add_argument("--params-json", metavar="JSON", help="parameters as a JSON object")
+    p.add_argument("--once", action="store_true",
+                   help="exit when the master frees the component or disappears")
+    p.add_argument("--exit-with-parent", action="store_true", help=argparse.SUPPRESS)
+    add_arguments(p)
+    p.set_defaults(func=serve)
+    return p
+
+
+def main(argv=None) -> int:
+    """``python -m cosim.bus.server ...`` (what ``remote: true`` spawns)."""
+    import argparse
+    parser = argparse.ArgumentParser(prog="cosim-serve")
+    sub = parser.add_subparsers(dest="cmd", required=True)
+    add_parser(sub)
+    args = parser.parse_args(["serve", *(sys.argv[1:] if argv is None else argv)])
+    try:
+        return args.func(args)
+    except UserError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

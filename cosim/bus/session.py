@@ -1,0 +1,137 @@
+"""Opening Zenoh sessions for the cosim bus.
+
+Defaults are safe for one host: peer mode, multicast and gossip scouting off,
+listening on ``tcp/127.0.0.1:0`` (loopback, any free port) and connecting only to
+explicit endpoints. ``mode="router"`` opens a router (several hosts; there is no
+zenohd binary on the registries here). A user config file
+(:meth:`zenoh.Config.from_file`) is used as is; only options given explicitly
+here are applied on top of it. User/password auth and TLS are plain Zenoh
+config, see ``examples/zenoh/``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+from typing import Sequence
+
+import zenoh
+
+from ..errors import UserError
+
+LOOPBACK_ANY_PORT = "tcp/127.0.0.1:0"
+
+
+def free_port(host: str = "127.0.0.1") -> int:
+    """A TCP port that is free right now (bind port 0 and release it)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind((host, 0))
+        return s.getsockname()[1]
+
+
+def loopback_endpoint(port: int | None = None) -> str:
+    return f"tcp/127.0.0.1:{free_port() if port is None else port}"
+
+
+def make_config(mode: str = "peer", listen: Sequence[str] | None = None,
+                connect: Sequence[str] | None = None, config_file: str | None = None,
+                user: str | None = None, password: str | None = None,
+                dictionary_file: str | None = None,
+                connect_timeout: float | None = None) -> zenoh.Config:
+    """A Zenoh config; see the module docstring for the defaults.
+
+    ``user``/``password`` authenticate this session to the ones it connects to;
+    ``dictionary_file`` (lines ``user:password``) is what it checks incoming
+    sessions against. ``connect_timeout`` (s) makes opening fail if an endpoint
+    in ``connect`` cannot be reached (or refuses the credentials) in that time.
+    """
+    if mode not in ("peer", "router", "client"):
+        raise UserError(f"Zenoh mode {mode!r}; expected peer, router or client")
+    if config_file is not None:
+        if not os.path.isfile(config_file):
+            raise UserError("Zenoh config file not found", config_file)
+        try:
+            cfg = zenoh.Config.from_file(config_file)
+        except Exception as e:  # zenoh raises ZError with the parser's message
+            raise UserError(f"invalid Zenoh config: {e}", config_file) from None
+        explicit_mode = mode != "peer"
+    else:
+        cfg = zenoh.Config()
+        explicit_mode = True
+        _insert(cfg, "scouting/multicast/enabled", False)
+        _insert(cfg, "scouting/gossip/enabled", False)
+        if listen is None:
+            listen = [LOOPBACK_ANY_PORT]
+        if connect is None:
+            connect = []
+    if explicit_mode:
+        _insert(cfg, "mode", mode)
+    if listen is not None:
+        _insert(cfg, "listen/endpoints", list(listen))
+    if connect is not None:
+        _insert(cfg, "connect/endpoints", list(connect))
+        if connect and connect_timeout is not None:
+            _insert(cfg, "connect/timeout_ms", int(connect_timeout * 1000))
+            _insert(cfg, "connect/exit_on_failure", True)
+    usrpwd = {}
+    if user is not None or password is not None:
+        if not (user and password):
+            raise UserError("Zenoh authentication needs both a user and a password")
+        usrpwd.update(user=user, password=password)
+    if dictionary_file is not None:
+        if not os.path.isfile(dictionary_file):
+            raise UserError("Zenoh credentials dictionary not found", dictionary_file)
+        usrpwd["dictionary_file"] = os.path.abspath(dictionary_file)
+    if usrpwd:
+        _insert(cfg, "transport/auth/usrpwd", usrpwd)
+    return cfg
+
+
+def _insert(cfg: zenoh.Config, key: str, value) -> None:
+    try:
+        cfg.insert_json5(key, json.dumps(value))
+    except Exception as e:
+        raise UserError(f"cannot set Zenoh config {key} = {value!r}: {e}") from None
+
+
+def open_session(config: zenoh.Config | None = None, **options) -> zenoh.Session:
+    """Open a session from ``config`` or from :func:`make_config` ``options``."""
+    cfg = config if config is not None else make_config(**options)
+    try:
+        return zenoh.open(cfg)
+    except Exception as e:
+        ep = options.get("connect") or options.get("listen") or ""
+        raise UserError(f"cannot open Zenoh session{' on ' + ', '.join(ep) if ep else ''}: "
+                        f"{e}") from None
+
+
+def add_arguments(parser) -> None:
+    """Bus options shared by ``cosim serve`` and ``cosim monitor``."""
+    g = parser.add_argument_group("bus")
+    g.add_argument("--listen", action="append", metavar="ENDPOINT",
+                   help=f"Zenoh endpoint to listen on (repeatable; default {LOOPBACK_ANY_PORT} "
+                        "unless --zenoh-config is given)")
+    g.add_argument("--connect", action="append", metavar="ENDPOINT",
+                   help="Zenoh endpoint to connect to, e.g. tcp/127.0.0.1:7447 (repeatable)")
+    g.add_argument("--mode", choices=("peer", "router", "client"), default="peer")
+    g.add_argument("--zenoh-config", metavar="FILE",
+                   help="Zenoh config file (JSON5), used as is")
+    g.add_argument("--user", help="Zenoh user name (usrpwd auth)")
+    g.add_argument("--password-env", metavar="VAR",
+                   help="environment variable holding the Zenoh password")
+    g.add_argument("--auth-dictionary", metavar="FILE",
+                   help="file of user:password lines that incoming sessions must match")
+
+
+def config_from_args(args) -> zenoh.Config:
+    password = None
+    if args.password_env:
+        password = os.environ.get(args.password_env)
+        if password is None:
+            raise UserError(f"environment variable {args.password_env} is not set",
+                            "--password-env")
+    return make_config(mode=args.mode, listen=args.listen, connect=args.connect,
+                       config_file=args.zenoh_config, user=args.user, password=password,
+                       dictionary_file=args.auth_dictionary,
+                       connect_timeout=10.0 if args.connect else None)

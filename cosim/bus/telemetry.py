@@ -1,0 +1,150 @@
+"""Live telemetry: a running execution publishes outputs; ``cosim monitor`` shows them.
+
+:class:`TelemetryPublisher` is an observer (``start``/``observe``/``stop``).
+Every ``decimation``-th observation it puts, per component, one TELEMETRY
+message on ``cosim/v1/<run>/telemetry/<component>``: the selected values as
+float64, ``t_ns`` the simulation time, ``seq`` the observation count and a JSON
+body with the variable names (so a monitor needs nothing else).
+"""
+
+from __future__ import annotations
+
+import csv
+import sys
+import threading
+import time
+from typing import Sequence
+
+import zenoh
+
+from ..component import VarType
+from ..errors import UserError
+from . import codec, keys
+
+
+class TelemetryPublisher:
+    """Publish ``variables`` ("comp.var" or "comp.*"; default every output) of a run."""
+
+    def __init__(self, run_id: str, variables: Sequence[str] | None = None,
+                 decimation: int = 10, session: zenoh.Session | None = None, **session_options):
+        if decimation < 1:
+            raise UserError(f"decimation must be >= 1, got {decimation}")
+        self.run_id = keys.check_chunk(run_id, "run id")
+        self.variables = list(variables) if variables else None
+        self.decimation = int(decimation)
+        self._session, self._own = session, session is None
+        self._options = session_options
+        self._groups: list = []
+        self.count = 0
+
+    def start(self, execution) -> None:
+        from ..observers import Sampler
+        if self._session is None:
+            from .session import open_session
+            self._session = open_session(**self._options)
+        system = execution.system
+        sampler = Sampler(self.variables)
+        sampler.bind(system)
+        by_comp: dict[str, list[str]] = {}
+        for ref in sampler.names:
+            comp, var = ref.split(".", 1)
+            by_comp.setdefault(comp, []).append(var)
+        for comp, names in by_comp.items():
+            c = system.component(comp)
+            md = c.description
+            readers = []
+            for n in names:
+                v = md.variable(n)
+                readers.append(c.reader(v.type, (v.vr,)) if v.type != VarType.STRING else None)
+            pub = self._session.declare_publisher(keys.telemetry_key(self.run_id, comp),
+                                                  congestion_control=zenoh.CongestionControl.DROP)
+            self._groups.append((pub, readers, codec.schema_hash(names), {"names": names}))
+        self._n = 0
+
+    def observe(self, t_ns: int) -> None:
+        n = self._n
+        self._n = n + 1
+        if n % self.decimation:
+            return
+        self.count += 1
+        for pub, readers, schema, body in self._groups:
+            values = [float(r()[0]) for r in readers]
+            pub.put(codec.encode(codec.TELEMETRY, self.count, values, t_ns, 0, schema, body))
+
+    def stop(self, status) -> None:
+        for pub, *_ in self._groups:
+            pub.undeclare()
+        self._groups = []
+        if self._own and self._session is not None:
+            self._session.close()
+            self._session = None
+
+
+def monitor(args) -> int:
+    """Handler of ``cosim monitor``: print (and/or record as CSV) telemetry live."""
+    from .session import config_from_args, open_session
+    keyexpr = args.keyexpr if "/" in args.keyexpr else keys.telemetry_key(args.keyexpr, "*")
+    session = open_session(config_from_args(args))
+    done = threading.Event()
+    lock = threading.Lock()
+    out = open(args.csv, "w", newline="") if args.csv else None
+    writer = csv.writer(out) if out else None
+    if writer:
+        writer.writerow(["time", "run", "component", "variable", "value"])
+    seen = [0]
+
+    def on_sample(sample):
+        try:
+            msg = codec.decode(sample.payload.to_bytes())
+            run, comp = keys.parse_telemetry_key(sample.key_expr)
+            names = (msg.json() or {}).get("names", [])
+        except (codec.CodecError, ValueError) as e:
+            print(f"warning: {sample.key_expr}: {e}", file=sys.stderr)
+            return
+        with lock:
+            if done.is_set():
+                return
+            t = msg.t_ns / 1e9
+            if writer:
+                for n, v in zip(names, msg.values):
+                    writer.writerow([repr(t), run, comp, n, repr(v)])
+            if not args.quiet:
+                vals = "  ".join(f"{comp}.{n}={v:.6g}" for n, v in zip(names, msg.values))
+                print(f"{run}  t={t:.6f}  {vals}", flush=True)
+            seen[0] += 1
+            if args.count and seen[0] >= args.count:
+                done.set()
+
+    sub = session.declare_subscriber(keyexpr, on_sample)
+    print(f"cosim monitor: listening on {keyexpr}", file=sys.stderr, flush=True)
+    deadline = time.monotonic() + args.timeout if args.timeout else None
+    try:
+        while not done.wait(0.2):
+            if deadline is not None and time.monotonic() >= deadline:
+                break
+    except KeyboardInterrupt:
+        pass
+    finally:
+        done.set()
+        sub.undeclare()
+        session.close()
+        if out:
+            out.close()
+    if args.count and seen[0] < args.count:
+        print(f"cosim monitor: got {seen[0]} of {args.count} messages", file=sys.stderr)
+        return 1
+    return 0
+
+
+def add_parser(subparsers):
+    from .session import add_arguments
+    p = subparsers.add_parser("monitor", help="print or record live telemetry from the bus")
+    p.add_argument("keyexpr", help="a run id, or a key expression such as "
+                                   "cosim/v1/<run>/telemetry/** or cosim/v1/*/telemetry/vessel")
+    p.add_argument("--csv", metavar="FILE", help="also write time,run,component,variable,value rows")
+    p.add_argument("--count", type=int, default=0, help="stop after N messages (exit 1 if fewer)")
+    p.add_argument("--timeout", type=float, default=0.0, help="stop after S seconds")
+    p.add_argument("-q", "--quiet", action="store_true", help="do not print the values")
+    add_arguments(p)
+    p.set_defaults(func=monitor)
+    return p
