@@ -399,6 +399,8 @@ class FmuComponent(Component):
 
     def _parts(self, vrs: tuple, vtype: VarType, prefix: str) -> list[tuple]:
         """Per FMI type: (raw C function, its argument tuple, value array, positions, name)."""
+        if self._freed:
+            raise self._after_free(prefix)
         parts = []
         for suffix, idx in self._groups(vrs, vtype):
             n = len(idx)

@@ -39,14 +39,30 @@ def run_cosim(path, n, stop, step, algorithm):
     for i in range(1, n):
         system.connect(f"lag{i - 1}.y", f"lag{i}.u")
     ex = Execution(system, algorithm=algorithm, base_step=step, stop=stop)
+    final = LastValue(system.component(f"lag{n - 1}"))
+    ex.add_observer(final)
     ex.initialize()
-    last = system.component(f"lag{n - 1}")
     t0 = time.perf_counter()
     result = ex.run()
     wall = time.perf_counter() - t0
     assert result.status == "completed", result.error
-    y = last.get("y")     # read before the execution frees the components? (run freed them)
-    return wall, result.steps, y
+    return wall, result.steps, final.y
+
+
+class LastValue:
+    """Observer reading the chain's output when the run stops (before components are freed)."""
+
+    def __init__(self, comp):
+        self.comp, self.y = comp, None
+
+    def start(self, execution):
+        pass
+
+    def observe(self, t_ns):
+        pass
+
+    def stop(self, result):
+        self.y = self.comp.get("y")
 
 
 def run_cosim_plain_loop(path, n, stop, step):
