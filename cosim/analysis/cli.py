@@ -171,7 +171,9 @@ def _tune_controller(args) -> int:
                            method=args.method, controller=args.controller,
                            signal=args.signal, reference=args.reference,
                            window=_floats(args.window, "--window", 2) if args.window else None,
-                           stop=args.stop, out=args.out, plot=args.plot, seed=args.seed)
+                           stop=args.stop, out=args.out, plot=args.plot, seed=args.seed,
+                           gains=[g.strip() for g in args.gains.split(",") if g.strip()]
+                           if args.gains else None)
     if args.json:
         _print_json(res.as_json())
     else:
@@ -287,8 +289,10 @@ def register(subparsers) -> None:
                        help="optimize the force controller's gains on a scenario")
     q.add_argument("scenario", metavar="SCENARIO.yaml")
     q.add_argument("--objective", choices=["itae", "settling"], default="itae")
-    q.add_argument("--overshoot", type=float, default=0.2,
-                   help="overshoot bound (fraction of the step, default 0.2)")
+    q.add_argument("--overshoot", type=float, default=20.0,
+                   help="overshoot bound [%% of the step] (default 20)")
+    q.add_argument("--gains", help="gains to tune, e.g. kp,ki,kd (default kp,ki and kd "
+                   "if the scenario's kd > 0)")
     q.add_argument("--budget", type=int, default=40, help="scenario runs allowed")
     q.add_argument("--method", choices=["nelder-mead", "de"], default="nelder-mead")
     q.add_argument("--controller", help="controller component (default: the one with kp, ki, kd)")
