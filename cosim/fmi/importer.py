@@ -417,6 +417,17 @@ class FmuComponent(Component):
         check, live, after_free = self._check, self._live, self._after_free
         conv = {VarType.STRING: lambda xs: [x.decode("utf-8") if x else "" for x in xs],
                 VarType.BOOLEAN: lambda xs: [bool(x) for x in xs]}.get(vtype)
+        if len(parts) == 1 and conv is None and len(vrs) == 1:
+            fn, args, vals, _, fname = parts[0]
+
+            def get_one():
+                if not live[0]:
+                    raise after_free(fname)
+                status = fn(*args)
+                if status > 1:
+                    check(status, fname)
+                return [vals[0]]
+            return get_one
         if len(parts) == 1 and conv is None:
             fn, args, vals, _, fname = parts[0]
 
@@ -446,6 +457,17 @@ class FmuComponent(Component):
     def _make_setter(self, vrs: tuple, vtype: VarType) -> Callable[[Sequence], None]:
         parts = self._parts(vrs, vtype, "fmi3Set" if self.fmi3 else "fmi2Set")
         check, live, after_free = self._check, self._live, self._after_free
+        if len(parts) == 1 and vtype in (VarType.REAL, VarType.INTEGER) and len(vrs) == 1:
+            fn, args, vals, _, fname = parts[0]
+
+            def set_one(values):
+                if not live[0]:
+                    raise after_free(fname)
+                vals[0] = values[0]
+                status = fn(*args)
+                if status > 1:
+                    check(status, fname)
+            return set_one
         if len(parts) == 1 and vtype in (VarType.REAL, VarType.INTEGER):
             fn, args, vals, _, fname = parts[0]
 
