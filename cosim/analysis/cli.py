@@ -173,7 +173,7 @@ def _tune_controller(args) -> int:
                            window=_floats(args.window, "--window", 2) if args.window else None,
                            stop=args.stop, out=args.out, plot=args.plot, seed=args.seed,
                            gains=[g.strip() for g in args.gains.split(",") if g.strip()]
-                           if args.gains else None)
+                           if args.gains else None, max_saturation=args.max_saturation)
     if args.json:
         _print_json(res.as_json())
     else:
@@ -291,6 +291,8 @@ def register(subparsers) -> None:
     q.add_argument("--objective", choices=["itae", "settling"], default="itae")
     q.add_argument("--overshoot", type=float, default=20.0,
                    help="overshoot bound [%% of the step] (default 20)")
+    q.add_argument("--max-saturation", type=float,
+                   help="bound on the time share (0..1) at the output limit (default: none)")
     q.add_argument("--gains", help="gains to tune, e.g. kp,ki,kd (default kp,ki and kd "
                    "if the scenario's kd > 0)")
     q.add_argument("--budget", type=int, default=40, help="scenario runs allowed")

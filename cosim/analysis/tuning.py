@@ -210,7 +210,8 @@ def run_with_gains(setup: Setup, gains: dict, stop: float | None = None):
 
 def evaluate(setup: Setup, df, status: str = "completed") -> dict:
     """Metrics of a run: itae [N s^2], settling_time [s], overshoot [%], rms/max error [N],
-    saturation fraction [1] (time share with |u| at the limit)."""
+    saturation fraction [1] (time share with |u| at the limit) and u_step_rms [V]
+    (RMS of the command's sample-to-sample change: noise passed to the winch)."""
     from cosim import metrics
     if status != "completed" or df is None or len(df) < 2:
         return {"status": status, "itae": math.inf, "settling_time": math.inf,
@@ -239,13 +240,22 @@ def evaluate(setup: Setup, df, status: str = "completed") -> dict:
            "rms_error": math.sqrt(sq / n) if n else math.nan, "max_error": mx}
     if setup.u_signal in df.columns and math.isfinite(setup.u_max):
         u = df[setup.u_signal].to_numpy()
-        out["saturation_fraction"] = float(np.mean(np.abs(u) >= setup.u_max * (1 - 1e-9)))
+        m = np.zeros(t.shape, bool)
+        for a, b in setup.windows:
+            m |= (t >= a - 1e-12) & (t <= b + 1e-12)
+        out["saturation_fraction"] = float(np.mean(np.abs(u[m]) >= setup.u_max * (1 - 1e-9)))
+        du = np.diff(u[m])
+        out["u_step_rms"] = float(np.sqrt(np.mean(du ** 2))) if du.size else 0.0
     return out
 
 
-def _cost(m: dict, objective: str, overshoot_max: float, scale: dict) -> float:
+def _cost(m: dict, objective: str, overshoot_max: float, scale: dict,
+          max_saturation: float | None = None) -> float:
     if m["status"] != "completed" or not math.isfinite(m["itae"]):
         return BIG
+    sat = m.get("saturation_fraction", 0.0)
+    sat_excess = (max(0.0, sat - max_saturation) / max(max_saturation, 0.01)
+                  if max_saturation is not None and math.isfinite(sat) else 0.0)
     itae = m["itae"] / scale["itae"]
     if objective == "itae":
         j = itae
@@ -253,13 +263,18 @@ def _cost(m: dict, objective: str, overshoot_max: float, scale: dict) -> float:
         ts = m["settling_time"]
         j = (ts if math.isfinite(ts) else 10.0 * scale["span"]) / scale["ts"] + 0.05 * itae
     excess = max(0.0, m["overshoot"] - overshoot_max)
-    return j * (1.0 + excess / max(overshoot_max, 1.0)) + excess / max(overshoot_max, 1.0)
+    pen = excess / max(overshoot_max, 1.0) + sat_excess
+    return j * (1.0 + pen) + pen
 
 
 def tune(setup: Setup, objective: str = "itae", overshoot_max: float = 20.0,
          budget: int = 40, method: str = "nelder-mead", seed: int = 0,
-         progress=None) -> TuneResult:
-    """Optimize ``setup.gains``; before/after metrics on full-length runs."""
+         progress=None, max_saturation: float | None = None) -> TuneResult:
+    """Optimize ``setup.gains``; before/after metrics on full-length runs.
+
+    ``overshoot_max`` in % of the step; ``max_saturation``: optional bound on the
+    time share (0..1) the command spends at its limit in the windows.
+    """
     import scipy.optimize
 
     if objective not in ("itae", "settling"):
@@ -287,7 +302,7 @@ def tune(setup: Setup, objective: str = "itae", overshoot_max: float = 20.0,
     span = sum(b - a for a, b in setup.windows)
     scale = {"itae": m0["itae"], "ts": max(m0["settling_time"], 1e-3)
              if math.isfinite(m0["settling_time"]) else span, "span": span}
-    history = [(dict(start), m0, _cost(m0, objective, overshoot_max, scale))]
+    history = [(dict(start), m0, _cost(m0, objective, overshoot_max, scale, max_saturation))]
     runs = [1]
 
     def f(x):
@@ -300,7 +315,7 @@ def tune(setup: Setup, objective: str = "itae", overshoot_max: float = 20.0,
         except (FloatingPointError, OverflowError, ValueError):
             m = evaluate(setup, None, "failed")
         runs[0] += 1
-        c = _cost(m, objective, overshoot_max, scale)
+        c = _cost(m, objective, overshoot_max, scale, max_saturation)
         history.append((g, m, c))
         if progress:
             progress(runs[0], g, m, c)
@@ -363,7 +378,7 @@ def format_report(res: TuneResult) -> str:
             lines.append(f"    {g:3s}  {res.gains_before[g]:10.5g} -> {res.gains_after[g]:.5g}")
     lines.append("  metrics   before -> after")
     units = {"itae": "N.s2", "settling_time": "s", "overshoot": "%", "rms_error": "N",
-             "max_error": "N", "saturation_fraction": ""}
+             "max_error": "N", "saturation_fraction": "", "u_step_rms": "V"}
     for k, u in units.items():
         if k in res.metrics_before:
             lines.append(f"    {k:20s} {res.metrics_before[k]:10.4g} -> "
@@ -417,10 +432,12 @@ def _g(g: dict) -> str:
 
 def tune_file(path: str, objective="itae", overshoot_max=20.0, budget=40,
               method="nelder-mead", controller=None, signal=None, reference=None,
-              window=None, stop=None, out=None, plot=None, seed=0, gains=None) -> TuneResult:
+              window=None, stop=None, out=None, plot=None, seed=0, gains=None,
+              max_saturation=None) -> TuneResult:
     """CLI entry: prepare, tune, write ``out`` and ``plot``."""
     setup = prepare(path, controller, signal, reference, window, stop, gains)
-    res = tune(setup, objective, overshoot_max, budget, method, seed)
+    res = tune(setup, objective, overshoot_max, budget, method, seed,
+               max_saturation=max_saturation)
     if out:
         write_out(out, res)
     if plot:
