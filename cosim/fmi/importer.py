@@ -72,6 +72,27 @@ def _parse_start(vtype: VarType, text: str | None) -> Any:
     return text
 
 
+def _coerce(vtype: VarType, value: Any) -> Any:
+    """A parameter value as the Python type of ``vtype`` (ValueError/TypeError if it is not)."""
+    if vtype == VarType.BOOLEAN:
+        if isinstance(value, str):
+            if value.strip().lower() not in ("true", "false", "1", "0"):
+                raise ValueError(value)
+            return value.strip().lower() in ("true", "1")
+        if value not in (0, 1, True, False):
+            raise ValueError(value)
+        return bool(value)
+    if vtype == VarType.INTEGER:
+        if isinstance(value, float) and not value.is_integer():
+            raise ValueError(value)
+        return int(value)
+    if vtype == VarType.REAL:
+        if isinstance(value, bool):
+            raise TypeError(value)
+        return float(value)
+    return str(value)
+
+
 def read_description(path: str | os.PathLike, fmpy_md=None) -> tuple[ModelDescription, Any]:
     """The cosim :class:`ModelDescription` of an FMU file, and fmpy's own.
 
@@ -219,6 +240,7 @@ class FmuComponent(Component):
             else:
                 self._instantiate2(logging_on)
         except Exception:
+            self._fmu.freeLibrary()
             self._cleanup()
             raise
         self._instantiated = True
@@ -238,7 +260,11 @@ class FmuComponent(Component):
         else:
             self._step_args = (self._cv, self._t_c, self._dt_c, c_int(no_prior))
         if parameters:
-            self._apply_parameters(parameters)
+            try:
+                self._apply_parameters(parameters)
+            except BaseException:
+                self.free()
+                raise
 
     # instantiation -----------------------------------------------------------
     def _log_message(self, status: int, category: bytes | None, message: bytes | None) -> None:
@@ -289,13 +315,15 @@ class FmuComponent(Component):
                 raise UserError(f"'{key}' is {var.variability.value} {var.causality.value}; "
                                 "only parameters, inputs and locals take a start value",
                                 f"{self.path}: parameters.{key}")
+            where = f"{self.path}: parameters.{key}"
             try:
-                value = {VarType.REAL: float, VarType.INTEGER: int, VarType.BOOLEAN: bool,
-                         VarType.STRING: str}[var.type](value)
+                value = _coerce(var.type, value)
             except (TypeError, ValueError):
-                raise UserError(f"expected a {var.type.value}, got {value!r}",
-                                f"{self.path}: parameters.{key}") from None
-            self._setter(var.type)([var.vr], [value])
+                raise UserError(f"expected a {var.type.value}, got {value!r}", where) from None
+            try:
+                self._setter(var.type)([var.vr], [value])
+            except ComponentError as e:
+                raise UserError(f"the FMU rejected {key} = {value!r}: {e.message}", where) from None
 
     # errors ------------------------------------------------------------------
     def _error(self, what: str) -> ComponentError:

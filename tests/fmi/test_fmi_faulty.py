@@ -126,3 +126,22 @@ def test_error_mid_run_stops_the_master_and_flushes_the_recording(tmp_path, tick
     df = read_recording(tmp_path / "out")
     assert len(df) == 51 and abs(df["time"].iloc[-1] - 0.5) < 1e-9   # t = 0 .. 0.5, all flushed
     assert abs(df["tk.x"].iloc[-1] - 0.2) < 1e-9                      # reset at 0.3, +0.2
+
+
+def test_bad_parameter_frees_the_instance(ticker, tmp_path, monkeypatch):
+    import tempfile
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    with pytest.raises(UserError):
+        FmuComponent(ticker[2], "tk", {"k": "fast"})
+    assert not list(tmp_path.glob("cosim_fmu_tk_*"))       # unpacked files removed
+
+
+def test_parameter_coercion():
+    from cosim.component import VarType
+    from cosim.fmi.importer import _coerce
+    assert _coerce(VarType.BOOLEAN, "false") is False and _coerce(VarType.BOOLEAN, 1) is True
+    assert _coerce(VarType.INTEGER, 3.0) == 3 and _coerce(VarType.REAL, "2.5") == 2.5
+    for vtype, bad in ((VarType.BOOLEAN, "maybe"), (VarType.BOOLEAN, 2), (VarType.INTEGER, 2.5),
+                       (VarType.REAL, True)):
+        with pytest.raises((ValueError, TypeError)):
+            _coerce(vtype, bad)
