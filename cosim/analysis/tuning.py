@@ -229,6 +229,7 @@ def evaluate(setup: Setup, df, status: str = "completed") -> dict:
         if m.sum() < 2:
             continue
         tw, yw, rw = t[m], y[m], r[m]
+        tw, yw, rw = _drop_edge_jump(tw, yw, rw)
         e = np.abs(rw - yw)
         itae += float(np.trapezoid((tw - tw[0]) * e, tw))
         ts = max(ts, metrics.settling_time(tw, yw, rw))
@@ -247,6 +248,20 @@ def evaluate(setup: Setup, df, status: str = "completed") -> dict:
         du = np.diff(u[m])
         out["u_step_rms"] = float(np.sqrt(np.mean(du ** 2))) if du.size else 0.0
     return out
+
+
+def _drop_edge_jump(t, y, r):
+    """Cut a window before a reference jump in its last 1 % (or last 3 samples): a
+    step at the window's edge cannot settle inside it and would read as 'never'."""
+    if t.size < 10:
+        return t, y, r
+    span = max(float(np.ptp(r)), 1e-12)
+    jumps = np.nonzero(np.abs(np.diff(r)) > 1e-6 * span)[0]
+    if jumps.size:
+        k = int(jumps[-1]) + 1
+        if t.size - k <= 3 or t[-1] - t[k] < 0.01 * (t[-1] - t[0]):
+            return t[:k], y[:k], r[:k]
+    return t, y, r
 
 
 def _cost(m: dict, objective: str, overshoot_max: float, scale: dict,

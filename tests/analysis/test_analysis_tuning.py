@@ -67,3 +67,15 @@ def test_errors(tmp_path, capsys):
     with pytest.raises(UserError, match="vessel.nothing"):
         tuning.run_with_gains(bad, {"kp": 1.0})
     assert math.isinf(tuning.evaluate(s, None, "failed")["itae"])
+
+
+def test_reference_jump_at_window_edge_is_not_counted():
+    import numpy as np
+    t = np.arange(0, 1.001, 0.001)
+    r = np.where(t < 0.2, 1.0, 2.0)
+    r[-1] = 3.0  # the next step lands on the window's last sample
+    y = np.where(t < 0.2, 1.0, 2.0 - np.exp(-(t - 0.2) / 0.02))
+    tw, yw, rw = tuning._drop_edge_jump(t, y, r)
+    assert tw[-1] < 1.0 and rw[-1] == 2.0
+    from cosim import metrics
+    assert metrics.settling_time(tw, yw, rw) == pytest.approx(0.02 * np.log(50), abs=2e-3)
