@@ -259,6 +259,7 @@ class FmuComponent(Component):
                                byref(ctypes.c_bool()), byref(c_double()))
         else:
             self._step_args = (self._cv, self._t_c, self._dt_c, c_int(no_prior))
+        self._do_step = self.do_step = self._make_do_step()
         if parameters:
             try:
                 self._apply_parameters(parameters)
@@ -371,16 +372,30 @@ class FmuComponent(Component):
         self._call("fmi3ExitInitializationMode" if self.fmi3 else "fmi2ExitInitializationMode")
 
     def do_step(self, t, dt):
-        if self._freed:
-            raise self._after_free("do_step")
-        self._t_c.value = t
-        self._dt_c.value = dt
-        status = self._do_step_c(*self._step_args)
-        if status > 1:
-            self._check(status, self._step_name)
-        if self.fmi3 and self._terminate_c.value:
-            raise self._error("the FMU requested to terminate the simulation")
-        self.time = t + dt
+        """Advance from t to t + dt (s); replaced per instance by :meth:`_make_do_step`."""
+        self._do_step(t, dt)
+
+    def _make_do_step(self) -> Callable[[float, float], None]:
+        """The hot-loop ``do_step``: preallocated ctypes arguments, no attribute lookups."""
+        fn, args, name = self._do_step_c, self._step_args, self._step_name
+        t_c, dt_c, live, check = self._t_c, self._dt_c, self._live, self._check
+        terminate = self._terminate_c if self.fmi3 else None
+        comp = self
+
+        def do_step(t, dt):
+            if not live[0]:
+                raise comp._after_free("do_step")
+            t_c.value = t
+            dt_c.value = dt
+            status = fn(*args)
+            if status > 1:
+                comp.time = t
+                check(status, name)
+            if terminate is not None and terminate.value:
+                comp.time = t
+                raise comp._error("the FMU requested to terminate the simulation")
+            comp.time = t + dt
+        return do_step
 
     def terminate(self):
         if not self._freed and not self._failed:
