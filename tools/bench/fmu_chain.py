@@ -2,9 +2,12 @@
 """Benchmark: a chain of N C FMUs (fmus/lag), T s at h, stepped by cosim, libcosim and plain fmpy.
 
 lag_0.u = 1 (start value), lag_i.u <- lag_{i-1}.y. Every host does the same work per
-macro step: set one input, step, read one output per FMU. Prints JSON: microseconds
-per FMU-step for each host and the ratios, plus a check that all hosts computed the
-same final output.
+macro step: set one input, step, read one output per FMU. Hosts: cosim's master
+(Jacobi, Gauss-Seidel), cosim's FmuComponent in a hand-written loop, a plain fmpy
+loop (FMU2Slave.setReal/doStep/getReal), libcosim (with a last-value observer, and
+without any observer - the reference for the ratios). Prints JSON: microseconds per
+FMU-step (best of --repeat) and ratios, and each host's final output (Jacobi hosts
+agree with each other, sequential ones with each other).
 
 Usage: python tools/bench/fmu_chain.py [--n 10] [--stop 10] [--step 0.001] [--repeat 3]
 """
@@ -136,7 +139,7 @@ def run_fmpy(path, n, stop, step):
     return wall, steps, out
 
 
-def run_libcosim(path, n, stop, step):
+def run_libcosim(path, n, stop, step, observer=True):
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
@@ -152,13 +155,14 @@ def run_libcosim(path, n, stop, step):
     for i in range(1, n):
         ex.connect_real_variables(idx[i - 1], vr["y"], idx[i], vr["u"])
     ex.real_initial_value(idx[0], vr["u"], 1.0)
-    obs = CosimObserver.create_last_value()
-    ex.add_observer(obs)
+    if observer:   # reads every variable after each step (to get the final output)
+        obs = CosimObserver.create_last_value()
+        ex.add_observer(obs)
     steps = int(round(stop / step))
     t0 = time.perf_counter()
     assert ex.simulate_until(steps * step_ns)
     wall = time.perf_counter() - t0
-    return wall, steps, obs.last_real_values(idx[-1], [vr["y"]])[0]
+    return wall, steps, obs.last_real_values(idx[-1], [vr["y"]])[0] if observer else None
 
 
 def main(argv=None) -> int:
@@ -179,6 +183,8 @@ def main(argv=None) -> int:
     try:
         import libcosimpy  # noqa: F401
         hosts["libcosim"] = lambda: run_libcosim(path, args.n, args.stop, args.step)
+        hosts["libcosim_no_observer"] = lambda: run_libcosim(path, args.n, args.stop, args.step,
+                                                             observer=False)
         libcosim_error = None
     except Exception as e:  # noqa: BLE001
         libcosim_error = f"{type(e).__name__}: {e}"
@@ -191,13 +197,14 @@ def main(argv=None) -> int:
             best = per if best is None else min(best, per)
         us[name] = round(best, 3)
         final[name] = y
-    ref = us.get("libcosim")
+    ref = us.get("libcosim_no_observer")
     report = {
         "benchmark": "fmu_chain",
         "fmu": "fmus/lag (C, FMI 2.0 CS)",
         "n_fmus": args.n, "stop_s": args.stop, "step_s": args.step,
         "fmu_steps": int(round(args.stop / args.step)) * args.n,
         "us_per_fmu_step": us,
+        # the stricter reference: libcosim with no observer at all
         "ratio_to_libcosim": ({k: round(v / ref, 3) for k, v in us.items()} if ref else None),
         "ratio_to_fmpy_loop": {k: round(v / us["fmpy_loop"], 3) for k, v in us.items()},
         "final_output": final,
