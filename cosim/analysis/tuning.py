@@ -158,9 +158,8 @@ def prepare(path: str, controller=None, signal=None, reference=None, window=None
     ctrl = _find_controller(sc, src, controller)
     start, u_max = _controller_start(sc, ctrl)
     signal, reference, windows = _signals(sc, src, signal, reference, window)
-    if gains is None:
-        gains = [g for g in ("kp", "ki") if g in start] + \
-            (["kd"] if start.get("kd", 0.0) > 0 else [])
+    if gains is None:  # kp, and ki/kd where the scenario uses them (0 is a design choice)
+        gains = [g for g in GAINS if g in start and (g == "kp" or start[g] > 0)]
     missing = [g for g in gains if g not in start]
     if missing:
         raise UserError(f"controller '{ctrl}' has no parameter(s) {', '.join(missing)}",
@@ -344,7 +343,9 @@ def tune(setup: Setup, objective: str = "itae", overshoot_max: float = 20.0,
         x = x0.copy()
         x[j] += k * math.log(4.0)
         f(x)
-    x0 = np.array([math.log(history_best(history)[g] / ref[g]) for g in setup.gains])
+    best0 = history_best(history)
+    x0 = np.array([math.log(best0[g] / ref[g]) if best0[g] > 0 else 0.0
+                   for g in setup.gains])
     if method == "nelder-mead":
         n = len(x0)
         simplex = np.vstack([x0] + [x0 + 0.7 * np.eye(n)[k] for k in range(n)])

@@ -16,7 +16,7 @@ SCEN = str(Path(__file__).parent / "data" / "case1_step.yaml")
 
 def test_prepare_reads_controller_signals_windows():
     s = tuning.prepare(SCEN)
-    assert s.controller == "ctrl" and s.gains == ["kp", "ki"]
+    assert s.controller == "ctrl" and s.gains == ["kp", "ki"]  # kd = 0 in the scenario: kept
     assert (s.signal, s.reference) == ("vessel.T", "ref.y")
     assert s.windows == [(0.3, 1.2)] and s.u_max == 10.0
     s = tuning.prepare(SCEN, stop=0.8, gains=["kp", "ki", "kd"])
