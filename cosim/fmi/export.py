@@ -168,8 +168,12 @@ def export_fmu(type_name: str, output: str | os.PathLike) -> Path:
     return Path(built)
 
 
+_XML_SPECIAL = {"nan": "NaN", "inf": "INF", "-inf": "-INF"}
+
+
 def _patch_model_description(fmu: Path, md) -> None:
-    """Add what pythonfmu leaves out: units, output dependencies, the default step."""
+    """Add what pythonfmu leaves out (units, output dependencies, the default step) and
+    write NaN/INF start values as XML Schema doubles."""
     import xml.etree.ElementTree as ET
     import zipfile
     from .build import _units_xml, FmuSpec
@@ -188,6 +192,8 @@ def _patch_model_description(fmu: Path, md) -> None:
         real = sv.find("Real")
         if real is not None and v.unit:
             real.set("unit", v.unit)
+        if real is not None and real.get("start") in _XML_SPECIAL:   # pythonfmu writes nan/inf
+            real.set("start", _XML_SPECIAL[real.get("start")])
     spec = FmuSpec("", "", md.variables, Path("."), [])
     units = _units_xml(spec, indent="")
     children = list(root)

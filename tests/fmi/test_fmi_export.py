@@ -99,3 +99,18 @@ def test_export_unknown_type_is_a_user_error(tmp_path):
         export_fmu("no_such_type", tmp_path / "x.fmu")
     with pytest.raises(UserError, match="must end in .fmu"):
         export_fmu("fmi_test_gain", tmp_path / "x.zip")
+
+
+NEEDS_FILES = {"table"}   # needs a CSV path at construction; cannot be exported generically
+
+
+@pytest.mark.parametrize("type_name", sorted(set(registry.types()) - NEEDS_FILES
+                                             - {"fmi_test_pi", "fmi_test_gain"}))
+def test_every_builtin_type_exports_to_a_valid_fmu(tmp_path, type_name):
+    path = export_fmu(type_name, tmp_path / f"{type_name}.fmu")
+    assert validate_fmu(str(path)) == []
+
+
+def test_type_needing_a_file_gives_a_clear_error(tmp_path):
+    with pytest.raises(UserError, match="table: pythonfmu could not build the FMU: .*file"):
+        export_fmu("table", tmp_path / "t.fmu")

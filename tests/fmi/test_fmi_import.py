@@ -202,3 +202,32 @@ def test_free_removes_unpacked_files(fmu_dir):
     c.free()
     c.free()                     # idempotent
     assert not d.exists()
+
+
+@pytest.mark.parametrize("name", ["heave_vessel.fmu", "heave_vessel_fmi3.fmu"])
+def test_instances_of_one_fmu_are_independent(fmu_dir, name):
+    a = FmuComponent(fmu_dir / name, "a", {"k1": 50.0})
+    b = FmuComponent(fmu_dir / name, "b", {"k1": 80.0})
+    for c in (a, b):
+        c.setup_experiment(0.0)
+        c.enter_initialization_mode()
+        c.set({"l_w": 0.01})
+        c.exit_initialization_mode()
+    ta, tb = a.get("T"), b.get("T")
+    assert ta > 0 and tb > ta                    # stiffer spring, more tension
+    a.free()
+    assert b.get("T") == tb                      # freeing one leaves the other alive
+    b.free()
+
+
+def test_fmi3_log_messages_reach_python_logging(ticker, caplog):
+    c = FmuComponent(ticker[3], "tk3", {"fail_time": 0.0})
+    c.setup_experiment(0.0)
+    c.enter_initialization_mode()
+    c.exit_initialization_mode()
+    with caplog.at_level(logging.ERROR, logger="cosim.fmi"):
+        with pytest.raises(Exception, match="simulated failure"):
+            c.do_step(0.0, 0.01)
+    assert [r.levelno for r in caplog.records if r.name == "cosim.fmi"] == [logging.ERROR]
+    assert "tk3 [Error]" in caplog.records[-1].getMessage()
+    c.free()
