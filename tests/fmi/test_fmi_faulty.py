@@ -145,3 +145,41 @@ def test_parameter_coercion():
                        (VarType.REAL, True)):
         with pytest.raises((ValueError, TypeError)):
             _coerce(vtype, bad)
+
+
+SCENARIO = """\
+name: faulty
+stop: 1.0
+base_step: 0.01
+components:
+  src: {{type: constant, parameters: {{value: 1.0}}}}
+  tk:
+    fmu: {fmu}
+    parameters: {{fail_time: 0.5}}
+connections:
+  - src.y -> tk.u
+record: {{variables: [tk.x], format: csv}}
+"""
+
+
+def test_cosim_run_stops_with_exit_3_and_keeps_the_recording(tmp_path, ticker, capsys):
+    from cosim.cli import main
+    from cosim.observers import read_recording
+    yaml = tmp_path / "faulty.yaml"
+    yaml.write_text(SCENARIO.format(fmu=ticker[2]))
+    assert main(["run", str(yaml), "-o", str(tmp_path / "out"), "--no-plot"]) == 3
+    out = capsys.readouterr()
+    assert "simulated failure" in out.out + out.err and "component 'tk'" in out.out + out.err
+    df = read_recording(tmp_path / "out")
+    assert abs(df["time"].iloc[-1] - 0.5) < 1e-9
+
+
+def test_cosim_run_missing_fmu_is_located_in_the_scenario(tmp_path):
+    import subprocess
+    import sys
+    yaml = tmp_path / "missing.yaml"
+    yaml.write_text(SCENARIO.format(fmu="nowhere/tk.fmu"))
+    r = subprocess.run([sys.executable, "-m", "cosim.cli", "run", str(yaml), "-o", str(tmp_path / "o")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2, r.stderr
+    assert r.stderr.strip() == f"error: {yaml}:7: components.tk.fmu: FMU file not found"
