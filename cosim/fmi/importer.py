@@ -213,6 +213,7 @@ class FmuComponent(Component):
         self._live = [True]          # cleared by free(); checked by prepared readers/writers
         self._states: "weakref.WeakSet[FmuState]" = weakref.WeakSet()
         self._start, self._stop, self._tol = 0.0, None, None
+        self._set_up = False
         self._instantiated = False
         self._get_cache: dict[tuple, Callable] = {}
         self._set_cache: dict[tuple, Callable] = {}
@@ -357,11 +358,14 @@ class FmuComponent(Component):
     def setup_experiment(self, start=0.0, stop=None, tolerance=None):
         self._start, self._stop, self._tol = start, stop, tolerance
         self.time = start
+        self._set_up = True
         if not self.fmi3:
             self._call("fmi2SetupExperiment", tolerance is not None, tolerance or 0.0,
                        start, stop is not None, stop or 0.0)
 
     def enter_initialization_mode(self):
+        if not self.fmi3 and not self._set_up:   # FMI 2 requires fmi2SetupExperiment first
+            self.setup_experiment(self._start, self._stop, self._tol)
         if self.fmi3:
             self._call("fmi3EnterInitializationMode", self._tol is not None, self._tol or 0.0,
                        self._start, self._stop is not None, self._stop or 0.0)
