@@ -276,12 +276,10 @@ def render_model_description(spec: FmuSpec, fmi_version: int = 2) -> str:
                 lines.append(f'    <String {_common_attrs(v)}><Start value="{_fmt(v, v.start)}"/></String>')
             else:
                 lines.append(f'    <{tag} {_common_attrs(v)} start="{_fmt(v, v.start)}"{unit}/>')
-    if fmi_version == 3:
+    if fmi_version == 3:   # FMI 3 requires the independent variable; the wrappers serve it
+        unit = ' unit="s"' if any(v.unit == "s" for v in vs) else ""   # only a defined unit
         lines.append(f'    <Float64 name="time" valueReference="{len(vs)}" '
-                     'causality="independent" variability="continuous" unit="s"/>'
-                     if any(v.unit == "s" for v in vs) else
-                     f'    <Float64 name="time" valueReference="{len(vs)}" '
-                     'causality="independent" variability="continuous"/>')
+                     f'causality="independent" variability="continuous"{unit}/>')
     lines.append("  </ModelVariables>")
     lines.append("  <ModelStructure>")
     outputs = [v for v in vs if v.causality == Causality.OUTPUT]

@@ -21,7 +21,7 @@ import shutil
 import tempfile
 import weakref
 import zipfile
-from ctypes import POINTER, byref, c_char_p, c_double, c_int, c_size_t, c_uint, c_void_p
+from ctypes import byref, c_double, c_int, c_size_t, c_uint, c_void_p
 from typing import Any, Callable, Mapping, Sequence
 
 from ..component import (Causality, Component, ComponentError, ModelDescription, Variability,

@@ -44,6 +44,7 @@ static fmi3Status check_vr(Instance *c, const fmi3ValueReference vr[], size_t nv
     if (!c) return fmi3Error;
     if (nvr > 0 && !vr) FAIL(c, "%s: vr is NULL", fn);
     for (i = 0; i < nvr; i++) {
+        if (vr[i] == N_VARS && type == 'R' && !setting) continue;   /* the independent 'time' */
         if (vr[i] >= N_VARS) FAIL(c, "%s: unknown value reference %u", fn, vr[i]);
         if (VAR_TYPE[vr[i]] != type)
             FAIL(c, "%s: variable '%s' (vr %u) has another type", fn, VAR_NAME[vr[i]], vr[i]);
@@ -148,7 +149,7 @@ fmi3Status fname(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, ctyp
     Instance *x = (Instance *)c; size_t i; \
     if (check_vr(x, vr, nvr, code, 0, #fname) || refresh(x)) return fmi3Error; \
     if (nValues != nvr) FAIL(x, "%s: nValues != nValueReferences (no arrays)", #fname); \
-    for (i = 0; i < nvr; i++) values[i] = conv(x->m.v[vr[i]]); \
+    for (i = 0; i < nvr; i++) values[i] = conv(vr[i] == N_VARS ? x->m.time : x->m.v[vr[i]]); \
     return fmi3OK; }
 #define SETTER(fname, ctype, code, conv) \
 fmi3Status fname(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const ctype values[], size_t nValues) { \

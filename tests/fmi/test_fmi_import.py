@@ -231,3 +231,14 @@ def test_fmi3_log_messages_reach_python_logging(ticker, caplog):
     assert [r.levelno for r in caplog.records if r.name == "cosim.fmi"] == [logging.ERROR]
     assert "tk3 [Error]" in caplog.records[-1].getMessage()
     c.free()
+
+
+def test_fmi3_independent_time_is_readable(fmu_dir):
+    c = FmuComponent(fmu_dir / "lag_fmi3.fmu", "lag")
+    c.setup_experiment(0.0)
+    c.enter_initialization_mode()
+    c.exit_initialization_mode()
+    for k in range(3):
+        c.do_step(k * 0.25, 0.25)
+    assert c.get("time") == 0.75
+    c.free()
