@@ -1,7 +1,9 @@
 """``force_controller``: discrete PID from force error to the winch's analog voltage.
 
     e = f_ref - f_fb                     [N]   (f_fb: usually the observer's f_hat)
-    u = clamp(kp e + I + D, -u_max, u_max)   [V]  positive u winds line in (more tension)
+    u = clamp(kp e + I + D + u_ff, -u_max, u_max)   [V]  positive u winds line in
+                                         (more tension); u_ff: feedforward input, e.g.
+                                         the heave velocity through a gain block
     I <- I + ki e dt                     backward Euler; skipped (conditional
                                          integration anti-windup) when u is saturated
                                          and e would drive it further
@@ -27,7 +29,7 @@ from __future__ import annotations
 from ..component import NativeComponent, Real
 from ..registry import register
 
-_FT = ("f_ref", "f_fb", "enable", "u_manual")
+_FT = ("f_ref", "f_fb", "enable", "u_manual", "u_ff")
 
 
 @register
@@ -47,6 +49,7 @@ class ForceController(NativeComponent):
         Real("f_fb", "input", 0.0, "N", "force feedback (estimate or measurement)"),
         Real("enable", "input", 1.0, "1", "1: closed loop, 0: u = u_manual"),
         Real("u_manual", "input", 0.0, "V", "output in manual mode"),
+        Real("u_ff", "input", 0.0, "V", "feedforward added to the PID output"),
         Real("u", "output", 0.0, "V", "analog command to the winch drive", depends_on=_FT),
         Real("e", "output", 0.0, "N", "force error f_ref - f_fb", depends_on=_FT),
         Real("integral", "local", 0.0, "V", "integrator state"),
@@ -67,7 +70,7 @@ class ForceController(NativeComponent):
         self._y_prev = self.f_fb
         self.d_term = 0.0
         # bumpless only with an integrator; a P(D) controller starts at kp e(0)
-        self.integral = self.u_start - self.kp * self.e if self.ki != 0.0 else 0.0
+        self.integral = (self.u_start - self.kp * self.e - self.u_ff) if self.ki != 0.0 else 0.0
         self.u = self.u_pid = self._clamp(self.u_start if self.enable >= 0.5 else self.u_manual)
 
     def step(self, t, dt):
@@ -79,15 +82,16 @@ class ForceController(NativeComponent):
         self.e = e
         if self.enable < 0.5:
             u = self._clamp(self.u_manual)
-            self.integral = u - self.kp * e - self.d_term if self.ki != 0.0 else 0.0
+            self.integral = u - self.kp * e - self.d_term - self.u_ff if self.ki != 0.0 else 0.0
             self._output(u, dt)
             return
         i_new = self.integral + self.ki * e * dt
-        u_raw = self.kp * e + i_new + self.d_term
+        ff = self.u_ff
+        u_raw = self.kp * e + i_new + self.d_term + ff
         u = self._clamp(u_raw)
         if u != u_raw and (u_raw - u) * e > 0.0:
             i_new = self.integral              # saturated and winding up: hold I
-            u = self._clamp(self.kp * e + i_new + self.d_term)
+            u = self._clamp(self.kp * e + i_new + self.d_term + ff)
         self.integral = i_new
         self._output(u, dt)
 
