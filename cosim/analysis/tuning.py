@@ -3,14 +3,16 @@
 The scenario is run (shortened with ``stop`` if asked) with trial gains of its
 controller component (a ``force_controller``, or any component with ``kp``,
 ``ki``, ``kd`` parameters); the tracking of ``signal`` (the measured or true
-force, N) against ``reference`` (N) is scored in the metric windows:
+force, N) against ``reference`` (N) is scored in the windows of the scenario's
+``expect:`` entries for that signal pair (or ``window``):
 
 * ``itae``: sum over windows of int (t - t0) |r - y| dt  [N.s^2];
-* ``settling``: worst 2 % settling time over the reference steps [s] (plus a
-  small ITAE term so that plateaus of equal settling time still have a slope).
+* ``settling``: worst settling time over the reference steps in the windows of
+  the settling-time expectations, each with its band [s] (plus a small ITAE
+  term so that plateaus of equal settling time still have a slope).
 
-Constraints: the worst overshoot (percent of the step, :func:`cosim.metrics.overshoot`)
-must stay below ``overshoot_max`` (a penalty grows with the excess); the
+Constraints: the worst overshoot in those step windows (percent of the step,
+:func:`cosim.metrics.overshoot`) must stay below ``overshoot_max`` (a penalty grows with the excess); the
 controller's output limit ``u_max`` is never changed (the trial runs saturate
 as the rig would, with the controller's anti-windup) and the fraction of time
 at the limit is reported; failed or diverging runs score infinity.
@@ -52,6 +54,8 @@ class Setup:
     u_max: float
     stop: float | None
     full_windows: list[tuple[float, float]] = field(default_factory=list)
+    step_windows: list[tuple[float, float, float]] = field(default_factory=list)
+    full_step_windows: list[tuple[float, float, float]] = field(default_factory=list)
 
 
 @dataclass
@@ -75,6 +79,7 @@ class TuneResult:
                 "objective": self.objective, "overshoot_max_percent": self.overshoot_max,
                 "signal": self.setup.signal, "reference": self.setup.reference,
                 "windows": [list(w) for w in self.setup.windows],
+                "step_windows": [list(w) for w in self.setup.step_windows],
                 "gains_before": self.gains_before, "gains_after": self.gains_after,
                 "metrics_before": self.metrics_before, "metrics_after": self.metrics_after,
                 "improved": _better(self.metrics_after, self.metrics_before, self.objective),
@@ -133,6 +138,7 @@ def _controller_start(sc, name: str) -> tuple[dict, float]:
 
 
 def _signals(sc, src, signal, reference, window):
+    """(signal, reference, tracking windows, step windows with their band)."""
     exp = [e for e in sc.expect if isinstance(e.reference, str)]
     if signal is None or reference is None:
         if not exp:
@@ -142,13 +148,16 @@ def _signals(sc, src, signal, reference, window):
         signal = signal or first.signal
         reference = reference or first.reference
     if window:
-        windows = [tuple(window)]
-    else:
-        windows = sorted({tuple(e.window) for e in exp
-                          if e.window and e.signal == signal and e.reference == reference})
-        if not windows:
-            windows = [(sc.start, sc.stop)]
-    return signal, reference, [tuple(map(float, w)) for w in windows]
+        w = (float(window[0]), float(window[1]))
+        return signal, reference, [w], [(*w, 0.02)]
+    mine = [e for e in exp if e.signal == signal and e.reference == reference]
+    windows = sorted({tuple(map(float, e.window)) if e.window else (sc.start, sc.stop)
+                      for e in mine}) or [(float(sc.start), float(sc.stop))]
+    steps = sorted({(*(map(float, e.window or (sc.start, sc.stop))), float(e.band))
+                    for e in mine if e.metric in ("settling_time", "overshoot", "rise_time")})
+    if not steps:  # no step expectations: steps are looked for in every window
+        steps = [(a, b, 0.02) for a, b in windows]
+    return signal, reference, windows, steps
 
 
 def prepare(path: str, controller=None, signal=None, reference=None, window=None,
@@ -157,23 +166,25 @@ def prepare(path: str, controller=None, signal=None, reference=None, window=None
     sc, src = _load(path)
     ctrl = _find_controller(sc, src, controller)
     start, u_max = _controller_start(sc, ctrl)
-    signal, reference, windows = _signals(sc, src, signal, reference, window)
+    signal, reference, windows, steps = _signals(sc, src, signal, reference, window)
     if gains is None:  # kp, and ki/kd where the scenario uses them (0 is a design choice)
         gains = [g for g in GAINS if g in start and (g == "kp" or start[g] > 0)]
     missing = [g for g in gains if g not in start]
     if missing:
         raise UserError(f"controller '{ctrl}' has no parameter(s) {', '.join(missing)}",
                         src.where("components", ctrl))
-    full_windows = list(windows)
+    full_windows, full_steps = list(windows), list(steps)
     if stop is not None:
         if not stop > sc.start:
             raise UserError(f"--stop {stop} s must be after the start ({sc.start} s)", "--stop")
         windows = [(a, min(b, stop)) for a, b in windows if a < stop]
+        steps = [(a, min(b, stop), band) for a, b, band in steps if a < stop]
         if not windows:
             raise UserError(f"--stop {stop} s ends before every metric window", "--stop")
     return Setup(path=str(path), controller=ctrl, gains=list(gains), start=start,
                  signal=signal, reference=reference, windows=windows,
-                 u_signal=f"{ctrl}.u", u_max=u_max, stop=stop, full_windows=full_windows)
+                 u_signal=f"{ctrl}.u", u_max=u_max, stop=stop, full_windows=full_windows,
+                 step_windows=steps, full_step_windows=full_steps)
 
 
 def run_with_gains(setup: Setup, gains: dict, stop: float | None = None):
@@ -228,14 +239,18 @@ def evaluate(setup: Setup, df, status: str = "completed") -> dict:
         if m.sum() < 2:
             continue
         tw, yw, rw = t[m], y[m], r[m]
-        tw, yw, rw = _drop_edge_jump(tw, yw, rw)
         e = np.abs(rw - yw)
         itae += float(np.trapezoid((tw - tw[0]) * e, tw))
-        ts = max(ts, metrics.settling_time(tw, yw, rw))
-        os_ = max(os_, metrics.overshoot(tw, yw, rw))
         sq += float(np.sum(e ** 2))
         n += e.size
         mx = max(mx, float(e.max()))
+    for a, b, band in setup.step_windows:
+        m = (t >= a - 1e-12) & (t <= b + 1e-12)
+        if m.sum() < 2:
+            continue
+        tw, yw, rw = _drop_edge_jump(t[m], y[m], r[m])
+        ts = max(ts, metrics.settling_time(tw, yw, rw, band))
+        os_ = max(os_, metrics.overshoot(tw, yw, rw))
     out = {"status": status, "itae": itae, "settling_time": ts, "overshoot": os_,
            "rms_error": math.sqrt(sq / n) if n else math.nan, "max_error": mx}
     if setup.u_signal in df.columns and math.isfinite(setup.u_max):
@@ -365,7 +380,8 @@ def tune(setup: Setup, objective: str = "itae", overshoot_max: float = 20.0,
     best = min(history, key=lambda h: h[2])
     tuned = {**setup.start, **best[0]}
     # before/after on full-length runs
-    full = Setup(**{**setup.__dict__, "stop": None, "windows": setup.full_windows})
+    full = Setup(**{**setup.__dict__, "stop": None, "windows": setup.full_windows,
+                    "step_windows": setup.full_step_windows})
     dfb, stb = run_with_gains(full, setup.start)
     dfa, sta = run_with_gains(full, tuned)
     mb, ma = evaluate(full, dfb, stb), evaluate(full, dfa, sta)
@@ -388,6 +404,8 @@ def format_report(res: TuneResult) -> str:
              f"{res.overshoot_max:g} %, {res.runs} runs, {res.wall_time:.1f} s)",
              f"  signal {s.signal} vs {s.reference}, windows "
              + ", ".join(f"[{a:g}, {b:g}]" for a, b in s.windows),
+             "  steps (settling, overshoot) in "
+             + ", ".join(f"[{a:g}, {b:g}] band {100 * c:g} %" for a, b, c in s.step_windows),
              "  gains     before -> after"]
     for g in GAINS:
         if g in res.gains_before:
