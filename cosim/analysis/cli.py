@@ -29,7 +29,9 @@ def _floats(text: str, name: str, n: int | None = None) -> list[float]:
 
 
 def _print_json(obj) -> None:
-    print(json.dumps(obj, indent=2, allow_nan=True))
+    """Strict JSON: numpy scalars as numbers, inf/nan as null."""
+    from cosim.analysis.data import jsonable
+    print(json.dumps(jsonable(obj), indent=2, allow_nan=False))
 
 
 def _complex_pairs(text: str, name: str) -> list[complex]:

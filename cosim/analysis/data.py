@@ -130,3 +130,22 @@ def fit_percent(y: np.ndarray, y_model: np.ndarray) -> float:
     if den == 0:
         return float("nan")
     return float(100.0 * (1.0 - np.linalg.norm(y - np.asarray(y_model, float)) / den))
+
+
+def jsonable(obj):
+    """``obj`` with numpy scalars/arrays as Python numbers/lists and inf/nan as None."""
+    import math
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return jsonable(obj.tolist())
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    return obj

@@ -300,5 +300,6 @@ def plot_estimate(path: str, model: RigModel, design: ObserverDesign) -> str:
 
 def write_gains(path: str, design: ObserverDesign) -> None:
     """JSON file with K1..K4 (for the scenario's force_observer parameters)."""
+    from cosim.analysis.data import jsonable
     with open(path, "w", encoding="utf-8") as fh:
-        json.dump(design.as_json(), fh, indent=2)
+        json.dump(jsonable(design.as_json()), fh, indent=2)

@@ -422,14 +422,14 @@ def format_report(res: TuneResult) -> str:
 
 def write_out(path: str, res: TuneResult) -> None:
     """Tuned gains and metrics as YAML (.yaml/.yml) or JSON."""
-    data = res.as_json()
+    from cosim.analysis.data import jsonable
+    data = jsonable(res.as_json())  # inf (never settled) -> null
     p = Path(path)
     if p.suffix in (".yaml", ".yml"):
         import yaml
-        p.write_text(yaml.safe_dump(json.loads(json.dumps(data, default=float)),
-                                    sort_keys=False))
+        p.write_text(yaml.safe_dump(data, sort_keys=False))
     else:
-        p.write_text(json.dumps(data, indent=2, default=float))
+        p.write_text(json.dumps(data, indent=2))
 
 
 def plot_before_after(path: str, res: TuneResult) -> str:

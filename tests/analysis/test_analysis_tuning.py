@@ -45,7 +45,9 @@ def test_cli_settling_objective_json(tmp_path, capsys):
                "--stop", "0.9", "--json", "--out", str(out)])
     assert rc == 0
     j = json.loads(capsys.readouterr().out)
-    assert j["metrics_after"]["settling_time"] < j["metrics_before"]["settling_time"]
+    before = j["metrics_before"]["settling_time"]  # null: never settled (inf)
+    after = j["metrics_after"]["settling_time"]
+    assert after is not None and (before is None or after < before)
     assert json.loads(out.read_text())["gains_after"] == j["gains_after"]
 
 
