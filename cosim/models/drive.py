@@ -213,37 +213,57 @@ def drive_rk4(c, q, xi, th, w, i, u_in, n, h, J, T0, kT=0.0, mb=0.0, K=None, f_m
     The line tension on the drum is affine in the shaft angle, T = T0 + kT theta (the
     winch passes its held input T0 = T, kT = 0; the observer's stiff-line model passes
     the spring law).  With gains ``K = (K1, K2, K3, K4)`` an observer's output injection
-    K_j (f_meas - f_hat) is added to the derivatives of (xi, theta, w, i), where
-    f_hat = T + mb dw/dt (mb = m r n_s / N: the vessel-mass inertia term).
+    K_j (f_meas - f_pred) is added to the derivatives of (xi, theta, w, i), where
+    f_pred = T + mb dw/dt (mb = m r n_s / N: the vessel-mass inertia term).
     Returns (q, xi, theta, w, i).
+
+    Same arithmetic as :func:`motor_rhs` (which stays the reference), unrolled with the
+    constants in locals because this is the hot loop of the rig (4 n evaluations per step).
     """
-    f = motor_rhs
+    (_, Tp1, tz_tp1, Kp, w_max, rpm_s, kp, ki, u_sup, ri_max, R, KE, L, Kf, KT,
+     tau_per_N, _) = c
+    inj = K is not None
+    K1, K2, K3, K4 = K if inj else (0.0, 0.0, 0.0, 0.0)
+
+    def rhs(q, xi, th, w, i):
+        du = u_in - q
+        w0 = Kp * (q + tz_tp1 * du)
+        if w0 > w_max:
+            w0 = w_max
+        elif w0 < -w_max:
+            w0 = -w_max
+        e = w0 * rpm_s - w
+        ua_pi = kp * e + ki * xi
+        ua = ua_pi
+        if ua > u_sup:
+            ua = u_sup
+        elif ua < -u_sup:
+            ua = -u_sup
+        emf = KE * w
+        if ua > emf + ri_max:
+            ua = emf + ri_max
+        elif ua < emf - ri_max:
+            ua = emf - ri_max
+        if ua != ua_pi and e * (ua_pi - ua) > 0.0:
+            e = 0.0
+        T = T0 + kT * th
+        dw = (-Kf * w + KT * i - tau_per_N * T) / J
+        di = (ua - R * i - emf) / L
+        if inj:
+            res = f_meas - (T + mb * dw)
+            return (du / Tp1, e + K1 * res, w + K2 * res, dw + K3 * res, di + K4 * res)
+        return du / Tp1, e, w, dw, di
+
     h2 = 0.5 * h
     h6 = h / 6.0
     for _ in range(n):
-        ys = (q, xi, th, w, i)
-        ks = []
-        for s in range(4):
-            if s == 0:
-                qs, xs, ts, ws, is_ = ys
-            else:
-                a = h2 if s < 3 else h
-                kp = ks[-1]
-                qs, xs, ts, ws, is_ = (q + a * kp[0], xi + a * kp[1], th + a * kp[2],
-                                      w + a * kp[3], i + a * kp[4])
-            T = T0 + kT * ts
-            dq, dxi, dth, dw, di, _ua = f(c, qs, xs, ws, is_, u_in, T, J)
-            if K is not None:
-                res = f_meas - (T + mb * dw)
-                dxi += K[0] * res
-                dth += K[1] * res
-                dw += K[2] * res
-                di += K[3] * res
-            ks.append((dq, dxi, dth, dw, di))
-        k1, k2, k3, k4 = ks
-        q += h6 * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0])
-        xi += h6 * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1])
-        th += h6 * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2])
-        w += h6 * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3])
-        i += h6 * (k1[4] + 2.0 * (k2[4] + k3[4]) + k4[4])
+        a1, b1, c1, d1, e1 = rhs(q, xi, th, w, i)
+        a2, b2, c2, d2, e2 = rhs(q + h2 * a1, xi + h2 * b1, th + h2 * c1, w + h2 * d1, i + h2 * e1)
+        a3, b3, c3, d3, e3 = rhs(q + h2 * a2, xi + h2 * b2, th + h2 * c2, w + h2 * d2, i + h2 * e2)
+        a4, b4, c4, d4, e4 = rhs(q + h * a3, xi + h * b3, th + h * c3, w + h * d3, i + h * e3)
+        q += h6 * (a1 + 2.0 * (a2 + a3) + a4)
+        xi += h6 * (b1 + 2.0 * (b2 + b3) + b4)
+        th += h6 * (c1 + 2.0 * (c2 + c3) + c4)
+        w += h6 * (d1 + 2.0 * (d2 + d3) + d4)
+        i += h6 * (e1 + 2.0 * (e2 + e3) + e4)
     return q, xi, th, w, i

@@ -13,7 +13,8 @@ Geometry (all positions positive *downward* from the fixed roof, metres)::
 Mass (m > 0):  m x'' = m g + T - k1 (x - z - y0)   (T pulls down, the spring pulls up).
 Case 1 (m = 0): the junction is massless, so f_spring = T at all times; while taut this
 is the first-order law c_line x' = k_line (x0 + l_w - x) + c_line v_w - k1 (x - z - y0)
-(time constant c_line / (k1 + k_line), 1 ms with the defaults).  When that balance
+(time constant c_line / (k1 + k_line), 5 ms with the defaults; the junction still moves
+with the drum at once through the damper term, so the tension does not lag).  When that balance
 would need the line to push (f_spring < 0) or the line is geometrically slack
 (x0 + l_w <= z + y0), the line is slack: T = 0 and the spring sits at its natural length,
 x = z + y0 (the massless junction snaps there; no impact, no blow-up).
@@ -24,7 +25,9 @@ Why the line lives here and not in its own component or in the winch
   algebraic balance.  Splitting spring and line into two components would make an
   algebraic loop (x needs T, T needs x) through the master.
 * The line is the stiffest element of the rig (k_line = 2e4 N/m against k1 = 50 N/m; with
-  the 0.64 kg mass it rings at 177 rad/s).  Inside this component it is integrated with
+  the 0.64 kg mass it rings at 177 rad/s; c_line = 100 N s/m gives that mode a damping
+  ratio of 0.44 - a choice, not a measured value: with 20 N s/m, 0.09, case 2 rings for
+  a long time after every command step).  Inside this component it is integrated with
   the mass by RK4 substeps (case 2) or exactly (case 1), so no stiff spring is coupled
   explicitly through the master.  What crosses the master is the drum's *kinematics*
   (l_w, v_w, from the winch's states, no feed-through) and the tension T back.  The drum
