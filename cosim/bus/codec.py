@@ -12,7 +12,8 @@ and an optional UTF-8 JSON body::
     12     8     seq: sequence number (uint64)
     20     8     t_ns: simulation time, integer ns (int64)
     28     8     dt_ns: step size, integer ns (int64)
-    36     8     schema: hash of the variable names the values belong to
+    36     8     schema: hash of the variable names the values belong to;
+                 on ctl/state (CTL, REPLY, ERROR) the id of the master instead
     44     8*n   values, float64 little-endian
     44+8n  rest  JSON body (CTL/REPLY/ERROR only), may be empty
 

@@ -133,11 +133,16 @@ def connect_remote(name: str, run: str, endpoint: str | None = None,
                    user: str | None = None, password: str | None = None,
                    timeout: float = DEFAULT_TIMEOUT,
                    connect_timeout: float = DEFAULT_CONNECT_TIMEOUT) -> RemoteComponent:
-    """Connect to a server already running (``cosim serve``) at ``endpoint``."""
+    """Connect to a server already running (``cosim serve``) at ``endpoint``.
+
+    ``endpoint`` is the server's own listen endpoint or a router's; the master
+    joins as a Zenoh client, which both route for.
+    """
     key = ("connect", endpoint, config_file, user)
 
     def make():
-        cfg = make_config(connect=[endpoint] if endpoint else None, listen=[],
+        cfg = make_config(mode="client" if endpoint else "peer",
+                          connect=[endpoint] if endpoint else None, listen=[],
                           config_file=config_file, user=user, password=password,
                           connect_timeout=connect_timeout if endpoint else None)
         try:

@@ -8,7 +8,7 @@ on one bus never mix::
     cosim/v1/<run>/<component>/ctl     master -> server: lifecycle commands
     cosim/v1/<run>/<component>/state   server -> master: replies to ctl
     cosim/v1/<run>/<component>/alive   liveliness token of the server
-    cosim/v1/<run>/<component>/master  liveliness token of the attached master
+    cosim/v1/<run>/<component>/master/<id>  liveliness token of a master (hex id)
     cosim/v1/<run>/telemetry/<component>   decimated outputs of a running master
 
 ``<run>`` and ``<component>`` are single key chunks (``[A-Za-z0-9_.-]+``);
@@ -47,6 +47,12 @@ def component_key(run: str, component: str, channel: str) -> str:
     if component == TELEMETRY:
         raise UserError(f"component name '{TELEMETRY}' is reserved on the bus")
     return f"{ROOT}/{run}/{component}/{channel}"
+
+
+def master_token_key(run: str, component: str, master_id: int | str = "*") -> str:
+    """Liveliness key of master ``master_id`` (``*``: all masters) of a component."""
+    mid = master_id if isinstance(master_id, str) else f"{master_id:016x}"
+    return f"{component_key(run, component, 'master')}/{mid}"
 
 
 def telemetry_key(run: str, component: str = "*") -> str:

@@ -15,6 +15,7 @@ import itertools
 import operator
 import os
 import queue
+import secrets
 import threading
 import time
 from typing import Any, Sequence
@@ -75,11 +76,19 @@ class RemoteComponent(Component):
         self._pub_in = session.declare_publisher(key("in"), **opts)
         self._pub_ctl = session.declare_publisher(key("ctl"), **opts)
         put = self._q.put
+        self._id = secrets.randbits(63) | 1
+        mine = self._id.to_bytes(8, "little")
+
+        def on_state(sample):  # replies to other masters (e.g. a refused hello) are not ours
+            data = sample.payload.to_bytes()
+            if data[36:44] == mine:
+                put(data)
         self._subs = [session.declare_subscriber(key("out"), lambda s: put(s.payload.to_bytes())),
-                      session.declare_subscriber(key("state"), lambda s: put(s.payload.to_bytes())),
+                      session.declare_subscriber(key("state"), on_state),
                       session.liveliness().declare_subscriber(key("alive"), self._on_alive,
                                                               history=True)]
-        self._token = session.liveliness().declare_token(key("master"))
+        self._token = session.liveliness().declare_token(
+            keys.master_token_key(run, server, self._id))
         try:
             self._connect(connect_timeout, alive_check)
         except BaseException:
@@ -162,7 +171,8 @@ class RemoteComponent(Component):
             except ComponentError:
                 pass
         self._seq += 1
-        self._pub_ctl.put(codec.encode(CTL, self._seq, values, body={"op": op, **(body or {})}))
+        self._pub_ctl.put(codec.encode(CTL, self._seq, values, schema=self._id,
+                                       body={"op": op, **(body or {})}))
         msg = self._wait(self._seq, op)
         if msg.kind != REPLY:
             raise ComponentError(f"{op}: expected REPLY, got {codec.KIND_NAMES[msg.kind]}", self.name)

@@ -64,7 +64,8 @@ class Server:
         self._subs = [
             session.declare_subscriber(key("in"), self._on_step),
             session.declare_subscriber(key("ctl"), self._on_ctl),
-            session.liveliness().declare_subscriber(key("master"), self._on_master),
+            session.liveliness().declare_subscriber(keys.master_token_key(run, name),
+                                                    self._on_master),
         ]
         self._token = session.liveliness().declare_token(key("alive"))
 
@@ -104,8 +105,8 @@ class Server:
         self._expected += 1
         return None
 
-    def _error(self, pub, seq: int, text: str) -> None:
-        pub.put(codec.encode(ERROR, seq, body={"error": text}))
+    def _error(self, pub, seq: int, text: str, master: int = 0) -> None:
+        pub.put(codec.encode(ERROR, seq, schema=master, body={"error": text}))
 
     # ------------------------------------------------------------------
     def _on_step(self, sample: zenoh.Sample) -> None:
@@ -150,19 +151,21 @@ class Server:
                 body = msg.json() or {}
             except codec.CodecError as e:
                 return self._error(self._pub_state, 0, f"undecodable CTL: {e}")
-            op = body.get("op")
+            op, who = body.get("op"), msg.schema
             if msg.kind != CTL:
-                return self._error(self._pub_state, msg.seq, "expected CTL on 'ctl'")
+                return self._error(self._pub_state, msg.seq, "expected CTL on 'ctl'", who)
             if op == "hello":
                 return self._hello(msg, body)
+            if self._attached and who != self._master_id:
+                return self._error(self._pub_state, msg.seq, "not the attached master", who)
             problem = self._check_seq(msg)
             if problem is not None:
-                return self._error(self._pub_state, msg.seq, problem)
+                return self._error(self._pub_state, msg.seq, problem, who)
             try:
                 values, reply = self._do(op, msg, body)
             except Exception as e:
-                return self._error(self._pub_state, msg.seq, _describe(e))
-            self._pub_state.put(codec.encode(REPLY, msg.seq, values, body=reply))
+                return self._error(self._pub_state, msg.seq, _describe(e), who)
+            self._pub_state.put(codec.encode(REPLY, msg.seq, values, schema=who, body=reply))
             if op == "free":
                 self._detach()
 
@@ -170,10 +173,11 @@ class Server:
         if self._attached:
             return self._error(self._pub_state, msg.seq,
                                f"'{self.name}' in run '{self.run}' is already attached to "
-                               f"master {self._master}")
+                               f"master {self._master}", msg.schema)
         self._attached, self._master = True, body.get("master", "?")
+        self._master_id = msg.schema
         self._expected = msg.seq + 1
-        self._pub_state.put(codec.encode(REPLY, msg.seq, body={
+        self._pub_state.put(codec.encode(REPLY, msg.seq, schema=msg.schema, body={
             "description": description_to_json(self.component.description),
             "pid": os.getpid()}))
 
@@ -217,7 +221,7 @@ class Server:
     def _on_master(self, sample: zenoh.Sample) -> None:
         if sample.kind == zenoh.SampleKind.DELETE:
             with self._lock:
-                if self._attached:
+                if self._attached and str(sample.key_expr).endswith(f"/{self._master_id:016x}"):
                     print(f"cosim serve {self.name}: master {self._master} disappeared",
                           file=sys.stderr, flush=True)
                     try:

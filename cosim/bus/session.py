@@ -62,7 +62,7 @@ def make_config(mode: str = "peer", listen: Sequence[str] | None = None,
         _insert(cfg, "scouting/multicast/enabled", False)
         _insert(cfg, "scouting/gossip/enabled", False)
         if listen is None:
-            listen = [LOOPBACK_ANY_PORT]
+            listen = [] if mode == "client" else [LOOPBACK_ANY_PORT]
         if connect is None:
             connect = []
     if explicit_mode:
