@@ -8,7 +8,7 @@ Position positive *downward* from the roof (MODELS.md section 4)::
 heave = -(z - bias) [m], heave_rate = -dz/dt [m/s].  This is what a mooring table and
 the observer's heave measurement use.
 
-Optional table source: ``table`` names a CSV file with columns ``time`` [s] and ``z``
+Optional table source: ``file`` names a CSV file with columns ``time`` [s] and ``z``
 [m] (positions, down); z is linearly interpolated, dz is the slope of the current
 segment, and the ends are held.  (Generic signal sources live in :mod:`cosim.signals`.)
 """
@@ -32,7 +32,8 @@ class WaveSine(NativeComponent):
         Real("period", "parameter", 1.55, "s", "oscillation period"),
         Real("bias", "parameter", 0.5, "m", "mean position a (down from roof)", variability="tunable"),
         Real("phase", "parameter", 0.0, "rad", "phase at t = 0"),
-        String("table", start="", description="optional CSV (time [s], z [m]) instead of the sine"),
+        String("file", start="", description="optional CSV (time [s], z [m]) instead of the sine "
+               "(relative to the scenario file)"),
         Real("z", "output", 0.5, "m", "oscillator position (down from roof)"),
         Real("dz", "output", 0.0, "m/s", "oscillator velocity (down positive)"),
         Real("heave", "output", 0.0, "m", "heave, up positive from the mean: -(z - bias)"),
@@ -43,17 +44,17 @@ class WaveSine(NativeComponent):
         if not self.period > 0:
             raise ValueError(f"period must be > 0 s, got {self.period}")
         self._t = self._z = None
-        if self.table:
+        if self.file:
             import csv
-            with open(self.table, newline="") as fh:
+            with open(self.file, newline="") as fh:
                 rows = list(csv.DictReader(fh))
             try:
                 self._t = [float(r["time"]) for r in rows]
                 self._z = [float(r["z"]) for r in rows]
             except KeyError as e:
-                raise ValueError(f"{self.table}: needs columns 'time' and 'z' ({e})") from None
+                raise ValueError(f"{self.file}: needs columns 'time' and 'z' ({e})") from None
             if len(self._t) < 2 or any(b <= a for a, b in zip(self._t, self._t[1:])):
-                raise ValueError(f"{self.table}: 'time' must have >= 2 increasing values")
+                raise ValueError(f"{self.file}: 'time' must have >= 2 increasing values")
 
     def _eval(self, t):
         if self._t is not None:

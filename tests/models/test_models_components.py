@@ -75,7 +75,7 @@ def test_wave_sine_values_and_heave_sign():
 def test_wave_table_source(tmp_path):
     p = tmp_path / "z.csv"
     p.write_text("time,z\n0,0.5\n1,0.6\n2,0.5\n")
-    w = started("wave_sine", table=str(p))
+    w = started("wave_sine", file=str(p))
     w.do_step(0.0, 0.5)
     assert w.z == pytest.approx(0.55) and w.dz == pytest.approx(0.1)
     assert w.heave == pytest.approx(0.5 - 0.55)
