@@ -9,9 +9,9 @@ Wiring (case 1 and case 2 alike)::
     ref.y       -> ctrl.f_ref,    observer.f_hat -> ctrl.f_fb
     ctrl.u      -> winch.u, observer.u
 
-Gauss-Seidel order: wave, winch, vessel, ring, ref, observer, ctrl - the winch and the
-observer use the command held from the previous step, the controller samples at the
-end of the step.  The same wiring is in the scenarios (``scenarios/*.yaml``).
+Gauss-Seidel order (:data:`ORDER`): wave, ref, winch, vessel, ring, observer, ctrl - the
+winch and the observer use the command held from the previous step, the controller
+samples at the end of the step.  The same wiring is in the scenarios (``scenarios/*.yaml``).
 """
 
 from __future__ import annotations

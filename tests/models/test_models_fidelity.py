@@ -62,3 +62,23 @@ def test_cosim_matches_monolithic_and_converges(m, x0, tol_1ms):
         assert err_l < 0.5e-3 * h / 0.001             # m: the drum position, 0.1 mm at 1 ms
     assert errors[0.001] < tol_1ms                    # N
     assert errors[0.002] / errors[0.001] > 1.6        # shrinking with the step (order ~1)
+
+
+if __name__ == "__main__":   # the convergence table: python tests/models/test_models_fidelity.py
+    import json
+    table = []
+    for m, x0 in ((0.0, 0.8), (0.64, 1.0)):
+        l0 = (5.0 + m * 9.81) / 50.0 + 0.8 - x0
+        t = np.arange(0.0, STOP + 1e-9, 0.004)
+        p = RigParameters(m=m, x0=x0)
+        oracle = simulate(p, u_of_t, z_of_t, t, l0)
+        rigid = simulate(p, u_of_t, z_of_t, t, l0, line="rigid")
+        row = {"m_kg": m, "T_range_N": [round(float(oracle["T"].min()), 3),
+                                        round(float(oracle["T"].max()), 3)],
+               "rigid_vs_elastic_oracle_max_dT_N": round(float(np.max(np.abs(
+                   rigid["T"] - oracle["T"]))), 4)}
+        for h in (0.004, 0.002, 0.001, 0.0005):
+            T = cosim(h, m, x0, l0)["vessel.T"].to_numpy()[::int(round(0.004 / h))]
+            row[f"max_dT_N_h={h}"] = float(f"{np.max(np.abs(T - oracle['T'])):.3g}")
+        table.append(row)
+    print(json.dumps(table, indent=1))
