@@ -23,7 +23,7 @@ def serve():
 
     def start(name, run, type_name, params=None, *extra):
         import json
-        endpoint = None if "--connect" in extra else loopback_endpoint()
+        endpoint = None if {"--connect", "--zenoh-config"} & set(extra) else loopback_endpoint()
         cmd = [sys.executable, "-m", "cosim.bus.server", "--name", name, "--run", run,
                "--type", type_name, "--params-json", json.dumps(params or {}),
                *(["--listen", endpoint] if endpoint else []), *extra]
