@@ -175,3 +175,18 @@ def test_default_table_is_hysteretic_and_closed():
     assert up[0] == pytest.approx(down[0]) and up[-1] == pytest.approx(down[-1])
     mid = len(h) // 2
     assert up[mid] - down[mid] > 1.0                          # N: two forces per heave value
+
+
+@pytest.mark.parametrize("type_name,params", [
+    ("force_ring", {"noise_std": 0.1, "delay_steps": 2}), ("motor_winch", {}),
+    ("heave_vessel", {"m": 0.64, "x0": 1.0}), ("heave_vessel", {}), ("force_observer", {}),
+    ("force_controller", {}), ("lookup_mooring", {}), ("wave_sine", {})])
+def test_state_rollback_reproduces_the_step(type_name, params):
+    c = started(type_name, **params)
+    c.do_step(0.0, 1e-3)
+    state = c.get_state()
+    c.do_step(1e-3, 1e-3)
+    first = [c.get(v.name) for v in c.description.outputs]
+    c.set_state(state)
+    c.do_step(1e-3, 1e-3)
+    assert [c.get(v.name) for v in c.description.outputs] == first

@@ -71,3 +71,31 @@ def test_observer_init_is_bumpless():
     assert obs.f_hat == pytest.approx(4.2)
     obs.do_step(0.0, 1e-3)
     assert obs.f_hat == pytest.approx(4.2, abs=1e-6)     # at rest, with the holding current
+
+
+def test_the_studys_friction_sign_slip_would_make_the_copy_drift():
+    """Put the study's +K_f w back into the copy (identified set, K_f = 0.46 N m s/rad)
+    and the open-loop copy leaves the winch; with the plant's -K_f w it does not."""
+    from cosim.models import observer as obs_mod
+
+    drifts = {}
+    for slip in (False, True):
+        original = obs_mod.ForceObserver.initialize
+
+        def initialize(self, _orig=original, _slip=slip):
+            _orig(self)
+            if _slip:                      # constants tuple: index 13 is K_f
+                c = list(self._c)
+                c[13] = -c[13]
+                self._c = tuple(c)
+
+        obs_mod.ForceObserver.initialize = initialize
+        try:
+            r = closed_loop(noise=0.0, seconds=1.0, parameter_set="identified",
+                            obs_params={"K1": 0.0, "K2": 0.0, "K3": 0.0, "K4": 0.0})
+        finally:
+            obs_mod.ForceObserver.initialize = original
+        drift = (r[:, 6] - r[0, 6]) - (r[:, 5] - r[0, 5])
+        drifts[slip] = float(np.max(np.abs(drift)))
+    assert drifts[False] < 2e-5
+    assert drifts[True] > 20 * drifts[False]
