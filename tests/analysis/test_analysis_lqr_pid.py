@@ -86,3 +86,14 @@ def test_bad_motor_file(tmp_path, capsys):
         lqr_pid.design(motor_params.DATASHEET, q=(1, 2))
     with pytest.raises(UserError, match="no stabilizing solution"):
         lqr_pid.design(motor_params.DATASHEET, q=(0, 0, 0))
+
+
+@pytest.mark.parametrize("name", ["datasheet", "identified"])
+def test_agrees_with_the_drive_parameter_sets(name):
+    """cosim.models.drive carries the speed-loop gains the rig uses; they must be this
+    design's output for the same motor (kp, ki; the drive is PI only)."""
+    drive = pytest.importorskip("cosim.models.drive")
+    ps = drive.PARAMETER_SETS[name]
+    res = lqr_pid.design({k: ps[k] for k in motor_params.KEYS})
+    assert ps["drive_kp"] == pytest.approx(res.kp, rel=1e-5)
+    assert ps["drive_ki"] == pytest.approx(res.ki, rel=1e-5)
