@@ -18,7 +18,7 @@ description: >
   paying out faster than the spring can lift the mass (with 20 ms the line goes slack
   and snaps taut at ~30 N); (c) without an integrator, the P loop lags the heave's
   1.8 N/s spring-force ramp by 0.12 N - the feedforward removes it.  Settling (5 %
-  band, on the true tension) is 0.46 s for the 1.4 N steps and 0.43 s for the bias
+  band, on the true tension) is 0.45 s for the 1.4 N steps and 0.41 s for the bias
   step, against the rig's 0.95 s and 1.2 s.
 start: 0.0
 stop: 26.0

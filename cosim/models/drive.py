@@ -207,23 +207,21 @@ def lqr_pid_gains(R_a, K_E, K_f, L_a, K_T, J_m, Q=(100.0, 5000.0, 0.0), Rw=1.0):
     return ki, kp, kd
 
 
-def drive_rk4(c, q, xi, th, w, i, u_in, n, h, J, T0, kT=0.0, mb=0.0, K=None, f_meas=0.0):
+def drive_rk4(c, q, xi, th, w, i, u_in, n, h, J, T0, kT=0.0, inj=None):
     """Advance the drive/motor states by ``n`` RK4 substeps of ``h`` seconds.
 
     The line tension on the drum is affine in the shaft angle, T = T0 + kT theta (the
     winch passes its held input T0 = T, kT = 0; the observer's stiff-line model passes
-    the spring law).  With gains ``K = (K1, K2, K3, K4)`` an observer's output injection
-    K_j (f_meas - f_pred) is added to the derivatives of (xi, theta, w, i), where
-    f_pred = T + mb dw/dt (mb = m r n_s / N: the vessel-mass inertia term).
-    Returns (q, xi, theta, w, i).
+    the spring law).  ``inj = (a, b, c, d)`` are constant terms added to the derivatives
+    of (xi, theta, w, i) - an observer's output injection K_j f_tilde, with the residual
+    sampled at the start of the step and held over it.  Returns (q, xi, theta, w, i).
 
-    Same arithmetic as :func:`motor_rhs` (which stays the reference), unrolled with the
-    constants in locals because this is the hot loop of the rig (4 n evaluations per step).
+    Same arithmetic as :func:`motor_rhs` (which stays the reference), with the constants
+    in locals because this is the hot loop of the rig (4 n evaluations per step).
     """
     (_, Tp1, tz_tp1, Kp, w_max, rpm_s, kp, ki, u_sup, ri_max, R, KE, L, Kf, KT,
      tau_per_N, _) = c
-    inj = K is not None
-    K1, K2, K3, K4 = K if inj else (0.0, 0.0, 0.0, 0.0)
+    g1, g2, g3, g4 = inj if inj is not None else (0.0, 0.0, 0.0, 0.0)
 
     def rhs(q, xi, th, w, i):
         du = u_in - q
@@ -246,13 +244,8 @@ def drive_rk4(c, q, xi, th, w, i, u_in, n, h, J, T0, kT=0.0, mb=0.0, K=None, f_m
             ua = emf - ri_max
         if ua != ua_pi and e * (ua_pi - ua) > 0.0:
             e = 0.0
-        T = T0 + kT * th
-        dw = (-Kf * w + KT * i - tau_per_N * T) / J
-        di = (ua - R * i - emf) / L
-        if inj:
-            res = f_meas - (T + mb * dw)
-            return (du / Tp1, e + K1 * res, w + K2 * res, dw + K3 * res, di + K4 * res)
-        return du / Tp1, e, w, dw, di
+        return (du / Tp1, e + g1, w + g2, (-Kf * w + KT * i - tau_per_N * (T0 + kT * th)) / J + g3,
+                (ua - R * i - emf) / L + g4)
 
     h2 = 0.5 * h
     h6 = h / 6.0

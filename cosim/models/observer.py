@@ -5,7 +5,7 @@ A copy of the rig model - drive target filter, PI speed loop, motor, and the
 goes slack in the copy) - driven by the same analog command ``u`` [V] the winch gets,
 with output injection on the force residual f_tilde = f_meas - f_hat::
 
-    d/dt [xi, theta, w, i]_hat = model(...) + [K1, K2, K3, K4] f_tilde
+    d/dt [xi, theta, w, i]_hat = model(...) + [K1, K2, K3, K4] f_tilde(t_k)
     T_s   = k1 (x0 + l_hat - z_meas - y0) - m g           spring/gravity part [N]
     f_hat = T_s                                             estimate [N]
     f_pred = T_s + m (r n_s / N) dw_hat/dt                  predicted measurement [N]
@@ -24,6 +24,17 @@ loop gain controller -> f_hat would rise with frequency and a PID on it is unsta
 any useful gain (case 2, kp = 0.3 V/N diverged); with it in neither, the residual
 drags the estimate by ~0.5 N after each step and it recovers only at omega_o.  In case
 1 (m = 0) f_pred = f_hat.
+
+Sampling: the residual is formed once per step, at its start, from the measurement and
+the copy's prediction at that instant, and held over the step (a ZOH-sampled correction).
+Integrating the injection against a measurement held for the step instead would pull the
+copy back towards a stale value and make it lag - harmless at 1 kHz, but at the rig's
+100 Hz it made the case 1 loop ring.  Multi-rate caution: the master makes a slower
+component's outputs visible to faster ones only at the end of its interval, so a
+controller with ``step: 0.01`` acts with one sample (10 ms) of computational delay, and
+the observer must be propagated with the command the winch really applies.  The
+scenarios run controller and observer at 1 kHz; at 100 Hz the case 1 gains would need
+retuning (checked: the 2 s-hold steps then no longer settle within 0.15 s).
 
 Sign slip fixed: the study prints the observer's speed equation with +K_f w_hat; the
 copy uses the plant's -K_f w_hat (the same :func:`cosim.models.drive.motor_rhs` as the
@@ -138,8 +149,11 @@ class ForceObserver(NativeComponent):
             u_in = c[0]
         elif u_in < -c[0]:
             u_in = -c[0]
+        self._outputs(u_in)            # residual at the start of the step, sampled and held
+        r = self.f_tilde
+        K1, K2, K3, K4 = self._K
         T0 = self._F0 - self.k1 * self.z_meas
         (self.q_hat, self.xi_hat, self.theta_hat, self.w_hat, self.i_hat) = drive_rk4(
             c, self.q_hat, self.xi_hat, self.theta_hat, self.w_hat, self.i_hat, u_in, n,
-            dt / n, self._J, T0, self._kT, self._mb, self._K, self.f_meas)
+            dt / n, self._J, T0, self._kT, (K1 * r, K2 * r, K3 * r, K4 * r))
         self._outputs(u_in)
