@@ -17,7 +17,7 @@ controller's output limit ``u_max`` is never changed (the trial runs saturate
 as the rig would, with the controller's anti-windup) and the fraction of time
 at the limit is reported; failed or diverging runs score infinity.
 
-Optimizer (``budget`` scenario runs in all): a scan of kp by 1/4 ... 64 (other
+Optimizer (``budget`` scenario runs in all): a scan of kp by 1/16 ... 64 (other
 gains kept), then Nelder-Mead on log-gains from the best of those,
 or differential evolution (``de``) within a factor 10 of it. The
 before/after metrics are computed on full-length runs (the scenario's stop).
@@ -290,7 +290,8 @@ def _cost(m: dict, objective: str, overshoot_max: float, scale: dict,
         j = itae
     else:
         ts = m["settling_time"]
-        j = (ts if math.isfinite(ts) else 10.0 * scale["span"]) / scale["ts"] + 0.05 * itae
+        # never settled: twice the longest step window (worse than any settled run)
+        j = (ts if math.isfinite(ts) else 2.0 * scale["step_span"]) / scale["ts"] + 0.05 * itae
     excess = max(0.0, m["overshoot"] - overshoot_max)
     pen = excess / max(overshoot_max, 1.0) + sat_excess
     return j * (1.0 + pen) + pen
@@ -312,11 +313,14 @@ def tune(setup: Setup, objective: str = "itae", overshoot_max: float = 20.0,
         raise UserError(f"budget must be >= 3 runs, got {budget}", "--budget")
     t0 = time.perf_counter()
     start = {g: setup.start[g] for g in setup.gains}
-    # log parameters; a gain starting at 0 (kd) is searched on a log scale from 1e-3 kp
+    # log parameters; a gain that starts at 0 is searched on a log scale around
+    # kp / (1 s) for ki and kp * 5 ms for kd (a weak integral, a derivative at the
+    # controller's filter time scale)
     x0, ref = [], {}
+    kp0 = max(setup.start.get("kp", 1.0), 1e-9)
     for g in setup.gains:
         v = start[g]
-        ref[g] = v if v > 0 else 1e-3 * max(setup.start.get("kp", 1.0), 1e-9)
+        ref[g] = v if v > 0 else {"kp": 1.0, "ki": kp0 / 1.0, "kd": kp0 * 5e-3}[g]
         x0.append(0.0)
     x0 = np.array(x0)
 
@@ -328,9 +332,9 @@ def tune(setup: Setup, objective: str = "itae", overshoot_max: float = 20.0,
     if not math.isfinite(m0["itae"]) or m0["itae"] <= 0:
         raise UserError(f"the scenario does not run with its own gains ({m0['status']}); "
                         "cannot tune from there", setup.path)
-    span = sum(b - a for a, b in setup.windows)
+    step_span = max([b - a for a, b, _ in setup.step_windows] or [1.0])
     scale = {"itae": m0["itae"], "ts": max(m0["settling_time"], 1e-3)
-             if math.isfinite(m0["settling_time"]) else span, "span": span}
+             if math.isfinite(m0["settling_time"]) else step_span, "step_span": step_span}
     history = [(dict(start), m0, _cost(m0, objective, overshoot_max, scale, max_saturation))]
     runs = [1]
 
@@ -350,11 +354,11 @@ def tune(setup: Setup, objective: str = "itae", overshoot_max: float = 20.0,
             progress(runs[0], g, m, c)
         return c
 
-    # phase 1: scan kp by 1/4 ... 64 with the other gains kept (a poor start is often
+    # phase 1: scan kp by 1/16 ... 64 with the other gains kept (a poor start is often
     # off by orders of magnitude in loop bandwidth); phase 2 starts from the best
-    n_scan = min(4, max(0, budget // 4))
+    n_scan = min(5, max(0, budget // 4))
     j = setup.gains.index("kp") if "kp" in setup.gains else 0
-    for k in [2, 1, 3, -1][:n_scan]:
+    for k in [2, -1, 1, 3, -2][:n_scan]:
         x = x0.copy()
         x[j] += k * math.log(4.0)
         f(x)
