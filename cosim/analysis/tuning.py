@@ -425,9 +425,14 @@ def format_report(res: TuneResult) -> str:
 
 
 def write_out(path: str, res: TuneResult) -> None:
-    """Tuned gains and metrics as YAML (.yaml/.yml) or JSON."""
+    """Tuned gains, metrics and the run history (gains, cost, metrics per trial
+    run on the shortened scenario) as YAML (.yaml/.yml) or JSON."""
     from cosim.analysis.data import jsonable
-    data = jsonable(res.as_json())  # inf (never settled) -> null
+    data = res.as_json()
+    data["history"] = [{"gains": g, "cost": c, **{k: m.get(k) for k in
+                        ("status", "itae", "settling_time", "overshoot")}}
+                       for g, m, c in res.history]
+    data = jsonable(data)  # inf (never settled) -> null
     p = Path(path)
     if p.suffix in (".yaml", ".yml"):
         import yaml
