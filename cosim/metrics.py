@@ -4,7 +4,9 @@ All functions take numpy arrays ``t`` (s), ``y`` (signal) and ``r`` (reference,
 same length) restricted to a window. Steps of the reference are found where it
 jumps; the settling time of a step is the time from the jump until ``y`` enters
 and stays within ``band`` (fraction of the step size, default 2 %) of the new
-reference value. With several steps in a window the worst one counts.
+reference (for a moving reference: of the reference itself, so tracking after
+a bias step counts). With several steps in a window the worst one counts; a
+jump on the window's last two samples is ignored.
 """
 
 from __future__ import annotations
@@ -27,13 +29,23 @@ def _steps(t, r, min_jump):
 
 
 def _segments(t, y, r):
-    """(start, end, step size) of each constant-reference segment after a jump."""
+    """(start, end, step size) of each segment of the reference after a jump.
+
+    A jump is a sample-to-sample change well above the reference's ordinary
+    motion (10x the median change), so a sine with a bias step has one jump.
+    """
     span = float(np.max(r) - np.min(r)) if len(r) else 0.0
-    jumps = _steps(t, r, max(1e-9, 1e-6 * span))
+    d = np.abs(np.diff(r))
+    typical = float(np.median(d)) if len(d) else 0.0
+    jumps = _steps(t, r, max(1e-9, 1e-6 * span, 10.0 * typical))
+    # a jump on the window's last samples starts a step the window cannot show
+    end = len(t)
+    while jumps and jumps[-1] >= end - 2:
+        end = jumps.pop()
     if not jumps:
-        size = abs(r[-1] - y[0])
-        return [(0, len(t), size)]
-    bounds = jumps + [len(t)]
+        size = abs(r[end - 1] - y[0])
+        return [(0, end, size)]
+    bounds = jumps + [end]
     return [(a, b, abs(r[a] - r[a - 1])) for a, b in zip(bounds[:-1], bounds[1:])]
 
 
@@ -43,8 +55,7 @@ def settling_time(t, y, r, band=0.02):
     for a, b, size in _segments(t, y, r):
         if size <= 0:
             continue
-        target = r[b - 1]
-        outside = np.nonzero(np.abs(y[a:b] - target) > band * size)[0]
+        outside = np.nonzero(np.abs(y[a:b] - r[a:b]) > band * size)[0]
         if len(outside) == 0:
             ts = 0.0
         elif outside[-1] == b - a - 1:

@@ -57,17 +57,16 @@ class Sampler:
             cname, var = system.variable(r)
             if var.type == VarType.STRING:
                 raise UserError(f"cannot record String variable {r}")
-            key = (cname, var.type)
-            groups.setdefault(key, []).append(var.vr)
+            # grouped by type: FMI 2 value references are unique only within a type
+            groups.setdefault((cname, var.type), []).append((var.vr, r))
             self.names.append(r)
             self.units[r] = var.unit
-        # column positions follow the group order
         self.reads = []
         order = []
-        for (cname, vtype), vrs in groups.items():
+        for (cname, vtype), items in groups.items():
             comp = system.component(cname)
-            self.reads.append(comp.reader(vtype, tuple(vrs)))
-            order += [f"{cname}.{comp.description.by_vr[vr].name}" for vr in vrs]
+            self.reads.append(comp.reader(vtype, tuple(vr for vr, _ in items)))
+            order += [ref for _, ref in items]
         self.columns = ["time"] + self.names
         pos = {n: i + 1 for i, n in enumerate(order)}
         perm = [0] + [pos[n] for n in self.names]

@@ -102,3 +102,19 @@ def test_worst_step_counts_and_errors():
     o = metrics.check(df, "max_error", "y", "r", window=(2.5, 4.0), max=1e-9)
     assert o.passed and o.value == 0.0
     assert not metrics.check(df, "settling_time", "y", "r", max=0.1).passed
+
+
+def test_bias_step_on_a_sine_is_one_step_and_tracking_counts():
+    t = np.arange(0, 4, 1e-3)
+    r = 0.2 * np.sin(2 * np.pi * t) + np.where(t < 2, 1.0, 2.0)
+    y = r - np.where(t >= 2, np.exp(-(t - 2) / 0.05), 0.0)   # first-order catch-up, tau 50 ms
+    w = (t >= 1.5)
+    assert metrics.settling_time(t[w], y[w], r[w]) == pytest.approx(0.05 * math.log(50), abs=2e-3)
+
+
+def test_jump_at_window_end_is_ignored():
+    t = np.arange(0, 2, 1e-3)
+    r = np.where(t < 1.0, 0.0, 1.0)
+    r[-1] = 5.0
+    y = np.where(t < 1.0, 0.0, 1 - np.exp(-(t - 1.0) / 0.1))
+    assert metrics.settling_time(t, y, r) == pytest.approx(0.1 * math.log(50), abs=2e-3)
