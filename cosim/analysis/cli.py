@@ -28,6 +28,22 @@ def _floats(text: str, name: str, n: int | None = None) -> list[float]:
     return vals
 
 
+def _assignments(text: str, name: str) -> dict:
+    """'kp=11,ki=3' -> {'kp': 11.0, 'ki': 3.0}."""
+    out = {}
+    for part in text.split(","):
+        if not part.strip():
+            continue
+        key, sep, val = part.partition("=")
+        try:
+            if not sep or not key.strip():
+                raise ValueError
+            out[key.strip()] = float(val)
+        except ValueError:
+            raise UserError(f"expected NAME=NUMBER, got {part.strip()!r}", name) from None
+    return out
+
+
 def _print_json(obj) -> None:
     """Strict JSON: numpy scalars as numbers, inf/nan as null."""
     from cosim.analysis.data import jsonable
@@ -175,7 +191,8 @@ def _tune_controller(args) -> int:
                            window=_floats(args.window, "--window", 2) if args.window else None,
                            stop=args.stop, out=args.out, plot=args.plot, seed=args.seed,
                            gains=[g.strip() for g in args.gains.split(",") if g.strip()]
-                           if args.gains else None, max_saturation=args.max_saturation)
+                           if args.gains else None, max_saturation=args.max_saturation,
+                           start=_assignments(args.start, "--start") if args.start else None)
     if args.json:
         _print_json(res.as_json())
     else:
@@ -293,10 +310,12 @@ def register(subparsers) -> None:
     q.add_argument("--objective", choices=["itae", "settling"], default="itae")
     q.add_argument("--overshoot", type=float, default=20.0,
                    help="overshoot bound [%% of the step] (default 20)")
+    q.add_argument("--start", help="start from these gains instead of the scenario's "
+                   "(the 'before'), e.g. kp=11,ki=3,kd=0.02")
     q.add_argument("--max-saturation", type=float,
                    help="bound on the time share (0..1) at the output limit (default: none)")
-    q.add_argument("--gains", help="gains to tune, e.g. kp,ki,kd (default kp,ki and kd "
-                   "if the scenario's kd > 0)")
+    q.add_argument("--gains", help="controller parameters to tune, e.g. kp,ki,kd or "
+                   "kp,tu_filter (default kp, and ki/kd where the scenario's value is > 0)")
     q.add_argument("--budget", type=int, default=40, help="scenario runs allowed")
     q.add_argument("--method", choices=["nelder-mead", "de"], default="nelder-mead")
     q.add_argument("--controller", help="controller component (default: the one with kp, ki, kd)")

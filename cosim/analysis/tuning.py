@@ -60,7 +60,8 @@ class Setup:
 
 @dataclass
 class TuneResult:
-    """Tuned gains and before/after metrics (units: kp V/N, ki V/(N s), kd V s/N)."""
+    """Tuned gains and before/after metrics (units: kp V/N, ki V/(N s), kd V s/N;
+    other tuned controller parameters in their own units, e.g. tu_filter s)."""
 
     setup: Setup
     objective: str
@@ -122,12 +123,13 @@ def _find_controller(sc, src, name: str | None) -> str:
     return hits[0]
 
 
-def _controller_start(sc, name: str) -> tuple[dict, float]:
+def _controller_start(sc, name: str, extra=()) -> tuple[dict, float]:
+    """Start values of kp, ki, kd (and the ``extra`` parameter names) and u_max."""
     from cosim import registry
     spec = sc.components[name]
     md = registry.lookup(spec.type).model_description() if spec.type else None
     vals = {}
-    for g in GAINS:
+    for g in list(GAINS) + [x for x in extra if x not in GAINS]:
         if g in spec.parameters:
             vals[g] = float(spec.parameters[g])
         elif md is not None and g in md.by_name:
@@ -161,11 +163,21 @@ def _signals(sc, src, signal, reference, window):
 
 
 def prepare(path: str, controller=None, signal=None, reference=None, window=None,
-            stop=None, gains=None) -> Setup:
-    """Inspect the scenario: controller, start gains, scored signals and windows."""
+            stop=None, gains=None, start=None) -> Setup:
+    """Inspect the scenario: controller, start gains, scored signals and windows.
+
+    ``start``: gains to start from instead of the scenario's (they are then the
+    'before' of the comparison).
+    """
     sc, src = _load(path)
     ctrl = _find_controller(sc, src, controller)
-    start, u_max = _controller_start(sc, ctrl)
+    start_given = dict(start or {})
+    start, u_max = _controller_start(sc, ctrl, list(gains or ()) + list(start_given))
+    unknown = [k for k in start_given if k not in start]
+    if unknown:
+        raise UserError(f"controller '{ctrl}' has no parameter(s) {', '.join(unknown)}",
+                        "--start")
+    start.update({k: float(v) for k, v in start_given.items()})
     signal, reference, windows, steps = _signals(sc, src, signal, reference, window)
     if gains is None:  # kp, and ki/kd where the scenario uses them (0 is a design choice)
         gains = [g for g in GAINS if g in start and (g == "kp" or start[g] > 0)]
@@ -320,7 +332,7 @@ def tune(setup: Setup, objective: str = "itae", overshoot_max: float = 20.0,
     kp0 = max(setup.start.get("kp", 1.0), 1e-9)
     for g in setup.gains:
         v = start[g]
-        ref[g] = v if v > 0 else {"kp": 1.0, "ki": kp0 / 1.0, "kd": kp0 * 5e-3}[g]
+        ref[g] = v if v > 0 else {"kp": 1.0, "ki": kp0 / 1.0, "kd": kp0 * 5e-3}.get(g, 1e-2)
         x0.append(0.0)
     x0 = np.array(x0)
 
@@ -411,7 +423,7 @@ def format_report(res: TuneResult) -> str:
              "  steps (settling, overshoot) in "
              + ", ".join(f"[{a:g}, {b:g}] band {100 * c:g} %" for a, b, c in s.step_windows),
              "  gains     before -> after"]
-    for g in GAINS:
+    for g in res.gains_before:
         if g in res.gains_before:
             lines.append(f"    {g:3s}  {res.gains_before[g]:10.5g} -> {res.gains_after[g]:.5g}")
     lines.append("  metrics   before -> after")
@@ -476,9 +488,9 @@ def _g(g: dict) -> str:
 def tune_file(path: str, objective="itae", overshoot_max=20.0, budget=40,
               method="nelder-mead", controller=None, signal=None, reference=None,
               window=None, stop=None, out=None, plot=None, seed=0, gains=None,
-              max_saturation=None) -> TuneResult:
+              max_saturation=None, start=None) -> TuneResult:
     """CLI entry: prepare, tune, write ``out`` and ``plot``."""
-    setup = prepare(path, controller, signal, reference, window, stop, gains)
+    setup = prepare(path, controller, signal, reference, window, stop, gains, start)
     res = tune(setup, objective, overshoot_max, budget, method, seed,
                max_saturation=max_saturation)
     if out:

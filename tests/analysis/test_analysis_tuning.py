@@ -56,6 +56,12 @@ def test_errors(tmp_path, capsys):
     assert "does not exist" in capsys.readouterr().err
     with pytest.raises(UserError, match="no parameter"):
         tuning.prepare(SCEN, gains=["kp", "kx"])
+    with pytest.raises(UserError, match="no parameter.*kz"):
+        tuning.prepare(SCEN, start={"kz": 1.0})
+    s = tuning.prepare(SCEN, start={"kp": 0.3, "tu_filter": 0.01}, gains=["kp", "tu_filter"])
+    assert s.start["kp"] == 0.3 and s.start["tu_filter"] == 0.01 and s.start["ki"] == 2.0
+    assert main(["tune", "controller", SCEN, "--start", "kp"]) == 2
+    assert "NAME=NUMBER" in capsys.readouterr().err
     with pytest.raises(UserError, match="ends before every metric window"):
         tuning.prepare(SCEN, stop=0.2)
     text = Path(SCEN).read_text().replace("expect:", "expect_off:").split("expect_off:")[0]
