@@ -96,14 +96,7 @@ def _master_run(path, outputs):
 @pytest.mark.parametrize("version", [2, 3])
 def test_master_run_matches_simulate_fmu(ticker, version):
     """The FMU stepped by cosim's master (Jacobi, integer-ns time) next to a native step source."""
-    _master_run(ticker[version], OUTPUTS if version == 3 else ["y", "x"])
-
-
-@pytest.mark.xfail(reason="core: cosim.observers.Sampler maps columns through "
-                   "ModelDescription.by_vr, which assumes value references unique across "
-                   "types (FMI 2 allows overlap)", raises=KeyError)
-def test_master_records_fmi2_overlapping_vrs(ticker):
-    _master_run(ticker[2], OUTPUTS)
+    _master_run(ticker[version], OUTPUTS)   # FMI 2: Real, Integer, Boolean vrs overlap
 
 
 @pytest.mark.parametrize("version", [2, 3])
