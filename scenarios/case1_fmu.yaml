@@ -1,34 +1,48 @@
 name: case1_fmu
 description: >
-  Case 1 rig (no mass, oscillator heave 0.057 m / 1.55 s, constant 5 N force reference)
-  with the plant - vessel (spring + line) and motor-winch - as the shipped C FMUs
-  (FMI 2.0 CS, built by `python tools/build_fmus.py`). Same wiring, order and
-  parameters as the native rig (cosim/models/rig.py); tests/fmi/test_fmi_scenario.py
-  runs it against the same scenario with the native types and requires equal results.
+  case1_lookup.yaml with the plant - vessel (spring + line) and motor-winch - as the
+  shipped C FMUs (FMI 2.0 CS, built by `python tools/build_fmus.py`); everything else is
+  identical, and tests/fmi/test_fmi_scenario.py checks both that and that the results
+  equal the native run.
+
+  Case 1 (no mass: force ring on the oscillator, spring k1 = 50 N/m and a stiff line
+  down to the winch).  The oscillator heaves 0.057 m at 1.55 s (4 m / 13 s full scale at
+  1:70); the lookup mooring turns the measured heave and its velocity into the line-force
+  reference from the hysteretic table (cosim/models/data/mooring_table_1to70.csv, made by
+  tools/data/make_mooring_table.py); the force controller and the winch must actuate it
+  while the heave itself moves the spring's top end.
+
+  Gains: the retuned case 1 set of case1_steps.yaml (kp = 7 V/N, ki = kd = 0, observer
+  omega_o = 60 rad/s); the rig's hand-tuned gains are in undefined rig units and were
+  not converted.  Force ring: 0.02 N white noise, 1 mV ADC step.
 start: 0.0
-stop: 5.0
+stop: 20.0
 base_step: 0.001
 algorithm: gauss-seidel
-order: [wave, ref, winch, vessel, ring, observer, ctrl]
+order: [wave, mooring, winch, vessel, ring, observer, ctrl]
 components:
   wave:
     type: wave_sine
-    parameters: {amplitude: 0.057, period: 1.55}
-  ref:
-    type: constant
-    parameters: {value: 5.0}
+    parameters: {amplitude: 0.057, period: 1.55, bias: 0.5}
+  mooring:
+    type: lookup_mooring
   winch:
     fmu: ../fmus/build/motor_winch.fmu
+    # 4.07 N at the start (the table's falling branch at zero heave):
+    # T = k1 k_line / (k1 + k_line) (x0 + l_w - z - y0)
+    parameters: {parameter_set: datasheet, l_start: 0.0815}
   vessel:
     fmu: ../fmus/build/heave_vessel.fmu
-    parameters: {m: 0.0}
+    parameters: {m: 0.0, k1: 50.0, x0: 0.8, y0: 0.3}
   ring:
     type: force_ring
+    parameters: {noise_std: 0.02, quantization: 0.001, seed: 1}
   observer:
     type: force_observer
-    parameters: {m: 0.0}
+    parameters: {parameter_set: datasheet, m: 0.0, k1: 50.0, x0: 0.8, y0: 0.3, omega_o: 60.0}
   ctrl:
     type: force_controller
+    parameters: {kp: 7.0, ki: 0.0, kd: 0.0}
 connections:
   - wave.z -> vessel.z_osc
   - wave.z -> observer.z_meas
@@ -37,17 +51,22 @@ connections:
   - vessel.T -> winch.T
   - vessel.T -> ring.f
   - ring.f_meas -> observer.f_meas
-  - ref.y -> ctrl.f_ref
+  - wave.heave -> mooring.heave
+  - wave.heave_rate -> mooring.heave_rate
+  - mooring.f_ref -> ctrl.f_ref
   - observer.f_hat -> ctrl.f_fb
   - ctrl.u -> winch.u
   - ctrl.u -> observer.u
 record:
-  variables: [ref.y, ring.f_meas, observer.f_hat, vessel.T, vessel.x, wave.z, ctrl.u, winch.l_w, winch.i]
+  variables: [mooring.f_ref, wave.heave, wave.heave_rate, vessel.T, ring.f_meas, observer.f_hat, wave.z, ctrl.u, winch.speed, winch.i]
 expect:
-  - {metric: rms_error, signal: ring.f_meas, reference: ref.y, window: [1, 5], max: 0.5}
+  - {name: "tracking RMS", metric: rms_error, signal: vessel.T, reference: mooring.f_ref, window: [2, 20], max: 0.15}
+  - {name: "tracking max", metric: max_error, signal: vessel.T, reference: mooring.f_ref, window: [2, 20], max: 0.3}
+  - {name: "line never pushes", metric: min, signal: vessel.T, min: 0.0}
 plot:
-  title: Case 1 with the plant as FMUs
+  title: "Case 1 (plant as FMUs): lookup mooring, heave 0.057 m / 1.55 s"
+  window: [0, 10]
   panels:
-    - {title: Force, ylabel: N, signals: [ref.y, ring.f_meas, observer.f_hat]}
-    - {title: Heave, ylabel: m, signals: [wave.z]}
-    - {title: Tracking error, ylabel: N, error: [ring.f_meas, ref.y]}
+    - {title: Force, ylabel: N, signals: [mooring.f_ref, ring.f_meas, observer.f_hat, vessel.T]}
+    - {title: Heave, ylabel: m, signals: [wave.heave]}
+    - {title: Tracking error, ylabel: N, error: [vessel.T, mooring.f_ref]}
