@@ -381,6 +381,9 @@ def build_fmu(model_dir: str | os.PathLike, out_dir: str | os.PathLike | None = 
 
 def model_dirs(root: str | os.PathLike = FMU_SRC) -> list[Path]:
     """The model directories (those with an ``fmu.json``) under ``root``."""
+    if not (Path(root) / "common" / "cosim_model.h").exists():
+        raise UserError("the C FMU sources are not here (cosim fmu build needs a source "
+                        "checkout with fmus/)", str(root))
     return sorted(p.parent for p in Path(root).glob("*/fmu.json"))
 
 
@@ -389,7 +392,12 @@ def build_all(out_dir: str | os.PathLike | None = None, fmi3: bool = True,
     """Regenerate the checked-in generated files and build every shipped FMU."""
     built = []
     wanted = set(names) if names else None
-    for d in model_dirs():
+    dirs = model_dirs()
+    unknown = (wanted or set()) - {d.name for d in dirs}
+    if unknown:
+        raise UserError(f"no model directory {', '.join(sorted(unknown))} "
+                        f"(have: {', '.join(d.name for d in dirs)})", str(FMU_SRC))
+    for d in dirs:
         if wanted and d.name not in wanted:
             continue
         if regenerate:
