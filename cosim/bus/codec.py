@@ -66,7 +66,11 @@ class Message(NamedTuple):
                              f"body is not valid JSON ({e})") from None
 
 
-def _struct(n: int) -> struct.Struct:
+def message_struct(n: int) -> struct.Struct:
+    """The Struct of a message with ``n`` values and no body (the hot path's packer).
+
+    Its fields: magic, version, kind, flags, count, seq, t_ns, dt_ns, schema, *values.
+    """
     s = _structs.get(n)
     if s is None:
         s = _structs[n] = struct.Struct(f"<4sBBHIQqqQ{n}d")
@@ -84,7 +88,7 @@ def encode(kind: int, seq: int, values: Sequence[float] = (), t_ns: int = 0,
     """One message; ``body`` (CTL/REPLY/ERROR) is JSON-encoded."""
     if kind not in KIND_NAMES:
         raise CodecError(f"unknown message kind {kind}")
-    data = _struct(len(values)).pack(MAGIC, VERSION, kind, 0, len(values), seq,
+    data = message_struct(len(values)).pack(MAGIC, VERSION, kind, 0, len(values), seq,
                                       t_ns, dt_ns, schema, *values)
     if body is not None:
         data += json.dumps(body, separators=(",", ":"), allow_nan=True).encode()

@@ -24,7 +24,7 @@ import zenoh
 
 from ..component import Causality, Component, ComponentError, VarType
 from . import codec, keys
-from .codec import CTL, ERROR, OUTPUTS, REPLY, STEP
+from .codec import CTL, ERROR, MAGIC, OUTPUTS, REPLY, STEP, VERSION
 from .protocol import description_from_json, from_wire, wire_schema, wire_variables
 
 _LOST = object()
@@ -117,6 +117,9 @@ class RemoteComponent(Component):
         self._out_index = {v.vr: i for i, v in enumerate(self._out_vars)}
         self._in_schema = wire_schema(self._in_vars)
         self._out_schema = wire_schema(self._out_vars)
+        self._n_step = 2 + len(self._in_vars)
+        self._step_struct = codec.message_struct(self._n_step)
+        self._out_struct = codec.message_struct(len(self._out_vars))
         self._inputs = [float(v.start) if isinstance(v.start, (int, float)) else 0.0
                         for v in self._in_vars]
         self._outputs = [float(v.start) if isinstance(v.start, (int, float)) else 0.0
@@ -130,17 +133,34 @@ class RemoteComponent(Component):
             self._q.put(_LOST)
 
     # exchanges ---------------------------------------------------------
-    def _wait(self, seq: int, what: str, time_s: float | None = None) -> codec.Message:
+    def _wait(self, seq: int, what: str, time_s: float | None = None,
+              first: Any = False) -> codec.Message:
+        """The reply to request ``seq``; ``first``: an item already taken off the queue
+        (None: the queue was found empty after the timeout)."""
         deadline = time.monotonic() + self.timeout
         while True:
             try:
-                item = self._q.get(timeout=max(0.0, deadline - time.monotonic()))
+                if first is False:
+                    item = self._q.get(timeout=max(0.0, deadline - time.monotonic()))
+                else:
+                    item, first = first, False
+                    if item is None:
+                        raise queue.Empty
             except queue.Empty:
                 self._lost = f"no reply within {self.timeout:g} s"
                 raise RemoteLost(f"no reply from server {self._where} to {what} within "
                                  f"{self.timeout:g} s", self.name, time_s) from None
             if item is _LOST:
-                raise RemoteLost(f"server {self._where}: {self._lost}", self.name, time_s)
+                # liveliness and replies come on different threads: a reply sent just
+                # before the server went away (e.g. to free) may still be on its way
+                try:
+                    item = self._q.get(timeout=0.05)
+                except queue.Empty:
+                    item = None
+                if item is None or item is _LOST:
+                    self._q.put(_LOST)
+                    raise RemoteLost(f"server {self._where}: {self._lost}", self.name, time_s)
+                self._q.put(_LOST)
             try:
                 msg = codec.decode(item)
             except codec.CodecError as e:
@@ -199,16 +219,27 @@ class RemoteComponent(Component):
         self._check_alive(t)
         if self._pending is not None:
             raise ComponentError("do_step_begin twice without do_step_end", self.name, t)
-        self._seq += 1
-        self._pending, self._t = self._seq, t
-        self._pub_in.put(codec.encode(STEP, self._seq, (t, dt, *self._inputs),
-                                      round(t * 1e9), round(dt * 1e9), self._in_schema))
+        self._seq = seq = self._seq + 1
+        self._pending, self._t = seq, t
+        self._pub_in.put(self._step_struct.pack(MAGIC, VERSION, STEP, 0, self._n_step, seq,
+                                                round(t * 1e9), round(dt * 1e9),
+                                                self._in_schema, t, dt, *self._inputs))
 
     def do_step_end(self) -> None:
         seq, self._pending = self._pending, None
         if seq is None:
             raise ComponentError("do_step_end without do_step_begin", self.name)
-        msg = self._wait(seq, "step", self._t)
+        try:  # hot path: the expected OUTPUTS, unpacked in one go
+            data = self._q.get(timeout=self.timeout)
+            if data.__class__ is bytes and len(data) == self._out_struct.size:
+                f = self._out_struct.unpack(data)
+                if (f[0] == MAGIC and f[1] == VERSION and f[2] == OUTPUTS and f[5] == seq
+                        and f[8] == self._out_schema):
+                    self._outputs = f[9:]
+                    return
+        except queue.Empty:
+            data = None
+        msg = self._wait(seq, "step", self._t, first=data)   # anything else: full checks
         if msg.kind != OUTPUTS or msg.schema != self._out_schema \
                 or len(msg.values) != len(self._outputs):
             raise ComponentError(f"step: reply is not the expected OUTPUTS "

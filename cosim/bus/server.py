@@ -80,6 +80,9 @@ class Server:
         self._in_schema = wire_schema(self._in_vars)
         self._out_schema = wire_schema(self._out_vars)
         self._states: dict[int, Any] = {}
+        self._step_struct = codec.message_struct(2 + len(self._in_vrs))
+        self._out_struct = codec.message_struct(len(self._out_vrs))
+        self._fast = None   # prepared (writer, reader) once the component is initialized
         self._attached = False
         self._expected = 0
         self._t = None
@@ -110,31 +113,61 @@ class Server:
 
     # ------------------------------------------------------------------
     def _on_step(self, sample: zenoh.Sample) -> None:
+        data = sample.payload.to_bytes()
         with self._lock:
-            try:
-                msg = codec.decode(sample.payload.to_bytes())
-            except codec.CodecError as e:
-                return self._error(self._pub_out, 0, f"undecodable STEP: {e}")
-            problem = self._check_seq(msg)
-            if problem is None and msg.kind != STEP:
-                problem = f"expected STEP on 'in', got {codec.KIND_NAMES[msg.kind]}"
-            if problem is None and (msg.schema != self._in_schema
-                                    or len(msg.values) != 2 + len(self._in_vrs)):
-                problem = (f"input schema mismatch: got {len(msg.values) - 2} values with "
-                           f"schema {msg.schema:#x}, expected {len(self._in_vrs)} "
-                           f"({', '.join(v.name for v in self._in_vars)})")
-            if problem is not None:
-                return self._error(self._pub_out, msg.seq, problem)
-            t, dt = msg.values[0], msg.values[1]
-            try:
-                if self._in_vrs:
-                    self._set_numeric(self._in_vars, self._in_vrs, msg.values[2:])
-                self.component.do_step(t, dt)
-                out = self._outputs()
-            except Exception as e:  # the component failed; tell the master
-                return self._error(self._pub_out, msg.seq, _describe(e))
-            self._pub_out.put(codec.encode(OUTPUTS, msg.seq, out, msg.t_ns + msg.dt_ns,
-                                           msg.dt_ns, self._out_schema))
+            fast = self._fast
+            if fast is not None and len(data) == self._step_struct.size:
+                f = self._step_struct.unpack(data)
+                if (f[0] == codec.MAGIC and f[1] == codec.VERSION and f[2] == STEP
+                        and f[5] == self._expected and f[8] == self._in_schema):
+                    self._expected += 1
+                    try:
+                        fast[0](f[11:])
+                        self.component.do_step(f[9], f[10])
+                        out = fast[1]()
+                    except Exception as e:
+                        return self._error(self._pub_out, f[5], _describe(e))
+                    self._pub_out.put(self._out_struct.pack(
+                        codec.MAGIC, codec.VERSION, OUTPUTS, 0, len(out), f[5], f[6] + f[7],
+                        f[7], self._out_schema, *out))
+                    return
+            self._slow_step(data)
+
+    def _prepare_fast(self) -> None:
+        """Prepared batched access for the STEP hot path (all-Real inputs and outputs)."""
+        if not all(v.type == VarType.REAL for v in self._in_vars + self._out_vars):
+            return
+        c = self.component
+        write = c.writer(VarType.REAL, self._in_vrs) if self._in_vrs else (lambda values: None)
+        read = c.reader(VarType.REAL, self._out_vrs) if self._out_vrs else (lambda: ())
+        self._fast = (write, read)
+
+    def _slow_step(self, data: bytes) -> None:
+        """A STEP off the hot path: full checks, precise errors, any variable types."""
+        try:
+            msg = codec.decode(data)
+        except codec.CodecError as e:
+            return self._error(self._pub_out, 0, f"undecodable STEP: {e}")
+        problem = self._check_seq(msg)
+        if problem is None and msg.kind != STEP:
+            problem = f"expected STEP on 'in', got {codec.KIND_NAMES[msg.kind]}"
+        if problem is None and (msg.schema != self._in_schema
+                                or len(msg.values) != 2 + len(self._in_vrs)):
+            problem = (f"input schema mismatch: got {len(msg.values) - 2} values with "
+                       f"schema {msg.schema:#x}, expected {len(self._in_vrs)} "
+                       f"({', '.join(v.name for v in self._in_vars)})")
+        if problem is not None:
+            return self._error(self._pub_out, msg.seq, problem)
+        t, dt = msg.values[0], msg.values[1]
+        try:
+            if self._in_vrs:
+                self._set_numeric(self._in_vars, self._in_vrs, msg.values[2:])
+            self.component.do_step(t, dt)
+            out = self._outputs()
+        except Exception as e:  # the component failed; tell the master
+            return self._error(self._pub_out, msg.seq, _describe(e))
+        self._pub_out.put(codec.encode(OUTPUTS, msg.seq, out, msg.t_ns + msg.dt_ns,
+                                       msg.dt_ns, self._out_schema))
 
     def _set_numeric(self, variables, vrs, values) -> None:
         c = self.component
@@ -189,6 +222,7 @@ class Server:
             c.enter_initialization_mode()
         elif op == "exit_init":
             c.exit_initialization_mode()
+            self._prepare_fast()
             return self._outputs(), None
         elif op == "set":
             vt, vrs = VarType(body["type"]), body["vrs"]

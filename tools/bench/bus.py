@@ -1,0 +1,181 @@
+"""Bus benchmark: raw Zenoh ping-pong, cosim remote step RTT, rig loop with remote components.
+
+All processes run with the same CPU affinity (set here, inherited by every child):
+
+    python tools/bench/bus.py                    # all on CPU 0 (processes share a core)
+    python tools/bench/bus.py --cpus 0,1         # both cores
+    python tools/bench/bus.py --cpus all         # unpinned
+    python tools/bench/bus.py --json-out bench_bus.json
+
+Printed as JSON: RTT median/p99 (us) for raw Zenoh pub/sub ping-pong (pong answers in
+its callback; ping waits on a queue fed by its callback, like cosim does), the same
+with ping blocking in Zenoh's channel (no timeout possible), cosim remote step RTT
+(RemoteComponent.do_step of a served gain), and the rig loop at 1 kHz with
+``--remote`` components served as their own processes (real-time factor, Jacobi and
+Gauss-Seidel).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import queue
+import subprocess
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, ROOT)
+
+PAYLOAD = 60  # bytes, about one STEP of a few inputs
+
+
+def _stats(samples_ns: list[int]) -> dict:
+    s = sorted(samples_ns)
+    return {"median_us": round(s[len(s) // 2] / 1e3, 1),
+            "p99_us": round(s[int(len(s) * 0.99)] / 1e3, 1),
+            "n": len(s)}
+
+
+def pong(endpoint: str) -> None:
+    """Echo every sample on bench/ping to bench/pong, from the callback."""
+    import zenoh
+    from cosim.bus.session import open_session
+    s = open_session(listen=[endpoint])
+    pub = s.declare_publisher("bench/pong", express=True,
+                              congestion_control=zenoh.CongestionControl.BLOCK)
+    s.declare_subscriber("bench/ping", lambda smp: pub.put(smp.payload))
+    print("ready", flush=True)
+    sys.stdin.read()   # until the parent closes our stdin
+    s.close()
+
+
+def raw_ping_pong(n: int, warmup: int) -> dict:
+    import zenoh
+    from cosim.bus.session import loopback_endpoint, open_session
+    ep = loopback_endpoint()
+    proc = subprocess.Popen([sys.executable, __file__, "--pong", ep], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "ready"
+        s = open_session(mode="client", connect=[ep], connect_timeout=10)
+        pub = s.declare_publisher("bench/ping", express=True,
+                                  congestion_control=zenoh.CongestionControl.BLOCK)
+        data = bytes(PAYLOAD)
+        out = {}
+        q: queue.SimpleQueue = queue.SimpleQueue()
+        sub = s.declare_subscriber("bench/pong", lambda smp: q.put(smp.payload.to_bytes()))
+        time.sleep(0.5)
+        out["callback_queue"] = _loop(lambda: (pub.put(data), q.get(timeout=5)), n, warmup)
+        sub.undeclare()
+        sub = s.declare_subscriber("bench/pong")
+        time.sleep(0.3)
+        out["blocking_channel"] = _loop(lambda: (pub.put(data), sub.recv()), n, warmup)
+        sub.undeclare()
+        s.close()
+        return out
+    finally:
+        proc.stdin.close()
+        proc.wait(10)
+
+
+def _loop(once, n: int, warmup: int) -> dict:
+    for _ in range(warmup):
+        once()
+    samples = []
+    clock = time.perf_counter_ns
+    for _ in range(n):
+        t0 = clock()
+        once()
+        samples.append(clock() - t0)
+    return _stats(samples)
+
+
+def remote_step(n: int, warmup: int) -> dict:
+    from cosim.bus import spawn_remote
+    r = spawn_remote("g", f"bench{os.getpid()}", "gain", parameters={"k": 2.0})
+    try:
+        r.setup_experiment(0.0)
+        r.enter_initialization_mode()
+        r.exit_initialization_mode()
+        write, read = r.writer(r.description.inputs[0].type, [2]), r.reader(r.description.outputs[0].type, [3])
+        k = [0]
+
+        def once():
+            k[0] += 1
+            write([1.0])
+            r.do_step(k[0] * 1e-3, 1e-3)
+            read()
+        return _loop(once, n, warmup)
+    finally:
+        r.free()
+
+
+RIG_TYPES = {"wave": "wave_sine", "ref": "constant", "winch": "motor_winch",
+             "vessel": "heave_vessel", "ring": "force_ring", "observer": "force_observer",
+             "ctrl": "force_controller"}
+RIG_PARAMS = {"wave": {"amplitude": 0.057, "period": 1.55}, "ref": {"value": 5.0}}
+
+
+def rig_loop(remote: list[str], algorithm: str, sim_time: float) -> dict:
+    from cosim import registry
+    from cosim.bus import spawn_remote
+    from cosim.master import Execution, System
+    from cosim.models.rig import CONNECTIONS, ORDER
+    run = f"rig{os.getpid()}{algorithm[0]}"
+    system = System()
+    for name in ORDER:
+        t, p = RIG_TYPES[name], RIG_PARAMS.get(name, {})
+        comp = spawn_remote(name, run, t, parameters=p) if name in remote \
+            else registry.create(t, name, p)
+        system.add(name, comp)
+    for a, b in CONNECTIONS:
+        system.connect(a, b)
+    ex = Execution(system, algorithm, base_step=0.001, stop=sim_time)
+    res = ex.run()
+    return {"algorithm": algorithm, "remote": remote, "status": res.status,
+            "steps": res.steps, "sim_time_s": res.sim_time, "wall_time_s": round(res.wall_time, 3),
+            "real_time_factor": round(res.real_time_factor, 2),
+            "step_us": round(res.wall_time / max(res.steps, 1) * 1e6, 1)}
+
+
+def rig_local(sim_time: float) -> dict:
+    return rig_loop([], "gauss-seidel", sim_time)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--cpus", default="0", help="CPU list for every process, or 'all' (default 0)")
+    ap.add_argument("-n", type=int, default=5000, help="round trips per RTT measurement")
+    ap.add_argument("--warmup", type=int, default=500)
+    ap.add_argument("--remote", default="winch,vessel,ring,observer",
+                    help="rig components served as their own processes")
+    ap.add_argument("--sim-time", type=float, default=5.0, help="rig loop simulated seconds")
+    ap.add_argument("--json-out", help="also write the JSON here")
+    ap.add_argument("--pong", help=argparse.SUPPRESS)
+    a = ap.parse_args()
+    if a.pong:
+        pong(a.pong)
+        return 0
+    if a.cpus != "all":
+        os.sched_setaffinity(0, {int(c) for c in a.cpus.split(",")})
+    remote = [r for r in a.remote.split(",") if r]
+    result = {"cpus": sorted(os.sched_getaffinity(0)), "host_cpus": os.cpu_count(),
+              "payload_bytes": PAYLOAD, "load_avg_1min": os.getloadavg()[0]}
+    result["raw_zenoh_ping_pong"] = raw_ping_pong(a.n, a.warmup)
+    result["cosim_remote_step"] = remote_step(a.n, a.warmup)
+    raw = result["raw_zenoh_ping_pong"]["callback_queue"]["median_us"]
+    result["remote_over_raw_median"] = round(result["cosim_remote_step"]["median_us"] / raw, 2)
+    result["rig_in_process"] = rig_local(a.sim_time)
+    result["rig_remote"] = [rig_loop(remote, alg, a.sim_time) for alg in ("jacobi", "gauss-seidel")]
+    text = json.dumps(result, indent=2)
+    print(text)
+    if a.json_out:
+        with open(a.json_out, "w") as f:
+            f.write(text + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
