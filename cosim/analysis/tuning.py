@@ -256,14 +256,17 @@ def evaluate(setup: Setup, df, status: str = "completed") -> dict:
         sq += float(np.sum(e ** 2))
         n += e.size
         mx = max(mx, float(e.max()))
+    per = []
     for a, b, band in setup.step_windows:
         m = (t >= a - 1e-12) & (t <= b + 1e-12)
         if m.sum() < 2:
             continue
         tw, yw, rw = _drop_edge_jump(t[m], y[m], r[m])
-        ts = max(ts, metrics.settling_time(tw, yw, rw, band))
+        per.append(float(metrics.settling_time(tw, yw, rw, band)))
+        ts = max(ts, per[-1])
         os_ = max(os_, metrics.overshoot(tw, yw, rw))
-    out = {"status": status, "itae": itae, "settling_time": ts, "overshoot": os_,
+    out = {"status": status, "itae": itae, "settling_time": ts,
+           "settling_per_window": per, "overshoot": os_,
            "rms_error": math.sqrt(sq / n) if n else math.nan, "max_error": mx}
     if setup.u_signal in df.columns and math.isfinite(setup.u_max):
         u = df[setup.u_signal].to_numpy()
@@ -429,6 +432,10 @@ def format_report(res: TuneResult) -> str:
     lines.append("  metrics   before -> after")
     units = {"itae": "N.s2", "settling_time": "s", "overshoot": "%", "rms_error": "N",
              "max_error": "N", "saturation_fraction": "", "u_step_rms": "V"}
+    if res.metrics_before.get("settling_per_window"):
+        f = lambda v: ", ".join(f"{x:.3g}" for x in v)  # noqa: E731
+        lines.append(f"    settling per step window  [{f(res.metrics_before['settling_per_window'])}]"
+                     f" -> [{f(res.metrics_after.get('settling_per_window', []))}] s")
     for k, u in units.items():
         if k in res.metrics_before:
             lines.append(f"    {k:20s} {res.metrics_before[k]:10.4g} -> "
