@@ -18,6 +18,7 @@ import queue
 import secrets
 import threading
 import time
+import weakref
 from typing import Any, Sequence
 
 import zenoh
@@ -28,7 +29,45 @@ from .codec import CTL, ERROR, MAGIC, OUTPUTS, REPLY, STEP, VERSION
 from .protocol import description_from_json, from_wire, wire_schema, wire_variables
 
 _LOST = object()
+WAKE = b"cosim-local-wake"   # put session-locally on .../out to end a blocked wait
 _masters = itertools.count(1)
+
+
+class _Watchdog:
+    """One thread per process: wakes remote components whose step outlived its timeout."""
+
+    def __init__(self, period: float = 0.1):
+        self.period = period
+        self._items: weakref.WeakSet = weakref.WeakSet()
+        self._lock = threading.Lock()
+        self._thread: threading.Thread | None = None
+
+    def watch(self, remote: "RemoteComponent") -> None:
+        with self._lock:
+            self._items.add(remote)
+            if self._thread is None:
+                self._thread = threading.Thread(target=self._run, daemon=True,
+                                                name="cosim-bus-watchdog")
+                self._thread.start()
+
+    def forget(self, remote: "RemoteComponent") -> None:
+        with self._lock:
+            self._items.discard(remote)
+
+    def _run(self) -> None:
+        while True:
+            time.sleep(self.period)
+            now = time.monotonic()
+            with self._lock:
+                items = list(self._items)
+            for r in items:
+                d = r._deadline
+                if d is not None and now > d:
+                    r._deadline = None
+                    r._wake()
+
+
+_watchdog = _Watchdog()
 
 
 class RemoteLost(ComponentError):
@@ -83,12 +122,15 @@ class RemoteComponent(Component):
             data = sample.payload.to_bytes()
             if data[36:44] == mine:
                 put(data)
-        self._subs = [session.declare_subscriber(key("out"), lambda s: put(s.payload.to_bytes())),
-                      session.declare_subscriber(key("state"), on_state),
+        self._out_key = key("out")
+        self._out = session.declare_subscriber(self._out_key)
+        self._deadline: float | None = None
+        self._subs = [self._out, session.declare_subscriber(key("state"), on_state),
                       session.liveliness().declare_subscriber(key("alive"), self._on_alive,
                                                               history=True)]
         self._token = session.liveliness().declare_token(
             keys.master_token_key(run, server, self._id))
+        _watchdog.watch(self)
         try:
             self._connect(connect_timeout, alive_check)
         except BaseException:
@@ -131,6 +173,15 @@ class RemoteComponent(Component):
         elif self._up.is_set():
             self._lost = "server disappeared (its liveliness token was dropped)"
             self._q.put(_LOST)
+            self._wake()
+
+    def _wake(self) -> None:
+        """Unblock a ``do_step_end`` waiting on the out channel (loss or timeout)."""
+        try:
+            self._session.put(self._out_key, WAKE,
+                              allowed_destination=zenoh.Locality.SESSION_LOCAL)
+        except Exception:  # the session is closing
+            pass
 
     # exchanges ---------------------------------------------------------
     def _wait(self, seq: int, what: str, time_s: float | None = None,
@@ -221,6 +272,7 @@ class RemoteComponent(Component):
             raise ComponentError("do_step_begin twice without do_step_end", self.name, t)
         self._seq = seq = self._seq + 1
         self._pending, self._t = seq, t
+        self._deadline = time.monotonic() + self.timeout
         self._pub_in.put(self._step_struct.pack(MAGIC, VERSION, STEP, 0, self._n_step, seq,
                                                 round(t * 1e9), round(dt * 1e9),
                                                 self._in_schema, t, dt, *self._inputs))
@@ -229,16 +281,18 @@ class RemoteComponent(Component):
         seq, self._pending = self._pending, None
         if seq is None:
             raise ComponentError("do_step_end without do_step_begin", self.name)
-        try:  # hot path: the expected OUTPUTS, unpacked in one go
-            data = self._q.get(timeout=self.timeout)
-            if data.__class__ is bytes and len(data) == self._out_struct.size:
-                f = self._out_struct.unpack(data)
-                if (f[0] == MAGIC and f[1] == VERSION and f[2] == OUTPUTS and f[5] == seq
-                        and f[8] == self._out_schema):
-                    self._outputs = f[9:]
-                    return
-        except queue.Empty:
-            data = None
+        data = self._out.recv().payload.to_bytes()   # blocks in Zenoh, GIL released
+        self._deadline = None
+        if len(data) == self._out_struct.size:   # hot path: the expected OUTPUTS
+            f = self._out_struct.unpack(data)
+            if (f[0] == MAGIC and f[1] == VERSION and f[2] == OUTPUTS and f[5] == seq
+                    and f[8] == self._out_schema):
+                self._outputs = f[9:]
+                return
+        if data == WAKE:
+            if self._lost is None:
+                self._lost = f"no reply within {self.timeout:g} s"
+            raise RemoteLost(f"server {self._where}: {self._lost} (step)", self.name, self._t)
         msg = self._wait(seq, "step", self._t, first=data)   # anything else: full checks
         if msg.kind != OUTPUTS or msg.schema != self._out_schema \
                 or len(msg.values) != len(self._outputs):
@@ -262,6 +316,7 @@ class RemoteComponent(Component):
                 on_free()
 
     def _close_bus(self) -> None:
+        _watchdog.forget(self)
         if self._token is None:
             return
         self._token.undeclare()

@@ -201,3 +201,19 @@ def test_server_serves_the_next_master_after_free(serve):
         finally:
             r.free()
     assert proc.poll() is None
+
+
+def test_hung_server_times_out_with_remote_lost(serve):
+    proc, ep = serve("g", "hung1", "gain")
+    r = connect_remote("g", "hung1", ep, timeout=1.0)
+    try:
+        _init(r)
+        r.do_step(0.0, 0.1)
+        os.kill(proc.pid, signal.SIGSTOP)   # alive for Zenoh, but never answers
+        t0 = time.monotonic()
+        with pytest.raises(RemoteLost, match=r"component 'g', t = 0.1 s: .*no reply within 1 s"):
+            r.do_step(0.1, 0.1)
+        assert 0.9 < time.monotonic() - t0 < 2.5
+    finally:
+        os.kill(proc.pid, signal.SIGCONT)
+        r.free()
