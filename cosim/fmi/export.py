@@ -39,7 +39,7 @@ except ImportError:  # not installed in the host: use the bundled copy
     sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "cosim_bundle"))
     _cls = getattr(importlib.import_module({module!r}), {cls!r})
 
-_VARIABLES = {variables!r}  # (name, type, causality, variability, initial or None)
+_VARIABLES = {variables!r}  # (vr, name, type, causality, variability, initial or None)
 _KIND = {{"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}}
 
 
@@ -50,12 +50,17 @@ class {class_name}(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.component = _cls(self.instance_name, {{}})
-        for name, kind, causality, variability, initial in _VARIABLES:
+        c = self.component
+        for vr, name, kind, causality, variability, initial in _VARIABLES:
+            # through the component's batched get/set, so that in initialization mode
+            # outputs are recomputed after inputs changed (as for any cosim component)
+            vtype = c.description.variables[vr].type
+            get, set_ = c._getter(vtype), c._setter(vtype)
             self.register_variable(_KIND[kind](
                 name, causality=Fmi2Causality[causality], variability=Fmi2Variability[variability],
                 initial=Fmi2Initial[initial] if initial else None,
-                getter=(lambda n=name: getattr(self.component, n)),
-                setter=(lambda v, n=name: setattr(self.component, n, v))))
+                getter=(lambda vrs=[vr], get=get: get(vrs)[0]),
+                setter=(lambda v, vrs=[vr], set_=set_: set_(vrs, [v]))))
 
     def setup_experiment(self, start_time, stop_time, tolerance):
         self.component.setup_experiment(start_time, stop_time, tolerance)
@@ -102,7 +107,7 @@ def _variables(cls: type[NativeComponent]) -> list[tuple]:
         causality = v.causality.value
         if v.causality == Causality.CALCULATED_PARAMETER:
             causality, initial = "calculatedParameter", "calculated"
-        out.append((v.name, v.type.value, causality, v.variability.value, initial))
+        out.append((v.vr, v.name, v.type.value, causality, v.variability.value, initial))
     return out
 
 

@@ -114,3 +114,15 @@ def test_every_builtin_type_exports_to_a_valid_fmu(tmp_path, type_name):
 def test_type_needing_a_file_gives_a_clear_error(tmp_path):
     with pytest.raises(UserError, match="table: pythonfmu could not build the FMU: .*file"):
         export_fmu("table", tmp_path / "t.fmu")
+
+
+def test_exported_outputs_follow_inputs_in_initialization_mode(exported):
+    """As for the native component, an output read in initialization mode reflects the inputs."""
+    native = registry.create("fmi_test_gain", "n", {"kp": 3.0})
+    fmu = FmuComponent(exported["fmi_test_gain"], "f", {"kp": 3.0})
+    for c in (native, fmu):
+        c.setup_experiment(0.0)
+        c.enter_initialization_mode()
+        c.set({"e": 2.0})
+    assert fmu.get("u") == native.get("u") == 6.0
+    fmu.free()

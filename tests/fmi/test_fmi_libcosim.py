@@ -89,3 +89,71 @@ def test_shipped_fmus_in_libcosim_match_cosim(fmu_dir, case):
     scale = np.maximum(np.abs(ref).max(axis=0), 1e-12)
     rel = np.abs(got - ref).max(axis=0) / scale
     assert rel.max() < 1e-9, dict(zip(WATCH, rel))
+
+
+def test_case1_rig_entirely_in_libcosim_matches_cosim(fmu_dir, tmp_path):
+    """The whole case-1 loop in libcosim: the C plant FMUs plus every other component of
+    scenarios/case1_lookup.yaml exported with ``cosim fmu export`` (pythonfmu), against
+    cosim's native run of the same scenario with the same (Jacobi) algorithm."""
+    import re
+    from pathlib import Path
+
+    import yaml
+
+    from cosim.component import VarType
+    from cosim.fmi.export import export_fmu
+    from cosim.scenario import build, load
+
+    stop = 2.0
+    src = Path(__file__).resolve().parents[2] / "scenarios" / "case1_lookup.yaml"
+    sc = yaml.safe_load(src.read_text())
+    plant = {"vessel": "heave_vessel", "winch": "motor_winch"}
+    files = {n: fmu_dir / f"{plant[n]}.fmu" if n in plant else
+             export_fmu(spec["type"], tmp_path / f"{spec['type']}.fmu")
+             for n, spec in sc["components"].items()}
+    desc = {}
+    for n, f in files.items():
+        c = FmuComponent(f, n)
+        desc[n] = c.description
+        c.free()
+    log_output_level(CosimLogLevel.ERROR)
+    ex = CosimExecution.from_step_size(STEP_NS)
+    idx = {n: ex.add_local_slave(CosimLocalSlave(fmu_path=str(f), instance_name=n))
+           for n, f in files.items()}
+    for n, spec in sc["components"].items():
+        for k, value in (spec.get("parameters") or {}).items():
+            var = desc[n].variable(k)
+            setter, conv = {VarType.REAL: (ex.real_initial_value, float),
+                            VarType.INTEGER: (ex.integer_initial_value, int),
+                            VarType.BOOLEAN: (ex.boolean_initial_value, bool),
+                            VarType.STRING: (ex.string_initial_value, str)}[var.type]
+            assert setter(idx[n], var.vr, conv(value)), (n, k)
+    for conn in sc["connections"]:
+        (a, av), (b, bv) = (end.strip().split(".") for end in conn.split("->"))
+        ex.connect_real_variables(idx[a], desc[a].variable(av).vr, idx[b], desc[b].variable(bv).vr)
+    watch = [("vessel", "T"), ("ring", "f_meas"), ("observer", "f_hat"), ("ctrl", "u"),
+             ("mooring", "f_ref"), ("winch", "i")]
+    obs = CosimObserver.create_last_value()
+    ex.add_observer(obs)
+    rows = []
+    for _ in range(int(round(stop * 1e9 / STEP_NS))):
+        assert ex.step(1)
+        rows.append([obs.last_real_values(idx[n], [desc[n].variable(v).vr])[0] for n, v in watch])
+    ref = np.array(rows)
+
+    text = src.read_text().replace("algorithm: gauss-seidel", "algorithm: jacobi")
+    text = re.sub(r"(?m)^stop: .*$", f"stop: {stop}", text)
+    native = tmp_path / "case1_jacobi.yaml"
+    native.write_text(text.replace("file: ", f"file: {src.parent}/"))
+    execution = build(*load(native))
+    rec = MemoryRecorder([f"{n}.{v}" for n, v in watch])
+    execution.add_observer(rec)
+    result = execution.run()
+    assert result.status == "completed", result.error
+    got = rec.frame().iloc[1:][[f"{n}.{v}" for n, v in watch]].to_numpy()
+    assert got.shape == ref.shape and np.ptp(ref[:, 0]) > 1.0
+    # libcosim hands the FMUs dt = t(n+1) - t(n) computed in double, cosim dt = h: the step
+    # sizes differ in the last bits, which the stiff current loop amplifies to ~1e-9 relative
+    rel = np.abs(got - ref).max(axis=0) / np.maximum(np.abs(ref).max(axis=0), 1e-12)
+    assert rel.max() < 1e-8, dict(zip(watch, rel))
+    assert np.abs(got - ref)[:, :5].max() < 1e-12          # forces and command: to rounding
