@@ -26,9 +26,9 @@ PLUGINS = ("cosim.fmi.cli", "cosim.bus.cli", "cosim.analysis.cli")
 class Progress:
     """A one-line progress bar on stderr, only when it is a terminal."""
 
-    def __init__(self, stream=sys.stderr):
-        self.stream = stream
-        self.active = stream.isatty()
+    def __init__(self, stream=None):
+        self.stream = stream if stream is not None else sys.stderr
+        self.active = self.stream.isatty()
         self.shown = False
 
     def __call__(self, fraction: float) -> None:
