@@ -23,13 +23,19 @@ from . import codec, keys
 
 
 class TelemetryPublisher:
-    """Publish ``variables`` ("comp.var" or "comp.*"; default every output) of a run."""
+    """Publish ``variables`` ("comp.var" or "comp.*"; default every output) of a run.
 
-    def __init__(self, run_id: str, variables: Sequence[str] | None = None,
+    ``run_id`` defaults to the execution's ``run_id`` (set by the scenario builder).
+    Without ``session``, one is opened from ``session_options`` (see
+    :func:`cosim.bus.session.make_config`), e.g. ``listen=["tcp/127.0.0.1:7450"]``
+    for ``cosim monitor RUN --connect tcp/127.0.0.1:7450``.
+    """
+
+    def __init__(self, run_id: str | None = None, variables: Sequence[str] | None = None,
                  decimation: int = 10, session: zenoh.Session | None = None, **session_options):
         if decimation < 1:
             raise UserError(f"decimation must be >= 1, got {decimation}")
-        self.run_id = keys.check_chunk(run_id, "run id")
+        self.run_id = None if run_id is None else keys.check_chunk(run_id, "run id")
         self.variables = list(variables) if variables else None
         self.decimation = int(decimation)
         self._session, self._own = session, session is None
@@ -39,6 +45,9 @@ class TelemetryPublisher:
 
     def start(self, execution) -> None:
         from ..observers import Sampler
+        if self.run_id is None:
+            self.run_id = keys.check_chunk(getattr(execution, "run_id", None) or "default",
+                                           "run id")
         if self._session is None:
             from .session import open_session
             self._session = open_session(**self._options)

@@ -8,8 +8,8 @@ All processes run with the same CPU affinity (set here, inherited by every child
     python tools/bench/bus.py --json-out bench_bus.json
 
 Printed as JSON: RTT median/p99 (us) for raw Zenoh pub/sub ping-pong (pong answers in
-its callback; ping waits on a queue fed by its callback, like cosim does), the same
-with ping blocking in Zenoh's channel (no timeout possible), cosim remote step RTT
+its callback; ping blocks in Zenoh's channel, as cosim's master does, or waits on a
+Python queue fed by a callback), cosim remote step RTT
 (RemoteComponent.do_step of a served gain), and the rig loop at 1 kHz with
 ``--remote`` components served as their own processes (real-time factor, Jacobi and
 Gauss-Seidel).
@@ -64,14 +64,14 @@ def raw_ping_pong(n: int, warmup: int) -> dict:
                                   congestion_control=zenoh.CongestionControl.BLOCK)
         data = bytes(PAYLOAD)
         out = {}
+        sub = s.declare_subscriber("bench/pong")
+        time.sleep(0.5)
+        out["blocking_channel"] = _loop(lambda: (pub.put(data), sub.recv()), n, warmup)
+        sub.undeclare()
         q: queue.SimpleQueue = queue.SimpleQueue()
         sub = s.declare_subscriber("bench/pong", lambda smp: q.put(smp.payload.to_bytes()))
-        time.sleep(0.5)
-        out["callback_queue"] = _loop(lambda: (pub.put(data), q.get(timeout=5)), n, warmup)
-        sub.undeclare()
-        sub = s.declare_subscriber("bench/pong")
         time.sleep(0.3)
-        out["blocking_channel"] = _loop(lambda: (pub.put(data), sub.recv()), n, warmup)
+        out["callback_queue"] = _loop(lambda: (pub.put(data), q.get(timeout=5)), n, warmup)
         sub.undeclare()
         s.close()
         return out
@@ -165,8 +165,9 @@ def main() -> int:
               "payload_bytes": PAYLOAD, "load_avg_1min": os.getloadavg()[0]}
     result["raw_zenoh_ping_pong"] = raw_ping_pong(a.n, a.warmup)
     result["cosim_remote_step"] = remote_step(a.n, a.warmup)
-    raw = result["raw_zenoh_ping_pong"]["callback_queue"]["median_us"]
-    result["remote_over_raw_median"] = round(result["cosim_remote_step"]["median_us"] / raw, 2)
+    step = result["cosim_remote_step"]["median_us"]
+    result["remote_over_raw_median"] = {
+        k: round(step / v["median_us"], 2) for k, v in result["raw_zenoh_ping_pong"].items()}
     result["rig_in_process"] = rig_local(a.sim_time)
     result["rig_remote"] = [rig_loop(remote, alg, a.sim_time) for alg in ("jacobi", "gauss-seidel")]
     text = json.dumps(result, indent=2)
