@@ -181,11 +181,16 @@ def remote_from_scenario(name: str, spec: Mapping[str, Any], run_id: str,
         if (type_name is None) == (fmu is None):
             raise UserError("a remote component needs exactly one of type: or fmu:", where)
         if fmu is not None:
-            fmu = os.path.abspath(os.path.join(base_dir, fmu))
+            if not (os.path.isabs(fmu) or os.path.exists(fmu)):   # the builder may have joined
+                fmu = os.path.join(base_dir, fmu)
+            fmu = os.path.abspath(fmu)
             if not os.path.exists(fmu):
                 raise UserError(f"FMU not found: {fmu}", f"{where}.fmu")
         keys.check_chunk(name, "component name")
-        return spawn_remote(name, run_id, type_name, fmu, params)
+        try:
+            return spawn_remote(name, run_id, type_name, fmu, params)
+        except RemoteNotFound as e:   # at build time: a located input error (exit 2)
+            raise UserError(e.message, where) from None
     if not isinstance(remote, Mapping):
         raise UserError(f"remote: expected true or a mapping, got {remote!r}", f"{where}.remote")
     known = {"name", "endpoint", "run", "config", "user", "password_env", "timeout",
@@ -206,12 +211,15 @@ def remote_from_scenario(name: str, spec: Mapping[str, Any], run_id: str,
         if password is None:
             raise UserError(f"environment variable {remote['password_env']} is not set",
                             f"{where}.remote.password_env")
-    comp = connect_remote(name, str(remote.get("run", run_id)), endpoint,
-                          server_name=remote.get("name"), config_file=config,
-                          user=remote.get("user"), password=password,
-                          timeout=float(remote.get("timeout", DEFAULT_TIMEOUT)),
-                          connect_timeout=float(remote.get("connect_timeout",
-                                                           DEFAULT_CONNECT_TIMEOUT)))
+    try:
+        comp = connect_remote(name, str(remote.get("run", run_id)), endpoint,
+                              server_name=remote.get("name"), config_file=config,
+                              user=remote.get("user"), password=password,
+                              timeout=float(remote.get("timeout", DEFAULT_TIMEOUT)),
+                              connect_timeout=float(remote.get("connect_timeout",
+                                                               DEFAULT_CONNECT_TIMEOUT)))
+    except RemoteNotFound as e:
+        raise UserError(e.message, f"{where}.remote") from None
     if params:
         comp.set(params)
     return comp

@@ -28,6 +28,9 @@ from .codec import CTL, ERROR, OUTPUTS, REPLY, STEP
 from .protocol import description_to_json, wire_schema, wire_variables
 
 
+DEFAULT_LISTEN = "tcp/127.0.0.1:7447"   # without --listen/--connect/--zenoh-config
+
+
 def make_component(name: str, type_name: str | None = None, fmu: str | None = None,
                    parameters: Mapping[str, Any] | None = None) -> Component:
     """A native component (registered type) or an FMU component."""
@@ -312,12 +315,17 @@ def serve(args) -> int:
     params = _parse_params(args)
     factory = lambda: make_component(args.name, args.type, args.fmu, params)  # noqa: E731
     factory()  # fail early (exit 2) on a bad type, FMU or parameter
+    if args.listen is None and not args.connect and not args.zenoh_config:
+        args.listen = [DEFAULT_LISTEN]
     session = open_session(config_from_args(args))
     try:
         server = Server(session, args.run, args.name, factory, once=args.once)
         if args.exit_with_parent:
             _watch_parent(server.stopped)
-        print(f"cosim serve: '{args.name}' in run '{args.run}' ready "
+        where = ", ".join(args.listen or []) or "no listener"
+        if args.connect:
+            where += "; connected to " + ", ".join(args.connect)
+        print(f"cosim serve: '{args.name}' in run '{args.run}' ready on {where} "
               f"({keys.component_key(args.run, args.name, 'in')}), pid {os.getpid()}",
               file=sys.stderr, flush=True)
         try:

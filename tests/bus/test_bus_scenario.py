@@ -9,6 +9,7 @@ import pytest
 import yaml
 
 from cosim.bus.session import loopback_endpoint, open_session
+from cosim.errors import UserError
 from cosim.models.rig import CONNECTIONS, ORDER
 from cosim.observers import read_recording
 from cosim.scenario import run_scenario
@@ -105,3 +106,27 @@ def test_server_killed_mid_run_stops_cleanly_with_exit_code_4(tmp_path):
     # the recording holds the initial row and every completed step up to the loss
     assert 200 <= len(df) <= s["steps"] + 1 and s["steps"] < 20000
     assert df["time"].iloc[-1] == pytest.approx(s["steps"] * 1e-3)
+
+
+def test_absent_remote_in_a_scenario_is_a_located_error_within_the_timeout(tmp_path):
+    from cosim.cli import main
+    f = tmp_path / "absent.yaml"
+    f.write_text(yaml.safe_dump({
+        "stop": 1.0, "base_step": 0.001,
+        "components": {"g": {"type": "gain", "remote": {
+            "name": "nobody", "endpoint": loopback_endpoint(), "connect_timeout": 1.0}}}}))
+    t0 = time.monotonic()
+    with pytest.raises(UserError) as info:
+        run_scenario(f, tmp_path / "out", plot=False)
+    assert time.monotonic() - t0 < 5.0
+    assert "absent.yaml:" in str(info.value) and "cannot reach the bus" in str(info.value)
+    assert main(["run", str(f), "-o", str(tmp_path / "out2"), "--no-plot"]) == 2
+
+
+def test_spawned_remote_with_bad_parameters_is_a_located_error(tmp_path):
+    f = tmp_path / "bad.yaml"
+    f.write_text(yaml.safe_dump({
+        "stop": 1.0, "base_step": 0.001,
+        "components": {"g": {"type": "gain", "parameters": {"kk": 1.0}, "remote": True}}}))
+    with pytest.raises(UserError, match=r"(?s)bad.yaml:\d+: components.g.*no variable 'kk'"):
+        run_scenario(f, tmp_path / "out", plot=False)
