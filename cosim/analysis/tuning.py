@@ -12,7 +12,8 @@ force, N) against ``reference`` (N) is scored in the windows of the scenario's
   term so that plateaus of equal settling time still have a slope).
 
 Constraints: the worst overshoot in those step windows (percent of the step,
-:func:`cosim.metrics.overshoot`) must stay below ``overshoot_max`` (a penalty grows with the excess); the
+:func:`cosim.metrics.overshoot`) must stay below ``overshoot_max`` (a feasible run always scores better than an
+infeasible one, which is ranked by its excess); the
 controller's output limit ``u_max`` is never changed (the trial runs saturate
 as the rig would, with the controller's anti-windup) and the fraction of time
 at the limit is reported; failed or diverging runs score infinity.
@@ -308,8 +309,10 @@ def _cost(m: dict, objective: str, overshoot_max: float, scale: dict,
         # never settled: twice the longest step window (worse than any settled run)
         j = (ts if math.isfinite(ts) else 2.0 * scale["step_span"]) / scale["ts"] + 0.05 * itae
     excess = max(0.0, m["overshoot"] - overshoot_max)
-    pen = excess / max(overshoot_max, 1.0) + sat_excess
-    return j * (1.0 + pen) + pen
+    violation = excess / max(overshoot_max, 1.0) + sat_excess
+    # constraints first: any feasible run beats every infeasible one; among the
+    # infeasible ones the smaller violation wins
+    return j if violation <= 0.0 else 1e3 * (1.0 + violation) + j
 
 
 def tune(setup: Setup, objective: str = "itae", overshoot_max: float = 20.0,
