@@ -26,6 +26,7 @@ from ..errors import UserError
 from . import codec, keys
 from .codec import CTL, ERROR, OUTPUTS, REPLY, STEP
 from .protocol import description_to_json, wire_schema, wire_variables
+from .remote import WAKE
 
 
 DEFAULT_LISTEN = "tcp/127.0.0.1:7447"   # without --listen/--connect/--zenoh-config
@@ -65,11 +66,15 @@ class Server:
         self._pub_state = session.declare_publisher(key("state"), express=True,
                                                     congestion_control=zenoh.CongestionControl.BLOCK)
         self._subs = [
-            session.declare_subscriber(key("in"), self._on_step),
+            session.declare_subscriber(key("in")),   # a Zenoh channel, read by _step_loop
             session.declare_subscriber(key("ctl"), self._on_ctl),
             session.liveliness().declare_subscriber(keys.master_token_key(run, name),
                                                     self._on_master),
         ]
+        self._in_key = key("in")
+        self._stepper = threading.Thread(target=self._step_loop, args=(self._subs[0],),
+                                         daemon=True, name="cosim-serve-steps")
+        self._stepper.start()
         self._token = session.liveliness().declare_token(key("alive"))
 
     # ------------------------------------------------------------------
@@ -115,8 +120,14 @@ class Server:
         pub.put(codec.encode(ERROR, seq, schema=master, body={"error": text}))
 
     # ------------------------------------------------------------------
-    def _on_step(self, sample: zenoh.Sample) -> None:
-        data = sample.payload.to_bytes()
+    def _step_loop(self, sub) -> None:
+        """STEPs are served on this thread, blocked in Zenoh (GIL released) in between."""
+        while not self.stopped.is_set():
+            data = sub.recv().payload.to_bytes()
+            if data != WAKE:
+                self._on_step(data)
+
+    def _on_step(self, data: bytes) -> None:
         with self._lock:
             fast = self._fast
             if fast is not None and len(data) == self._step_struct.size:
@@ -269,12 +280,18 @@ class Server:
 
     def _detach(self) -> None:
         if self.once:
-            self.stopped.set()
+            self.stop()
         else:
             self._new_component()
 
     # ------------------------------------------------------------------
+    def stop(self) -> None:
+        self.stopped.set()
+        self.session.put(self._in_key, WAKE, allowed_destination=zenoh.Locality.SESSION_LOCAL)
+
     def close(self) -> None:
+        self.stop()
+        self._stepper.join(2.0)
         self._token.undeclare()
         for s in self._subs:
             s.undeclare()
