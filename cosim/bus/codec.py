@@ -37,6 +37,10 @@ STEP, OUTPUTS, CTL, REPLY, ERROR, TELEMETRY = 1, 2, 3, 4, 5, 6
 KIND_NAMES = {STEP: "STEP", OUTPUTS: "OUTPUTS", CTL: "CTL", REPLY: "REPLY",
               ERROR: "ERROR", TELEMETRY: "TELEMETRY"}
 
+# put session-locally on a channel to end a wait blocked in Zenoh (loss, timeout, stop);
+# not a valid message, so a remote peer could never be mistaken for it
+WAKE = b"cosim-local-wake"
+
 _HEADER = struct.Struct("<4sBBHIQqqQ")
 HEADER_SIZE = _HEADER.size  # 44
 _structs: dict[int, struct.Struct] = {}

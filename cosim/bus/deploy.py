@@ -16,7 +16,6 @@ import subprocess
 import sys
 import tempfile
 import threading
-import time
 from typing import Any, Mapping
 
 import zenoh

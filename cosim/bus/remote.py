@@ -25,11 +25,10 @@ import zenoh
 
 from ..component import Causality, Component, ComponentError, VarType
 from . import codec, keys
-from .codec import CTL, ERROR, MAGIC, OUTPUTS, REPLY, STEP, VERSION
+from .codec import CTL, ERROR, MAGIC, OUTPUTS, REPLY, STEP, VERSION, WAKE
 from .protocol import description_from_json, from_wire, wire_schema, wire_variables
 
 _LOST = object()
-WAKE = b"cosim-local-wake"   # put session-locally on .../out to end a blocked wait
 _masters = itertools.count(1)
 
 

@@ -3,9 +3,11 @@
 The server answers on the keys of :mod:`cosim.bus.keys`: CTL messages
 (lifecycle, see :data:`cosim.bus.protocol.OPS`) get a REPLY or ERROR on
 ``state``; a STEP on ``in`` is answered with OUTPUTS (or ERROR) on ``out``.
-Every message from the master carries the next sequence number; a gap or a
+STEPs are served on a thread blocked in Zenoh's channel, CTL in Zenoh's
+callback, one at a time. Every message from the master carries the next
+sequence number; a gap or a
 repeat is answered with an ERROR, never absorbed. One master at a time: a
-``hello`` attaches it (its liveliness token ``.../master`` is watched) and
+``hello`` attaches it (its liveliness token ``.../master/<id>`` is watched) and
 ``free`` or the master's disappearance detaches it; then the server exits
 (``once``) or builds a fresh component and waits for the next master.
 """
@@ -15,7 +17,6 @@ from __future__ import annotations
 import os
 import sys
 import threading
-import time
 import traceback
 from typing import Any, Callable, Mapping
 
@@ -24,9 +25,8 @@ import zenoh
 from ..component import Causality, Component, VarType
 from ..errors import UserError
 from . import codec, keys
-from .codec import CTL, ERROR, OUTPUTS, REPLY, STEP
+from .codec import CTL, ERROR, OUTPUTS, REPLY, STEP, WAKE
 from .protocol import description_to_json, wire_schema, wire_variables
-from .remote import WAKE
 
 
 DEFAULT_LISTEN = "tcp/127.0.0.1:7447"   # without --listen/--connect/--zenoh-config
@@ -93,7 +93,6 @@ class Server:
         self._fast = None   # prepared (writer, reader) once the component is initialized
         self._attached = False
         self._expected = 0
-        self._t = None
 
     def _outputs(self) -> list[float]:
         return self._get_numeric(self._out_vars, self._out_vrs)

@@ -93,6 +93,9 @@ def monitor(args) -> int:
     """Handler of ``cosim monitor``: print (and/or record as CSV) telemetry live."""
     from .session import config_from_args, open_session
     keyexpr = args.keyexpr if "/" in args.keyexpr else keys.telemetry_key(args.keyexpr, "*")
+    if not (args.connect or args.listen or args.zenoh_config):
+        raise UserError("say where the run publishes: --connect ENDPOINT (e.g. the "
+                        "TelemetryPublisher's tcp/127.0.0.1:7450), --listen or --zenoh-config")
     session = open_session(config_from_args(args))
     done = threading.Event()
     lock = threading.Lock()

@@ -1,6 +1,5 @@
 """Fixtures for bus tests: servers on loopback, free ports, multicast scouting off."""
 
-import os
 import signal
 import subprocess
 import sys

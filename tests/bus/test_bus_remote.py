@@ -2,7 +2,6 @@
 
 import os
 import signal
-import threading
 import time
 
 import pytest
@@ -12,7 +11,6 @@ from cosim.bus import RemoteLost, RemoteNotFound, codec, connect_remote, keys, s
 from cosim.bus.session import loopback_endpoint, open_session
 from cosim.component import ComponentError
 
-from conftest import wait_for
 
 
 def _init(*comps, start=0.0, stop=10.0):
