@@ -141,9 +141,10 @@ def connect_remote(name: str, run: str, endpoint: str | None = None,
 
     def make():
         cfg = make_config(mode="client" if endpoint else "peer",
-                          connect=[endpoint] if endpoint else None, listen=[],
+                          connect=[endpoint] if endpoint else None,
+                          listen=[] if endpoint else None,
                           config_file=config_file, user=user, password=password,
-                          connect_timeout=connect_timeout if endpoint else None)
+                          connect_timeout=connect_timeout if endpoint or config_file else None)
         try:
             return zenoh.open(cfg), endpoint
         except Exception as e:

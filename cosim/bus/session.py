@@ -71,9 +71,9 @@ def make_config(mode: str = "peer", listen: Sequence[str] | None = None,
         _insert(cfg, "listen/endpoints", list(listen))
     if connect is not None:
         _insert(cfg, "connect/endpoints", list(connect))
-        if connect and connect_timeout is not None:
-            _insert(cfg, "connect/timeout_ms", int(connect_timeout * 1000))
-            _insert(cfg, "connect/exit_on_failure", True)
+    if connect_timeout is not None and (connect or config_file is not None):
+        _insert(cfg, "connect/timeout_ms", int(connect_timeout * 1000))
+        _insert(cfg, "connect/exit_on_failure", True)
     usrpwd = {}
     if user is not None or password is not None:
         if not (user and password):

@@ -80,3 +80,36 @@ def test_acl_lets_only_the_master_put_on_command_keys(tmp_path, serve):
             viewer.close()
     finally:
         r.free()
+
+
+def test_mutual_tls_with_the_shipped_configs(tmp_path, serve):
+    import shutil
+    import subprocess
+    if shutil.which("openssl") is None:
+        pytest.skip("needs the openssl CLI to make certificates")
+    subprocess.run(["sh", str(EXAMPLES / "make_certs.sh"), str(tmp_path / "certs")], check=True,
+                   capture_output=True)
+    port = loopback_endpoint().rsplit(":", 1)[1]
+    configs = {}
+    for name in ("server_tls.json5", "client_tls.json5"):
+        text = (EXAMPLES / name).read_text().replace("tls/localhost:7448", f"tls/localhost:{port}")
+        configs[name] = tmp_path / name
+        configs[name].write_text(text.replace('"certs/', f'"{tmp_path}/certs/'))
+    serve("g", "tls", "gain", {"k": 2.0}, "--zenoh-config", str(configs["server_tls.json5"]))
+    r = connect_remote("g", "tls", config_file=str(configs["client_tls.json5"]))
+    try:
+        r.setup_experiment(0.0)
+        r.enter_initialization_mode()
+        r.exit_initialization_mode()
+        r.set_real([2], [1.25])
+        r.do_step(0.0, 0.1)
+        assert r.get_real([3]) == [2.5]
+    finally:
+        r.free()
+    # a client without a certificate is not let in
+    plain = tmp_path / "nocert.json5"
+    plain.write_text(configs["client_tls.json5"].read_text().replace("enable_mtls: true",
+                                                                     "enable_mtls: false")
+                     .replace("connect_private_key", "//").replace("connect_certificate", "//"))
+    with pytest.raises(RemoteNotFound, match="cannot reach the bus"):
+        connect_remote("g", "tls", config_file=str(plain), connect_timeout=2.0)
