@@ -9,7 +9,8 @@ All processes run with the same CPU affinity (set here, inherited by every child
 
 Printed as JSON: RTT median/p99 (us) for raw Zenoh pub/sub ping-pong (pong answers in
 its callback; ping blocks in Zenoh's channel, as cosim's master does, or waits on a
-Python queue fed by a callback), cosim remote step RTT
+Python queue fed by a callback; and query/reply with a declared querier), cosim
+remote step RTT
 (RemoteComponent.do_step of a served gain), and the rig loop at 1 kHz with
 ``--remote`` components served as their own processes (real-time factor, Jacobi and
 Gauss-Seidel).
@@ -46,6 +47,7 @@ def pong(endpoint: str) -> None:
     pub = s.declare_publisher("bench/pong", express=True,
                               congestion_control=zenoh.CongestionControl.BLOCK)
     s.declare_subscriber("bench/ping", lambda smp: pub.put(smp.payload))
+    s.declare_queryable("bench/query", lambda q: q.reply("bench/query", q.payload))
     print("ready", flush=True)
     sys.stdin.read()   # until the parent closes our stdin
     s.close()
@@ -73,6 +75,10 @@ def raw_ping_pong(n: int, warmup: int) -> dict:
         time.sleep(0.3)
         out["callback_queue"] = _loop(lambda: (pub.put(data), q.get(timeout=5)), n, warmup)
         sub.undeclare()
+        querier = s.declare_querier("bench/query", timeout=5)
+        out["query_reply"] = _loop(lambda: [r.ok for r in querier.get(payload=data)],
+                                   n, warmup)
+        querier.undeclare()
         s.close()
         return out
     finally:
