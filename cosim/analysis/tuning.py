@@ -19,7 +19,8 @@ as the rig would, with the controller's anti-windup) and the fraction of time
 at the limit is reported; failed or diverging runs score infinity.
 
 Optimizer (``budget`` scenario runs in all): a scan of kp by 1/16 ... 64 (other
-gains kept), then Nelder-Mead on log-gains from the best of those,
+gains kept), a structure scan (ki = 0, kd = 0: kept off if better), then
+Nelder-Mead on log-gains from the best of those,
 or differential evolution (``de``) within a factor 10 of it. The
 before/after metrics are computed on full-length runs (the scenario's stop).
 """
@@ -342,8 +343,13 @@ def tune(setup: Setup, objective: str = "itae", overshoot_max: float = 20.0,
         x0.append(0.0)
     x0 = np.array(x0)
 
+    active = list(setup.gains)   # gains the optimizer moves (log scale)
+    fixed: dict = {}             # gains switched off by the structure scan
+
     def gains_of(x):
-        return {g: float(ref[g] * math.exp(v)) for g, v in zip(setup.gains, x)}
+        g = {k: float(ref[k] * math.exp(v)) for k, v in zip(active, x)}
+        g.update(fixed)
+        return g
 
     df0, st0 = run_with_gains(setup, start, setup.stop)
     m0 = evaluate(setup, df0, st0)
@@ -354,12 +360,18 @@ def tune(setup: Setup, objective: str = "itae", overshoot_max: float = 20.0,
     scale = {"itae": m0["itae"], "ts": max(m0["settling_time"], 1e-3)
              if math.isfinite(m0["settling_time"]) else step_span, "step_span": step_span}
     history = [(dict(start), m0, _cost(m0, objective, overshoot_max, scale, max_saturation))]
+    cache0 = {tuple(sorted((k, round(v, 12)) for k, v in start.items())): history[0][2]}
     runs = [1]
 
+    cache: dict = dict(cache0)
+
     def f(x):
+        g = gains_of(x)
+        key = tuple(sorted((k, round(v, 12)) for k, v in g.items()))
+        if key in cache:  # Nelder-Mead re-evaluates its start: no second run
+            return cache[key]
         if runs[0] >= budget:
             return BIG  # budget spent (DE may overshoot its own count)
-        g = gains_of(x)
         try:
             df, st = run_with_gains(setup, g, setup.stop)
             m = evaluate(setup, df, st)
@@ -368,6 +380,7 @@ def tune(setup: Setup, objective: str = "itae", overshoot_max: float = 20.0,
         runs[0] += 1
         c = _cost(m, objective, overshoot_max, scale, max_saturation)
         history.append((g, m, c))
+        cache[key] = c
         if progress:
             progress(runs[0], g, m, c)
         return c
@@ -380,9 +393,25 @@ def tune(setup: Setup, objective: str = "itae", overshoot_max: float = 20.0,
         x = x0.copy()
         x[j] += k * math.log(4.0)
         f(x)
+    # structure scan: switch ki / kd off (a log scale never reaches 0); keep a gain
+    # off if that is better
+    for g in ("ki", "kd"):
+        if g in active and len(active) > 1 and runs[0] < budget - 2:
+            best0 = history_best(history)
+            trial = {k: best0[k] for k in active}
+            trial[g] = 0.0
+            fixed_before = dict(fixed)
+            fixed[g] = 0.0
+            active.remove(g)
+            c = f(np.array([math.log(trial[k] / ref[k]) if trial[k] > 0 else 0.0
+                            for k in active]))
+            best_other = min(h[2] for h in history[:-1])
+            if c >= best_other:  # not better: back on
+                active.insert(setup.gains.index(g), g)
+                fixed = fixed_before
     best0 = history_best(history)
     x0 = np.array([math.log(best0[g] / ref[g]) if best0[g] > 0 else 0.0
-                   for g in setup.gains])
+                   for g in active])
     if method == "nelder-mead":
         n = len(x0)
         simplex = np.vstack([x0] + [x0 + 0.7 * np.eye(n)[k] for k in range(n)])
