@@ -9,6 +9,7 @@ component using them is freed.
 
 from __future__ import annotations
 
+import atexit
 import json
 import os
 import signal
@@ -51,6 +52,28 @@ def release_session(key: tuple) -> None:
         if entry[2] <= 0:
             del _sessions[key]
             entry[0].close()
+
+
+def close_all() -> None:
+    """Close every shared session; remote components not freed are cut off.
+
+    Runs at exit before Python joins its threads: Zenoh runs Python callbacks in
+    threads of its own that end only with their session, so an open session
+    would hang the interpreter's shutdown.
+    """
+    with _lock:
+        entries = list(_sessions.values())
+        _sessions.clear()
+    for session, *_ in entries:
+        try:
+            session.close()
+        except Exception:  # noqa: BLE001 - shutting down anyway
+            pass
+
+
+# threading._register_atexit runs before non-daemon threads are joined (as
+# concurrent.futures uses it); atexit.register alone would run too late
+getattr(threading, "_register_atexit", atexit.register)(close_all)
 
 
 def _make_hub():
@@ -146,10 +169,10 @@ def connect_remote(name: str, run: str, endpoint: str | None = None,
                           config_file=config_file, user=user, password=password,
                           connect_timeout=connect_timeout if endpoint or config_file else None)
         try:
-            return zenoh.open(cfg), endpoint
-        except Exception as e:
-            raise RemoteNotFound(f"cannot reach the bus at {endpoint or config_file}: {e}",
-                                 name) from None
+            return open_session(cfg), endpoint
+        except UserError as e:
+            raise RemoteNotFound(f"cannot reach the bus at {endpoint or config_file}: "
+                                 f"{e.message}", name) from None
     session, _ = acquire_session(key, make)
     try:
         return RemoteComponent(name, session, run, server_name=server_name, timeout=timeout,

@@ -11,9 +11,11 @@ config, see ``examples/zenoh/``.
 
 from __future__ import annotations
 
+import atexit
 import json
 import os
 import socket
+import threading
 from typing import Sequence
 
 import zenoh
@@ -95,15 +97,41 @@ def _insert(cfg: zenoh.Config, key: str, value) -> None:
         raise UserError(f"cannot set Zenoh config {key} = {value!r}: {e}") from None
 
 
+_opened: list[zenoh.Session] = []
+
+
+def _close_opened() -> None:
+    """At exit, before Python joins its threads: close what :func:`open_session` opened
+    (Zenoh's callback threads end only with their session)."""
+    while _opened:
+        s = _opened.pop()
+        try:
+            if not s.is_closed():
+                s.close()
+        except Exception:  # noqa: BLE001 - shutting down anyway
+            pass
+
+
+# threading._register_atexit runs before non-daemon threads are joined (as
+# concurrent.futures uses it); atexit.register alone would run too late
+getattr(threading, "_register_atexit", atexit.register)(_close_opened)
+
+
 def open_session(config: zenoh.Config | None = None, **options) -> zenoh.Session:
-    """Open a session from ``config`` or from :func:`make_config` ``options``."""
+    """Open a session from ``config`` or from :func:`make_config` ``options``.
+
+    Sessions still open at exit are closed (an open one would hang shutdown).
+    """
     cfg = config if config is not None else make_config(**options)
     try:
-        return zenoh.open(cfg)
+        session = zenoh.open(cfg)
     except Exception as e:
         ep = options.get("connect") or options.get("listen") or ""
         raise UserError(f"cannot open Zenoh session{' on ' + ', '.join(ep) if ep else ''}: "
                         f"{e}") from None
+    _opened[:] = [s for s in _opened if not s.is_closed()]
+    _opened.append(session)
+    return session
 
 
 def add_arguments(parser) -> None:
