@@ -39,3 +39,18 @@ def test_spawned_server_exits_when_its_master_is_killed():
         if master.poll() is None:
             master.kill()
         master.stdout.close()
+
+
+def test_a_master_that_never_frees_still_exits_and_its_server_too():
+    code = textwrap.dedent("""
+        from cosim.bus import spawn_remote
+        r = spawn_remote("g", "nofree", "gain")
+        r.setup_experiment(0.0); r.enter_initialization_mode(); r.exit_initialization_mode()
+        r.do_step(0.0, 0.1)
+        print(r.process.pid, flush=True)
+    """)
+    p = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                       timeout=15)
+    assert p.returncode == 0, p.stderr
+    server_pid = int(p.stdout.split()[-1])
+    assert wait_for(lambda: not _alive(server_pid), timeout=5.0)
