@@ -8,10 +8,13 @@ Signal chain for the true force ``f`` [N] (tension positive) at each step::
     u_meas(t) = u_q(t - delay)                      pure delay, whole steps
     f_meas    = slope * u_meas + intercept          calibrated force [N]
 
-Calibration f = slope U + intercept (MODELS.md section 7): the defaults are the
-least-squares fit of /shared/reference/force_ring_calibration.csv (mV converted to V):
-slope = -14.527 N/V, intercept = -3.633 N (residual std 0.06 N) - the amplifier output
-falls as the tension rises.
+Calibration f = slope U + intercept (MODELS.md section 7). ``slope`` and
+``intercept`` default to NaN, meaning: fit them (:mod:`cosim.analysis.calibration`,
+least squares) to ``calibration_file``, a CSV with columns ``voltage_mV`` and
+``force_N``; empty means the rig's calibration data shipped in
+``cosim/models/data/force_ring_calibration.csv``. The fitted slope is negative
+(about -14.5 N/V): the amplifier output falls as the tension rises. Giving both
+``slope`` and ``intercept`` skips the file.
 
 Noise: numpy ``default_rng(seed)`` normal samples, drawn in blocks of 4096 so the hot path
 is a list pop; the same seed gives the same sequence.  The noise is per sample, so its
@@ -24,13 +27,23 @@ feed-through from ``f`` (they are, with no delay).
 
 from __future__ import annotations
 
+import math
 from collections import deque
+from functools import lru_cache
+from pathlib import Path
 
-from ..component import Integer, NativeComponent, Real
+from ..component import Integer, NativeComponent, Real, String
 from ..registry import register
 
-CAL_SLOPE = -14.52718515     # N/V
-CAL_INTERCEPT = -3.63278505  # N
+CALIBRATION_FILE = Path(__file__).parent / "data" / "force_ring_calibration.csv"
+
+
+@lru_cache(maxsize=8)
+def calibration(path: str = "") -> tuple[float, float]:
+    """(slope N/V, intercept N) fitted to a calibration CSV (voltage_mV, force_N)."""
+    from ..analysis.calibration import calibrate_file
+    cal = calibrate_file(path or str(CALIBRATION_FILE))
+    return cal.slope * 1000.0, cal.intercept
 
 
 @register
@@ -39,8 +52,11 @@ class ForceRing(NativeComponent):
 
     type_name = "force_ring"
     variables = [
-        Real("slope", "parameter", CAL_SLOPE, "N/V", "calibration slope"),
-        Real("intercept", "parameter", CAL_INTERCEPT, "N", "calibration intercept"),
+        Real("slope", "parameter", math.nan, "N/V", "calibration slope (NaN: from the file)"),
+        Real("intercept", "parameter", math.nan, "N",
+             "calibration intercept (NaN: from the file)"),
+        String("calibration_file", start="",
+               description="CSV voltage_mV,force_N (empty: the shipped rig calibration)"),
         Real("noise_std", "parameter", 0.0, "N", "white-noise std (per sample, in force)"),
         Real("bias", "parameter", 0.0, "N", "measurement bias (in force)", variability="tunable"),
         Real("quantization", "parameter", 0.0, "V", "ADC step (LSB); 0: none"),
@@ -54,6 +70,12 @@ class ForceRing(NativeComponent):
     ]
 
     def check_parameters(self):
+        if math.isnan(self.slope) or math.isnan(self.intercept):
+            slope, intercept = calibration(self.calibration_file)
+            if math.isnan(self.slope):
+                self.slope = slope
+            if math.isnan(self.intercept):
+                self.intercept = intercept
         if self.slope == 0:
             raise ValueError("slope must be nonzero")
         if self.noise_std < 0 or self.quantization < 0 or self.delay < 0 or self.delay_steps < 0:
