@@ -76,9 +76,16 @@ def close_all() -> None:
 getattr(threading, "_register_atexit", atexit.register)(close_all)
 
 
-def _make_hub():
-    endpoint = loopback_endpoint()
-    return open_session(listen=[endpoint]), endpoint
+def _make_hub(attempts: int = 3):
+    """A session on a free loopback port (another process may take the port between
+    finding it free and binding it: then try another)."""
+    for i in range(attempts):
+        endpoint = loopback_endpoint()
+        try:
+            return open_session(listen=[endpoint]), endpoint
+        except UserError:
+            if i == attempts - 1:
+                raise
 
 
 def spawn_server(name: str, run: str, connect: str, type_name: str | None = None,
