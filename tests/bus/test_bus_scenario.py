@@ -43,7 +43,13 @@ def _run(tmp_path, name, algorithm, remote=None, **kw):
 
 def _same_bits(a: pd.DataFrame, b: pd.DataFrame) -> None:
     assert list(a.columns) == list(b.columns) and len(a) == len(b) > 100
-    assert a.to_numpy().tobytes() == b.to_numpy().tobytes()
+    if a.to_numpy().tobytes() != b.to_numpy().tobytes():
+        diff = (a.to_numpy() != b.to_numpy()) & ~(a.isna().to_numpy() & b.isna().to_numpy())
+        rows, cols = diff.nonzero()
+        r, c = rows[0], cols[0]
+        pytest.fail(f"recordings differ in {diff.sum()} cells; first at row {r} (t = "
+                    f"{a['time'].iloc[r]}), column {a.columns[c]}: {a.iloc[r, c]!r} vs "
+                    f"{b.iloc[r, c]!r}")
 
 
 def test_jacobi_every_component_spawned_is_bit_identical(tmp_path):
