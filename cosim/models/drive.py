@@ -115,8 +115,19 @@ def motor_parameter_variables():
     return out
 
 
+def integrator_variable():
+    """The ``integrator`` parameter of ``motor_winch`` and ``force_observer``."""
+    from ..component import String
+    return String("integrator", start="exact",
+                  description="exact: matrix-exponential step while no drive limit is active, "
+                              "RK4 substeps otherwise | rk4: RK4 substeps always")
+
+
 def resolve_motor_parameters(comp) -> None:
     """Fill NaN motor parameters of ``comp`` from its ``parameter_set``; check them."""
+    if comp.integrator not in INTEGRATORS:
+        raise ValueError(f"integrator must be one of {', '.join(INTEGRATORS)}, "
+                         f"got '{comp.integrator}'")
     try:
         ps = PARAMETER_SETS[comp.parameter_set]
     except KeyError:
@@ -223,7 +234,11 @@ def drive_rk4(c, q, xi, th, w, i, u_in, n, h, J, T0, kT=0.0, inj=None):
      tau_per_N, _) = c
     g1, g2, g3, g4 = inj if inj is not None else (0.0, 0.0, 0.0, 0.0)
 
-    def rhs(q, xi, th, w, i):
+    # the right-hand side of motor_rhs written out for each of the four stages (no
+    # function calls in the hot loop); same operations in the same order
+    h2 = 0.5 * h
+    h6 = h / 6.0
+    for _ in range(n):
         du = u_in - q
         w0 = Kp * (q + tz_tp1 * du)
         if w0 > w_max:
@@ -244,19 +259,426 @@ def drive_rk4(c, q, xi, th, w, i, u_in, n, h, J, T0, kT=0.0, inj=None):
             ua = emf - ri_max
         if ua != ua_pi and e * (ua_pi - ua) > 0.0:
             e = 0.0
-        return (du / Tp1, e + g1, w + g2, (-Kf * w + KT * i - tau_per_N * (T0 + kT * th)) / J + g3,
-                (ua - R * i - emf) / L + g4)
-
-    h2 = 0.5 * h
-    h6 = h / 6.0
-    for _ in range(n):
-        a1, b1, c1, d1, e1 = rhs(q, xi, th, w, i)
-        a2, b2, c2, d2, e2 = rhs(q + h2 * a1, xi + h2 * b1, th + h2 * c1, w + h2 * d1, i + h2 * e1)
-        a3, b3, c3, d3, e3 = rhs(q + h2 * a2, xi + h2 * b2, th + h2 * c2, w + h2 * d2, i + h2 * e2)
-        a4, b4, c4, d4, e4 = rhs(q + h * a3, xi + h * b3, th + h * c3, w + h * d3, i + h * e3)
+        a1 = du / Tp1
+        b1 = e + g1
+        c1 = w + g2
+        d1 = (-Kf * w + KT * i - tau_per_N * (T0 + kT * th)) / J + g3
+        e1 = (ua - R * i - emf) / L + g4
+        qs = q + h2 * a1
+        xs = xi + h2 * b1
+        ts = th + h2 * c1
+        ws = w + h2 * d1
+        is_ = i + h2 * e1
+        du = u_in - qs
+        w0 = Kp * (qs + tz_tp1 * du)
+        if w0 > w_max:
+            w0 = w_max
+        elif w0 < -w_max:
+            w0 = -w_max
+        e = w0 * rpm_s - ws
+        ua_pi = kp * e + ki * xs
+        ua = ua_pi
+        if ua > u_sup:
+            ua = u_sup
+        elif ua < -u_sup:
+            ua = -u_sup
+        emf = KE * ws
+        if ua > emf + ri_max:
+            ua = emf + ri_max
+        elif ua < emf - ri_max:
+            ua = emf - ri_max
+        if ua != ua_pi and e * (ua_pi - ua) > 0.0:
+            e = 0.0
+        a2 = du / Tp1
+        b2 = e + g1
+        c2 = ws + g2
+        d2 = (-Kf * ws + KT * is_ - tau_per_N * (T0 + kT * ts)) / J + g3
+        e2 = (ua - R * is_ - emf) / L + g4
+        qs = q + h2 * a2
+        xs = xi + h2 * b2
+        ts = th + h2 * c2
+        ws = w + h2 * d2
+        is_ = i + h2 * e2
+        du = u_in - qs
+        w0 = Kp * (qs + tz_tp1 * du)
+        if w0 > w_max:
+            w0 = w_max
+        elif w0 < -w_max:
+            w0 = -w_max
+        e = w0 * rpm_s - ws
+        ua_pi = kp * e + ki * xs
+        ua = ua_pi
+        if ua > u_sup:
+            ua = u_sup
+        elif ua < -u_sup:
+            ua = -u_sup
+        emf = KE * ws
+        if ua > emf + ri_max:
+            ua = emf + ri_max
+        elif ua < emf - ri_max:
+            ua = emf - ri_max
+        if ua != ua_pi and e * (ua_pi - ua) > 0.0:
+            e = 0.0
+        a3 = du / Tp1
+        b3 = e + g1
+        c3 = ws + g2
+        d3 = (-Kf * ws + KT * is_ - tau_per_N * (T0 + kT * ts)) / J + g3
+        e3 = (ua - R * is_ - emf) / L + g4
+        qs = q + h * a3
+        xs = xi + h * b3
+        ts = th + h * c3
+        ws = w + h * d3
+        is_ = i + h * e3
+        du = u_in - qs
+        w0 = Kp * (qs + tz_tp1 * du)
+        if w0 > w_max:
+            w0 = w_max
+        elif w0 < -w_max:
+            w0 = -w_max
+        e = w0 * rpm_s - ws
+        ua_pi = kp * e + ki * xs
+        ua = ua_pi
+        if ua > u_sup:
+            ua = u_sup
+        elif ua < -u_sup:
+            ua = -u_sup
+        emf = KE * ws
+        if ua > emf + ri_max:
+            ua = emf + ri_max
+        elif ua < emf - ri_max:
+            ua = emf - ri_max
+        if ua != ua_pi and e * (ua_pi - ua) > 0.0:
+            e = 0.0
+        a4 = du / Tp1
+        b4 = e + g1
+        c4 = ws + g2
+        d4 = (-Kf * ws + KT * is_ - tau_per_N * (T0 + kT * ts)) / J + g3
+        e4 = (ua - R * is_ - emf) / L + g4
         q += h6 * (a1 + 2.0 * (a2 + a3) + a4)
         xi += h6 * (b1 + 2.0 * (b2 + b3) + b4)
         th += h6 * (c1 + 2.0 * (c2 + c3) + c4)
         w += h6 * (d1 + 2.0 * (d2 + d3) + d4)
         i += h6 * (e1 + 2.0 * (e2 + e3) + e4)
     return q, xi, th, w, i
+
+
+# -- exact discretization of the unclamped drive ------------------------------------------
+#
+# While no limit is active (|w0| <= w_max, |ua_pi| <= u_supply, |ua_pi - K_E w| <= R_a i_max,
+# hence no anti-windup either) the drive/motor equations are linear with inputs held over
+# the step (u_in, the tension T0 + kT theta, the observer's injection):
+#
+#     dX/dt = A X + b,   X = [q, xi, theta, w, i]
+#
+# and the step is exact:  X(tau) = X0 + Gamma(tau) (A X0 + b),  Gamma(tau) = int_0^tau e^{As} ds,
+# i.e. X(h) = X0 + Gamma(h) f(X0), f the (unclamped) right-hand side at the start.  The
+# analog input is clamped before the step (u_in is a held input), so an input beyond
+# +-u_max needs no fallback.  The clamps are checked on the exact solution:
+#
+# * w0 is affine in q and q relaxes monotonically to u_in (nothing else drives it), so
+#   |w0| <= w_max at both ends of the step means over the whole step;
+# * y1 = ua_pi and y2 = ua_pi - K_E w are linear functionals, y(tau) = y(0) + g(tau) . f(X0)
+#   with g = c^T Gamma(tau), so  y(tau) - y(0) = sum_k f_k g_k(tau)  lies between
+#   sum_k min(f_k Gmin_k, f_k Gmax_k) and sum_k max(f_k Gmin_k, f_k Gmax_k), where
+#   Gmin_k <= 0 <= Gmax_k are the extremes of g_k over [0, dt] (a sum of maxima bounds the
+#   maximum of the sum), tabulated once per (parameters, dt) on a grid of spacing
+#   dt / (32 n) <= max_substep / 32 (the fast drive mode moves < 0.06 rad between grid
+#   points; the extremes are taken 2 % wider to cover the samples' miss, < 0.05 %).  If
+#   that range leaves a limit (in particular if a limit is active at the start), the step
+#   is taken with the RK4 substeps instead (saturation behaves exactly as before).
+#   Signed extremes matter: after a command step the PI output decays fast from its
+#   start value towards the end value, far from any straight line between them.
+#
+# expm is a scaling-and-squaring Pade (6, 6) (Moler & Van Loan's "method 3", the error of
+# the approximant < 4e-16 for a scaled norm <= 1/2), written in plain floats with a fixed
+# order of operations so that the C port (fmus/common/cosim_expm.h) gives the same bits.
+
+EXACT_GRID = 32           # grid points per RK4 substep for the extremes of g
+EXACT_MARGIN = 1.02       # the extremes of g are widened by this factor
+INTEGRATORS = ("exact", "rk4")
+
+
+def _matmul(a, b, n):
+    out = []
+    for r in range(n):
+        ar = a[r]
+        row = []
+        for col in range(n):
+            s = 0.0
+            for k in range(n):
+                s += ar[k] * b[k][col]
+            row.append(s)
+        out.append(row)
+    return out
+
+
+def _solve(a, b, n):
+    """Solve a x = b (n x n, b n x n) by Gaussian elimination with partial pivoting."""
+    a = [list(r) for r in a]
+    b = [list(r) for r in b]
+    for k in range(n):
+        p = k
+        big = abs(a[k][k])
+        for r in range(k + 1, n):
+            if abs(a[r][k]) > big:
+                big = abs(a[r][k])
+                p = r
+        if p != k:
+            a[k], a[p] = a[p], a[k]
+            b[k], b[p] = b[p], b[k]
+        piv = a[k][k]
+        for r in range(k + 1, n):
+            f = a[r][k] / piv
+            if f != 0.0:
+                ar, ak = a[r], a[k]
+                for col in range(k, n):
+                    ar[col] -= f * ak[col]
+                br, bk = b[r], b[k]
+                for col in range(n):
+                    br[col] -= f * bk[col]
+    x = [[0.0] * n for _ in range(n)]
+    for k in range(n - 1, -1, -1):
+        ak = a[k]
+        for col in range(n):
+            s = b[k][col]
+            for j in range(k + 1, n):
+                s -= ak[j] * x[j][col]
+            x[k][col] = s / ak[k]
+    return x
+
+
+def expm(m):
+    """Matrix exponential of the square matrix ``m`` (list of rows), plain floats."""
+    n = len(m)
+    nrm = 0.0
+    for col in range(n):
+        s = 0.0
+        for r in range(n):
+            s += abs(m[r][col])
+        if s > nrm:
+            nrm = s
+    sq = 0
+    if nrm > 0.5:
+        sq = math.frexp(2.0 * nrm)[1]          # nrm / 2**sq < 1/2
+    x = [[math.ldexp(v, -sq) for v in row] for row in m]
+    num = [[1.0 if r == col else 0.0 for col in range(n)] for r in range(n)]
+    den = [list(row) for row in num]
+    p = [list(row) for row in num]
+    c = 1.0
+    for k in range(1, 7):
+        c = c * (7 - k) / (k * (13 - k))       # Pade (6, 6) coefficients
+        p = _matmul(p, x, n)
+        sgn = c if k % 2 == 0 else -c
+        for r in range(n):
+            nr, dr, pr = num[r], den[r], p[r]
+            for col in range(n):
+                nr[col] += c * pr[col]
+                dr[col] += sgn * pr[col]
+    f = _solve(den, num, n)
+    for _ in range(sq):
+        f = _matmul(f, f, n)
+    return f
+
+
+def drive_matrix(c, J, kT=0.0):
+    """The 5 x 5 matrix A of the unclamped drive (states q, xi, theta, w, i)."""
+    (_, Tp1, tz_tp1, Kp, _, rpm_s, kp, ki, _, _, R, KE, L, Kf, KT, tau_per_N, _) = c
+    a = Kp * (1.0 - tz_tp1) * rpm_s            # d(w0 in rad/s)/dq
+    return [[-1.0 / Tp1, 0.0, 0.0, 0.0, 0.0],
+            [a, 0.0, 0.0, -1.0, 0.0],
+            [0.0, 0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, -(tau_per_N * kT) / J, -Kf / J, KT / J],
+            [kp * a / L, ki / L, 0.0, (-kp - KE) / L, -R / L]]
+
+
+def balance(a):
+    """Diagonal similarity by powers of two (exact) that evens out row and column norms
+    (EISPACK ``balanc`` without permutations).  Returns (D^-1 a D, d) with d = diag(D)."""
+    n = len(a)
+    a = [list(r) for r in a]
+    d = [1.0] * n
+    done = False
+    while not done:
+        done = True
+        for k in range(n):
+            c = 0.0
+            r = 0.0
+            for j in range(n):
+                if j != k:
+                    c += abs(a[j][k])
+                    r += abs(a[k][j])
+            if c == 0.0 or r == 0.0:
+                continue
+            g = r / 2.0
+            f = 1.0
+            s = c + r
+            while c < g:
+                f *= 2.0
+                c *= 4.0
+            g = r * 2.0
+            while c >= g:
+                f /= 2.0
+                c /= 4.0
+            if (c + r) / f < 0.95 * s:
+                done = False
+                d[k] *= f
+                for j in range(n):
+                    a[k][j] /= f
+                    a[j][k] *= f
+    return a, d
+
+
+def _gamma(A, tau):
+    """(e^{A tau}, int_0^tau e^{As} ds) from the exponential of [[A, I], [0, 0]] tau.
+
+    A is balanced first (exact power-of-two scaling: the drive's matrix mixes volts,
+    amperes and rad/s, and its norm is ~500 times its spectral radius)."""
+    Ab, d = balance(A)
+    m = [[Ab[r][col] * tau for col in range(5)] + [tau if col == r else 0.0 for col in range(5)]
+         for r in range(5)]
+    m += [[0.0] * 10 for _ in range(5)]
+    e = expm(m)
+    # undo the similarity: X = D Xb D^-1
+    P = [[e[r][col] * d[r] / d[col] for col in range(5)] for r in range(5)]
+    G = [[e[r][5 + col] * d[r] / d[col] for col in range(5)] for r in range(5)]
+    return P, G
+
+
+def exact_tables(c, J, kT, dt, n):
+    """Table of the exact step over ``dt``: Gamma(dt) (25, row-major), then for y1 and y2
+    in turn Gmax (5) and Gmin (5), the extremes of c^T Gamma(tau) over 0 <= tau <= dt.
+
+    ``n`` is the RK4 substep count for dt; the grid has EXACT_GRID n intervals.
+    """
+    kp, ki, KE = c[6], c[7], c[11]
+    A = drive_matrix(c, J, kT)
+    _, G = _gamma(A, dt)
+    N = EXACT_GRID * n
+    Pd, Gd = _gamma(A, dt / N)
+    a = A[1][0]
+    rows = ([kp * a, ki, 0.0, -kp, 0.0],       # y1 = ua_pi
+            [kp * a, ki, 0.0, -kp - KE, 0.0])  # y2 = ua_pi - K_E w
+    ext = []
+    for cr in rows:
+        rp = list(cr)                          # c^T e^{A tau}
+        rg = [0.0] * 5                         # c^T Gamma(tau)
+        gmax = [0.0] * 5
+        gmin = [0.0] * 5
+        for _ in range(N):
+            rg, rp = ([rg[col] + _dot_col(rp, Gd, col) for col in range(5)],
+                      [_dot_col(rp, Pd, col) for col in range(5)])
+            for col in range(5):
+                v = rg[col]
+                if v > gmax[col]:
+                    gmax[col] = v
+                elif v < gmin[col]:
+                    gmin[col] = v
+        ext += [EXACT_MARGIN * v for v in gmax] + [EXACT_MARGIN * v for v in gmin]
+    return tuple(v for row in G for v in row) + tuple(ext)
+
+
+def _dot_col(row, m, col):
+    s = 0.0
+    for k in range(5):
+        s += row[k] * m[k][col]
+    return s
+
+
+def drive_exact(c, tab, q, xi, th, w, i, u_in, J, T0, kT=0.0, g1=0.0, g2=0.0, g3=0.0, g4=0.0):
+    """One exact step (table from :func:`exact_tables`), or None if a limit is or may
+    become active during it (the caller then takes the RK4 substeps of :func:`drive_rk4`).
+
+    Same arguments and right-hand side as :func:`drive_rk4` (T = T0 + kT theta, injection
+    g1..g4 into xi, theta, w, i held over the step).  Returns (q, xi, theta, w, i, u_a),
+    u_a the armature voltage at the end (= ua_pi, no limit active).
+
+    (Tried and dropped: RK4 substeps while limited, then an exact jump over the rest of
+    the step.  It resolves the lightly damped drive mode exactly after coarse RK4 substeps
+    across the limit, and the mix made the rig ~100 times more sensitive to last-bit
+    perturbations - e.g. libcosim's dt = t(n+1) - t(n) - than RK4 or the true dynamics.)
+    """
+    (_, Tp1, tz_tp1, Kp, w_max, rpm_s, kp, ki, u_sup, ri_max, R, KE, L, Kf, KT,
+     tau_per_N, _) = c
+    du = u_in - q
+    w0 = Kp * (q + tz_tp1 * du)
+    if w0 > w_max or w0 < -w_max:
+        return None
+    e = w0 * rpm_s - w
+    y1 = kp * e + ki * xi
+    emf = KE * w
+    y2 = y1 - emf
+    if y1 > u_sup or y1 < -u_sup or y2 > ri_max or y2 < -ri_max:
+        return None
+    (G00, G01, G02, G03, G04, G10, G11, G12, G13, G14, G20, G21, G22, G23, G24,
+     G30, G31, G32, G33, G34, G40, G41, G42, G43, G44,
+     P10, P11, P12, P13, P14, M10, M11, M12, M13, M14,
+     P20, P21, P22, P23, P24, M20, M21, M22, M23, M24) = tab
+    f0 = du / Tp1
+    f1 = e + g1
+    f2 = w + g2
+    f3 = (-Kf * w + KT * i - tau_per_N * (T0 + kT * th)) / J + g3
+    f4 = (y1 - R * i - emf) / L + g4
+    # range of y1 - y1(0) and y2 - y2(0) over the step: sum of the signed extremes
+    if f0 > 0.0:
+        up1 = f0 * P10
+        lo1 = f0 * M10
+        up2 = f0 * P20
+        lo2 = f0 * M20
+    else:
+        up1 = f0 * M10
+        lo1 = f0 * P10
+        up2 = f0 * M20
+        lo2 = f0 * P20
+    if f1 > 0.0:
+        up1 += f1 * P11
+        lo1 += f1 * M11
+        up2 += f1 * P21
+        lo2 += f1 * M21
+    else:
+        up1 += f1 * M11
+        lo1 += f1 * P11
+        up2 += f1 * M21
+        lo2 += f1 * P21
+    if f2 > 0.0:
+        up1 += f2 * P12
+        lo1 += f2 * M12
+        up2 += f2 * P22
+        lo2 += f2 * M22
+    else:
+        up1 += f2 * M12
+        lo1 += f2 * P12
+        up2 += f2 * M22
+        lo2 += f2 * P22
+    if f3 > 0.0:
+        up1 += f3 * P13
+        lo1 += f3 * M13
+        up2 += f3 * P23
+        lo2 += f3 * M23
+    else:
+        up1 += f3 * M13
+        lo1 += f3 * P13
+        up2 += f3 * M23
+        lo2 += f3 * P23
+    if f4 > 0.0:
+        up1 += f4 * P14
+        lo1 += f4 * M14
+        up2 += f4 * P24
+        lo2 += f4 * M24
+    else:
+        up1 += f4 * M14
+        lo1 += f4 * P14
+        up2 += f4 * M24
+        lo2 += f4 * P24
+    if (y1 + up1 > u_sup or y1 + lo1 < -u_sup or y2 + up2 > ri_max
+            or y2 + lo2 < -ri_max):
+        return None
+    q1 = q + (G00 * f0 + G01 * f1 + G02 * f2 + G03 * f3 + G04 * f4)
+    xi1 = xi + (G10 * f0 + G11 * f1 + G12 * f2 + G13 * f3 + G14 * f4)
+    th1 = th + (G20 * f0 + G21 * f1 + G22 * f2 + G23 * f3 + G24 * f4)
+    w1 = w + (G30 * f0 + G31 * f1 + G32 * f2 + G33 * f3 + G34 * f4)
+    i1 = i + (G40 * f0 + G41 * f1 + G42 * f2 + G43 * f3 + G44 * f4)
+    w0 = Kp * (q1 + tz_tp1 * (u_in - q1))
+    if w0 > w_max or w0 < -w_max:
+        return None
+    z1 = kp * (w0 * rpm_s - w1) + ki * xi1
+    return q1, xi1, th1, w1, i1, z1

@@ -25,6 +25,10 @@ any useful gain (case 2, kp = 0.3 V/N diverged); with it in neither, the residua
 drags the estimate by ~0.5 N after each step and it recovers only at omega_o.  In case
 1 (m = 0) f_pred = f_hat.
 
+Integration: as the winch's (``integrator`` exact | rk4, :mod:`cosim.models.winch`); the
+stiff-line spring law T = T0 + kT theta and the injection are part of the exact step's
+linear system, the residual and z_meas held over the step.
+
 Sampling: the residual is formed once per step, at its start, from the measurement and
 the copy's prediction at that instant, and held over the step (a ZOH-sampled correction).
 Integrating the injection against a measurement held for the step instead would pull the
@@ -62,7 +66,8 @@ import math
 
 from ..component import Integer, NativeComponent, Real
 from ..registry import register
-from .drive import (drive_rk4, motor_constants, motor_parameter_variables, motor_rhs,
+from .drive import (drive_exact, drive_rk4, exact_tables, integrator_variable,
+                    motor_constants, motor_parameter_variables, motor_rhs,
                     resolve_motor_parameters, substeps_for)
 from .vessel import rig_parameter_variables
 
@@ -96,6 +101,7 @@ class ForceObserver(NativeComponent):
         Real("theta_hat", "local", 0.0, "rad"),
         Real("xi_hat", "local", 0.0, "rad"),
         Real("q_hat", "local", 0.0, "V"),
+        integrator_variable(),
     ]
 
     def check_parameters(self):
@@ -116,6 +122,8 @@ class ForceObserver(NativeComponent):
         default = [0.0, self.omega_o / self._kT, 0.0, 0.0]
         self._K = tuple(d if math.isnan(v) else v for v, d in zip(k, default))
         self._n = {}
+        self._tab = {}
+        self._exact = self.integrator == "exact"
         u_in = max(-self.u_max, min(self.u_max, self.u))
         self.q_hat = u_in
         self.w_hat = 0.0
@@ -140,9 +148,6 @@ class ForceObserver(NativeComponent):
         self.l_hat = c[16] * self.theta_hat
 
     def step(self, t, dt):
-        n = self._n.get(dt)
-        if n is None:
-            n = self._n[dt] = substeps_for(dt, self.max_substep)
         c = self._c
         u_in = self.u
         if u_in > c[0]:
@@ -153,7 +158,25 @@ class ForceObserver(NativeComponent):
         r = self.f_tilde
         K1, K2, K3, K4 = self._K
         T0 = self._F0 - self.k1 * self.z_meas
-        (self.q_hat, self.xi_hat, self.theta_hat, self.w_hat, self.i_hat) = drive_rk4(
-            c, self.q_hat, self.xi_hat, self.theta_hat, self.w_hat, self.i_hat, u_in, n,
-            dt / n, self._J, T0, self._kT, (K1 * r, K2 * r, K3 * r, K4 * r))
+        J, kT = self._J, self._kT
+        x = None
+        if self._exact:
+            tab = self._tab.get(dt)
+            if tab is None:
+                tab = self._tab[dt] = exact_tables(c, J, kT, dt, self._substeps(dt))
+            x = drive_exact(c, tab, self.q_hat, self.xi_hat, self.theta_hat, self.w_hat,
+                            self.i_hat, u_in, J, T0, kT, K1 * r, K2 * r, K3 * r, K4 * r)
+        if x is None:
+            n = self._n.get(dt) or self._substeps(dt)
+            x = drive_rk4(c, self.q_hat, self.xi_hat, self.theta_hat, self.w_hat, self.i_hat,
+                          u_in, n, dt / n, J, T0, kT, (K1 * r, K2 * r, K3 * r, K4 * r))
+        else:
+            x = x[:5]
+        self.q_hat, self.xi_hat, self.theta_hat, self.w_hat, self.i_hat = x
         self._outputs(u_in)
+
+    def _substeps(self, dt):
+        n = self._n.get(dt)
+        if n is None:
+            n = self._n[dt] = substeps_for(dt, self.max_substep)
+        return n

@@ -5,11 +5,18 @@ input ``u`` [V] is the drive's analog command (+-10 V, 10 V = 10 000 rpm); the w
 winds line in (``l_w`` grows) for positive ``u``; the line tension ``T`` [N] (>= 0,
 from the line/vessel component) loads the drum.
 
-Integration: classical RK4 with a fixed number of equal substeps per ``do_step``,
-``ceil(dt / max_substep)`` (the closed speed loop of the datasheet motor has a lightly
-damped mode near 46 000 rad/s, so ``max_substep`` defaults to 40 us for it and 250 us
-for the identified set).  Inputs are held over the step.  No feed-through: the outputs
-are functions of the state, so the winch breaks the algebraic loop
+Integration (``integrator``): ``exact`` (default) takes the step with the exact
+(matrix-exponential) solution of the linear drive equations whenever no limit is or may
+become active over it, and falls back to the RK4 substeps otherwise
+(:func:`cosim.models.drive.drive_exact`, its table computed once per step size);
+``rk4`` always takes classical RK4 with a fixed number of equal substeps per
+``do_step``, ``ceil(dt / max_substep)`` (the closed speed loop of the datasheet motor has
+a lightly damped mode near 46 000 rad/s, so ``max_substep`` defaults to 40 us for it and
+250 us for the identified set).  Inputs are held over the step (zero-order hold) either
+way.  Note: the datasheet drive's PI passes a command step through with ~3 300 V/V
+(kp Kp Tz/Tp1), so a command that moves more than ~1 mV per 1 ms step puts it into its
+current limit at the start of the step, and that step is an RK4 step.  No feed-through:
+the outputs are functions of the state, so the winch breaks the algebraic loop
 controller -> winch -> line -> sensor -> controller.
 """
 
@@ -17,7 +24,8 @@ from __future__ import annotations
 
 from ..component import NativeComponent, Real
 from ..registry import register
-from .drive import (RPM, drive_rk4, motor_constants, motor_parameter_variables, motor_rhs,
+from .drive import (RPM, drive_exact, drive_rk4, exact_tables, integrator_variable,
+                    motor_constants, motor_parameter_variables, motor_rhs,
                     resolve_motor_parameters, substeps_for, target_speed)
 
 
@@ -40,6 +48,7 @@ class MotorWinch(NativeComponent):
         Real("u_a", "output", 0.0, "V", "armature voltage"),
         Real("xi", "local", 0.0, "rad", "drive PI integrator state"),
         Real("q", "local", 0.0, "V", "target-speed filter state"),
+        integrator_variable(),
     ]
 
     def check_parameters(self):
@@ -49,6 +58,8 @@ class MotorWinch(NativeComponent):
         resolve_motor_parameters(self)
         self._c = motor_constants(self)
         self._n = {}
+        self._tab = {}
+        self._exact = self.integrator == "exact"
         # at rest: filter settled on the initial command, drive at standstill
         u_in = max(-self.u_max, min(self.u_max, self.u))
         self.q = u_in
@@ -68,9 +79,6 @@ class MotorWinch(NativeComponent):
         self.w0 = target_speed(c, self.q, u_in)
 
     def step(self, t, dt):
-        n = self._n.get(dt)
-        if n is None:
-            n = self._n[dt] = substeps_for(dt, self.max_substep)
         c = self._c
         u_in = self.u
         if u_in > c[0]:
@@ -78,8 +86,28 @@ class MotorWinch(NativeComponent):
         elif u_in < -c[0]:
             u_in = -c[0]
         T, J = self.T, self.J_m
-        q, xi, th, w, i = drive_rk4(c, self.q, self.xi, self.theta, self.w, self.i,
-                                    u_in, n, dt / n, J, T)
+        x = None
+        if self._exact:
+            tab = self._tab.get(dt)
+            if tab is None:
+                tab = self._tab[dt] = exact_tables(c, J, 0.0, dt, self._substeps(dt))
+            x = drive_exact(c, tab, self.q, self.xi, self.theta, self.w, self.i, u_in, J, T)
+        if x is None:
+            n = self._n.get(dt) or self._substeps(dt)
+            q, xi, th, w, i = drive_rk4(c, self.q, self.xi, self.theta, self.w, self.i, u_in,
+                                        n, dt / n, J, T)
+            self.u_a = motor_rhs(c, q, xi, w, i, u_in, T, J)[5]
+        else:
+            q, xi, th, w, i, self.u_a = x
         self.q, self.xi, self.theta, self.w, self.i = q, xi, th, w, i
-        self.u_a = motor_rhs(c, q, xi, w, i, u_in, T, J)[5]
-        self._outputs(u_in)
+        beta = c[16]
+        self.l_w = beta * th
+        self.v_w = beta * w
+        self.speed = w * self.shaft_ratio / RPM
+        self.w0 = target_speed(c, q, u_in)
+
+    def _substeps(self, dt):
+        n = self._n.get(dt)
+        if n is None:
+            n = self._n[dt] = substeps_for(dt, self.max_substep)
+        return n

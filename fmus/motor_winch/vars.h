@@ -5,10 +5,10 @@
 #include <math.h>
 
 #define MODEL_IDENTIFIER "motor_winch"
-#define MODEL_GUID "{475ee98d-5500-53bd-b2b9-1c284b3b4f2b}"
-#define N_VARS 34
-#define N_STATES 17
-#define N_STRINGS 1
+#define MODEL_GUID "{e929a5f8-590f-5114-90a7-86a1576ce28b}"
+#define N_VARS 35
+#define N_STATES 64
+#define N_STRINGS 2
 #define STRING_SIZE 256
 
 #define VR_parameter_set 0
@@ -45,15 +45,17 @@
 #define VR_u_a 31  /* V */
 #define VR_xi 32  /* rad */
 #define VR_q 33  /* V */
+#define VR_integrator 34
 #define SLOT_parameter_set 0
+#define SLOT_integrator 1
 
-static const double START_VALUES[N_VARS] = {0.0, NAN, NAN, NAN, NAN, NAN, NAN, NAN, NAN, NAN, NAN, NAN, NAN, NAN, 988.63, 0.010566, 0.0047011, 10.0, 10000.0, 24.0, 0.04, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-static const char VAR_TYPE[N_VARS + 1] = "SRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRR";
-static const char VAR_SETTABLE[N_VARS] = {1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1};
-static const char *const VAR_NAME[N_VARS] = {"parameter_set", "R_a", "K_E", "K_f", "L_a", "K_T", "J_m", "gear_ratio", "gear_efficiency", "shaft_ratio", "i_max", "drive_kp", "drive_ki", "max_substep", "Kp_target", "Tp1", "Tz", "u_max", "w_max", "u_supply", "r", "l_start", "u", "T", "l_w", "v_w", "theta", "w", "speed", "w0", "i", "u_a", "xi", "q"};
+static const double START_VALUES[N_VARS] = {0.0, NAN, NAN, NAN, NAN, NAN, NAN, NAN, NAN, NAN, NAN, NAN, NAN, NAN, 988.63, 0.010566, 0.0047011, 10.0, 10000.0, 24.0, 0.04, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+static const char VAR_TYPE[N_VARS + 1] = "SRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRRS";
+static const char VAR_SETTABLE[N_VARS] = {1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1};
+static const char *const VAR_NAME[N_VARS] = {"parameter_set", "R_a", "K_E", "K_f", "L_a", "K_T", "J_m", "gear_ratio", "gear_efficiency", "shaft_ratio", "i_max", "drive_kp", "drive_ki", "max_substep", "Kp_target", "Tp1", "Tz", "u_max", "w_max", "u_supply", "r", "l_start", "u", "T", "l_w", "v_w", "theta", "w", "speed", "w0", "i", "u_a", "xi", "q", "integrator"};
 /* string slot of each variable (-1: not a String) */
-static const int STRING_SLOT[N_VARS] = {0, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1};
-static const char *const STRING_START[N_STRINGS + 1] = {"datasheet", 0};
+static const int STRING_SLOT[N_VARS] = {0, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, 1};
+static const char *const STRING_START[N_STRINGS + 1] = {"datasheet", "exact", 0};
 
 #define RPM 0.10471975511965977  /* cosim.models.drive:RPM */
 /* cosim.models.drive:PARAMETER_SETS: rows datasheet, identified */

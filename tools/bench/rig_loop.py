@@ -10,7 +10,14 @@ force ring, observer, controller), run two ways:
   connections as precomputed attribute copies - the floor the components set, without
   the master's bookkeeping - with the time spent in each component's ``do_step``.
 
-Usage: python tools/bench/rig_loop.py [--seconds 5] [--scenario PATH] [--parameter-set S]
+Each run is repeated for every drive integrator (``--integrator rk4,exact``: the winch's and
+the observer's ``integrator`` parameter) and every motor parameter set (``--parameter-set
+datasheet,identified``; ``scenario`` keeps the scenario's), so before/after are measured
+side by side in one process.  ``exact_step_fraction``: share of the winch/observer steps
+that took the exact (matrix-exponential) step (from a separate, untimed run).
+
+Usage: python tools/bench/rig_loop.py [--seconds 5] [--scenario PATH]
+       [--parameter-set datasheet,identified] [--integrator rk4,exact]
 Real-time factor = simulated seconds / wall seconds (goal: >= 200).
 """
 
@@ -26,27 +33,56 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def build(path, seconds, parameter_set):
+DRIVE_TYPES = ("motor_winch", "force_observer")
+
+
+def build(path, seconds, parameter_set, integrator=None):
     from cosim.scenario.builder import build as build_execution
     from cosim.scenario.loader import load
     sc, src = load(path)
     sc.stop = sc.start + seconds
-    if parameter_set:
-        for name in ("winch", "observer"):
-            if name in sc.components:
-                sc.components[name].parameters["parameter_set"] = parameter_set
+    for spec in sc.components.values():
+        if spec.type in DRIVE_TYPES:
+            if parameter_set and parameter_set != "scenario":
+                spec.parameters["parameter_set"] = parameter_set
+            if integrator:
+                spec.parameters["integrator"] = integrator
     sc.events = []
     return build_execution(sc, src)
 
 
-def run_master(path, seconds, parameter_set):
-    ex = build(path, seconds, parameter_set)
+def run_master(path, seconds, parameter_set, integrator=None):
+    ex = build(path, seconds, parameter_set, integrator)
     res = ex.run()
     return seconds / res.wall_time, res.steps
 
 
-def run_direct(path, seconds, parameter_set):
-    ex = build(path, seconds, parameter_set)
+def exact_fraction(path, seconds, parameter_set, integrator):
+    """Share of the drive steps (winch and observer) that took the exact step."""
+    import cosim.models.drive as drive
+    import cosim.models.observer as observer
+    import cosim.models.winch as winch
+    count = [0, 0]
+    orig = drive.drive_exact
+
+    def counted(*args):
+        x = orig(*args)
+        count[x is None] += 1
+        return x
+    for mod in (winch, observer):
+        mod.drive_exact = counted
+    try:
+        ex = build(path, seconds, parameter_set, integrator)
+        ex.run()
+    finally:
+        for mod in (winch, observer):
+            mod.drive_exact = orig
+    total = count[0] + count[1]
+    return round(count[0] / total, 4) if total else 0.0
+
+
+def run_direct(path, seconds, parameter_set, integrator=None):
+    ex = build(path, seconds, parameter_set, integrator)
     ex.initialize()                       # the master only initializes; we step by hand
     system = ex.system
     comps = {n: e.component for n, e in system.entries.items()}
@@ -78,18 +114,30 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per run")
     ap.add_argument("--scenario", default=str(ROOT / "scenarios/case1_lookup.yaml"))
-    ap.add_argument("--parameter-set", default=None, help="override winch/observer set")
+    ap.add_argument("--parameter-set", default="datasheet,identified",
+                    help="comma list of winch/observer sets (scenario: as in the scenario)")
+    ap.add_argument("--integrator", default="rk4,exact",
+                    help="comma list of drive integrators: rk4, exact")
     args = ap.parse_args(argv)
-    rtf_master, steps = run_master(args.scenario, args.seconds, args.parameter_set)
-    rtf_direct, per_comp = run_direct(args.scenario, args.seconds, args.parameter_set)
+    runs = []
+    for ps in args.parameter_set.split(","):
+        for integ in args.integrator.split(","):
+            rtf_master, steps = run_master(args.scenario, args.seconds, ps, integ)
+            rtf_direct, per_comp = run_direct(args.scenario, args.seconds, ps, integ)
+            frac = (exact_fraction(args.scenario, min(args.seconds, 2.0), ps, integ)
+                    if integ == "exact" else 0.0)
+            runs.append({
+                "parameter_set": ps, "integrator": integ, "steps": steps,
+                "real_time_factor": round(rtf_master, 2),
+                "real_time_factor_direct_loop": round(rtf_direct, 2),
+                "goal_met": rtf_master >= 200.0,
+                "exact_step_fraction": frac,
+                "do_step_us_per_step": per_comp,
+            })
     out = {
         "benchmark": "rig_loop", "scenario": os.path.relpath(args.scenario, ROOT),
-        "parameter_set": args.parameter_set or "scenario", "base_step_s": 0.001,
-        "simulated_s": args.seconds, "steps": steps,
-        "real_time_factor": round(rtf_master, 2),
-        "real_time_factor_direct_loop": round(rtf_direct, 2),
-        "goal": 200.0, "goal_met": rtf_master >= 200.0,
-        "do_step_us_per_step": per_comp,
+        "base_step_s": 0.001, "simulated_s": args.seconds, "goal": 200.0,
+        "runs": runs,
         "python": platform.python_version(), "machine": platform.machine(),
         "cpus": os.cpu_count(),
     }
