@@ -55,6 +55,10 @@ def _print_summary(s: dict) -> None:
         print(f"  {mark:4}  {o['name']:40} {o['value']:10.4g}  {o['limit']}")
     for w in s.get("warnings", []):
         print(f"warning   {w}")
+    if s.get("run_id"):
+        print(f"run id    {s['run_id']}")
+    if s.get("overruns"):
+        print(f"overruns  {s['overruns']} macro steps started late (real-time clock)")
     print(f"output    {s['output']}")
     if s.get("figure"):
         print(f"figure    {s['figure']}")
@@ -63,9 +67,19 @@ def _print_summary(s: dict) -> None:
 def cmd_run(args) -> int:
     from .scenario import run_scenario
     prog = Progress()
+    observers, clock = [], None
+    if args.telemetry:
+        from .bus.telemetry import TelemetryPublisher
+        observers.append(TelemetryPublisher(decimation=args.telemetry_decimation,
+                                            listen=[args.telemetry]))
+        print(f"telemetry on {args.telemetry}: cosim monitor <run id> --connect {args.telemetry}",
+              file=sys.stderr)
+    if args.real_time is not None:
+        from .master import WallClock
+        clock = WallClock(args.real_time)
     try:
         s = run_scenario(args.scenario, args.output, args.until, progress=prog,
-                         plot=not args.no_plot)
+                         plot=not args.no_plot, observers=observers, clock=clock)
     finally:
         prog.close()
     if args.json:
@@ -183,6 +197,13 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--until", type=float, help="stop early at this time (s)")
     r.add_argument("--json", action="store_true", help="print the summary as JSON")
     r.add_argument("--no-plot", action="store_true", help="skip the figure")
+    r.add_argument("--real-time", nargs="?", type=float, const=1.0, metavar="SPEED",
+                   help="pace to the wall clock (SPEED x real time, default 1)")
+    r.add_argument("--telemetry", metavar="ENDPOINT",
+                   help="publish outputs live on Zenoh, listening on ENDPOINT "
+                        "(e.g. tcp/127.0.0.1:7450)")
+    r.add_argument("--telemetry-decimation", type=int, default=10, metavar="N",
+                   help="publish every N-th step (default 10)")
     r.set_defaults(func=cmd_run)
 
     v = sub.add_parser("validate", help="check a scenario without running it")

@@ -56,6 +56,7 @@ def run_scenario(path: str | os.PathLike, out_dir: str | os.PathLike | None = No
         ex.add_observer(obs)
     result = ex.run(until=until, progress=progress)
     summary = {"scenario": sc.name or Path(path).stem, "file": str(path),
+               "run_id": getattr(ex, "run_id", None),
                "output": str(out), **result.as_dict(),
                "recording": str(rec.path if rec.path.exists() else rec.parts_dir),
                "expectations": [], "passed": None}
