@@ -67,6 +67,16 @@ plot:
   title: "Case 1 (plant as FMUs): lookup mooring, heave 0.057 m / 1.55 s"
   window: [0, 10]
   panels:
-    - {title: Force, ylabel: N, signals: [mooring.f_ref, ring.f_meas, observer.f_hat, vessel.T]}
-    - {title: Heave, ylabel: m, signals: [wave.heave]}
-    - {title: Tracking error, ylabel: N, error: [vessel.T, mooring.f_ref]}
+    - title: Line force
+      ylabel: N
+      signals: [mooring.f_ref, ring.f_meas, observer.f_hat, vessel.T]
+      labels: {mooring.f_ref: "reference (lookup mooring)", ring.f_meas: "measured (force ring)",
+               observer.f_hat: "estimated (observer)", vessel.T: "true line tension"}
+    - title: Heave of the oscillator
+      ylabel: m
+      signals: [wave.heave]
+      labels: {wave.heave: "heave (up positive)"}
+    - title: Tracking error
+      ylabel: N
+      error: [vessel.T, mooring.f_ref]
+      labels: {error: "true tension - reference"}
