@@ -329,15 +329,9 @@ def register(subparsers) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the plugin's commands alone: ``python -m cosim.analysis.cli identify p1z X.csv``."""
-    parser = argparse.ArgumentParser(prog="cosim")
-    register(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
-    try:
-        return args.func(args)
-    except UserError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    """``python -m cosim.analysis.cli identify p1z X.csv``: the same as ``cosim identify ...``."""
+    from cosim.cli import main as cosim_main
+    return cosim_main(argv)
 
 
 if __name__ == "__main__":

@@ -394,17 +394,9 @@ def add_parser(subparsers):
 
 
 def main(argv=None) -> int:
-    """``python -m cosim.bus.server ...`` (what ``remote: true`` spawns)."""
-    import argparse
-    parser = argparse.ArgumentParser(prog="cosim-serve")
-    sub = parser.add_subparsers(dest="cmd", required=True)
-    add_parser(sub)
-    args = parser.parse_args(["serve", *(sys.argv[1:] if argv is None else argv)])
-    try:
-        return args.func(args)
-    except UserError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+    """``python -m cosim.bus.server ...`` (what ``remote: true`` spawns): ``cosim serve ...``."""
+    from ..cli import main as cosim_main
+    return cosim_main(["serve", *(sys.argv[1:] if argv is None else argv)])
 
 
 if __name__ == "__main__":

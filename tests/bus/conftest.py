@@ -12,7 +12,8 @@ zenoh = pytest.importorskip("zenoh")
 
 from cosim.bus.session import loopback_endpoint  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(Path(__file__).parent))
+from bus_helpers import ROOT, wait_for  # noqa: E402,F401
 
 
 @pytest.fixture
@@ -39,10 +40,3 @@ def serve():
             p.stdout.close()
 
 
-def wait_for(cond, timeout=5.0, interval=0.02):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if cond():
-            return True
-        time.sleep(interval)
-    return cond()

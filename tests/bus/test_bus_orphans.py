@@ -6,7 +6,7 @@ import subprocess
 import sys
 import textwrap
 
-from conftest import ROOT, wait_for
+from bus_helpers import ROOT, wait_for
 
 MASTER = textwrap.dedent("""
     import sys, time

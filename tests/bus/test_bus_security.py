@@ -7,7 +7,7 @@ import pytest
 from cosim.bus import RemoteLost, RemoteNotFound, connect_remote
 from cosim.bus.session import loopback_endpoint, make_config, open_session
 
-from conftest import ROOT
+from bus_helpers import ROOT
 
 EXAMPLES = ROOT / "examples" / "zenoh"
 CREDENTIALS = {l.split(":")[0]: l.split(":")[1] for l in

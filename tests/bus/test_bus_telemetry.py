@@ -11,7 +11,7 @@ from cosim.bus.session import loopback_endpoint, open_session
 from cosim.master import Execution, System
 from cosim.observers import MemoryRecorder
 
-from conftest import ROOT
+from bus_helpers import ROOT
 
 
 def _execution(stop=1.0):
