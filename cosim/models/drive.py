@@ -362,6 +362,136 @@ def drive_rk4(c, q, xi, th, w, i, u_in, n, h, J, T0, kT=0.0, inj=None):
     return q, xi, th, w, i
 
 
+def drive_rk4_held(c, q, xi, th, w, i, u_in, n, h, J, T):
+    """:func:`drive_rk4` for the winch: tension T held (kT = 0), no injection.
+
+    The same values as ``drive_rk4(..., J, T)`` bit for bit (T + 0 theta = T, x + 0 = x),
+    without the theta stages and the zero terms; the C twin's RK4 substep.
+    """
+    (_, Tp1, tz_tp1, Kp, w_max, rpm_s, kp, ki, u_sup, ri_max, R, KE, L, Kf, KT,
+     tau_per_N, _) = c
+    tl = tau_per_N * T
+    h2 = 0.5 * h
+    h6 = h / 6.0
+    for _ in range(n):
+        du = u_in - q
+        w0 = Kp * (q + tz_tp1 * du)
+        if w0 > w_max:
+            w0 = w_max
+        elif w0 < -w_max:
+            w0 = -w_max
+        e = w0 * rpm_s - w
+        ua_pi = kp * e + ki * xi
+        ua = ua_pi
+        if ua > u_sup:
+            ua = u_sup
+        elif ua < -u_sup:
+            ua = -u_sup
+        emf = KE * w
+        if ua > emf + ri_max:
+            ua = emf + ri_max
+        elif ua < emf - ri_max:
+            ua = emf - ri_max
+        if ua != ua_pi and e * (ua_pi - ua) > 0.0:
+            e = 0.0
+        a1 = du / Tp1
+        b1 = e
+        d1 = (-Kf * w + KT * i - tl) / J
+        e1 = (ua - R * i - emf) / L
+        qs = q + h2 * a1
+        xs = xi + h2 * b1
+        ws = w + h2 * d1
+        is_ = i + h2 * e1
+        du = u_in - qs
+        w0 = Kp * (qs + tz_tp1 * du)
+        if w0 > w_max:
+            w0 = w_max
+        elif w0 < -w_max:
+            w0 = -w_max
+        e = w0 * rpm_s - ws
+        ua_pi = kp * e + ki * xs
+        ua = ua_pi
+        if ua > u_sup:
+            ua = u_sup
+        elif ua < -u_sup:
+            ua = -u_sup
+        emf = KE * ws
+        if ua > emf + ri_max:
+            ua = emf + ri_max
+        elif ua < emf - ri_max:
+            ua = emf - ri_max
+        if ua != ua_pi and e * (ua_pi - ua) > 0.0:
+            e = 0.0
+        a2 = du / Tp1
+        b2 = e
+        d2 = (-Kf * ws + KT * is_ - tl) / J
+        e2 = (ua - R * is_ - emf) / L
+        qs = q + h2 * a2
+        xs = xi + h2 * b2
+        c2 = ws
+        ws = w + h2 * d2
+        is_ = i + h2 * e2
+        du = u_in - qs
+        w0 = Kp * (qs + tz_tp1 * du)
+        if w0 > w_max:
+            w0 = w_max
+        elif w0 < -w_max:
+            w0 = -w_max
+        e = w0 * rpm_s - ws
+        ua_pi = kp * e + ki * xs
+        ua = ua_pi
+        if ua > u_sup:
+            ua = u_sup
+        elif ua < -u_sup:
+            ua = -u_sup
+        emf = KE * ws
+        if ua > emf + ri_max:
+            ua = emf + ri_max
+        elif ua < emf - ri_max:
+            ua = emf - ri_max
+        if ua != ua_pi and e * (ua_pi - ua) > 0.0:
+            e = 0.0
+        a3 = du / Tp1
+        b3 = e
+        d3 = (-Kf * ws + KT * is_ - tl) / J
+        e3 = (ua - R * is_ - emf) / L
+        qs = q + h * a3
+        xs = xi + h * b3
+        c3 = ws
+        ws = w + h * d3
+        is_ = i + h * e3
+        du = u_in - qs
+        w0 = Kp * (qs + tz_tp1 * du)
+        if w0 > w_max:
+            w0 = w_max
+        elif w0 < -w_max:
+            w0 = -w_max
+        e = w0 * rpm_s - ws
+        ua_pi = kp * e + ki * xs
+        ua = ua_pi
+        if ua > u_sup:
+            ua = u_sup
+        elif ua < -u_sup:
+            ua = -u_sup
+        emf = KE * ws
+        if ua > emf + ri_max:
+            ua = emf + ri_max
+        elif ua < emf - ri_max:
+            ua = emf - ri_max
+        if ua != ua_pi and e * (ua_pi - ua) > 0.0:
+            e = 0.0
+        a4 = du / Tp1
+        b4 = e
+        d4 = (-Kf * ws + KT * is_ - tl) / J
+        e4 = (ua - R * is_ - emf) / L
+        q += h6 * (a1 + 2.0 * (a2 + a3) + a4)
+        xi += h6 * (b1 + 2.0 * (b2 + b3) + b4)
+        th += h6 * (w + 2.0 * (c2 + c3) + ws)
+        w += h6 * (d1 + 2.0 * (d2 + d3) + d4)
+        i += h6 * (e1 + 2.0 * (e2 + e3) + e4)
+    return q, xi, th, w, i
+
+
 # -- exact discretization of the unclamped drive ------------------------------------------
 #
 # While no limit is active (|w0| <= w_max, |ua_pi| <= u_supply, |ua_pi - K_E w| <= R_a i_max,

@@ -148,32 +148,40 @@ class ForceObserver(NativeComponent):
         self.l_hat = c[16] * self.theta_hat
 
     def step(self, t, dt):
+        # the arithmetic of _outputs (and motor_rhs's dw) written out with locals
         c = self._c
         u_in = self.u
         if u_in > c[0]:
             u_in = c[0]
         elif u_in < -c[0]:
             u_in = -c[0]
-        self._outputs(u_in)            # residual at the start of the step, sampled and held
-        r = self.f_tilde
-        K1, K2, K3, K4 = self._K
+        q, xi, th, w, i = self.q_hat, self.xi_hat, self.theta_hat, self.w_hat, self.i_hat
+        J, kT, mb = self._J, self._kT, self._mb
+        Kf, KT, tau_per_N = c[13], c[14], c[15]
         T0 = self._F0 - self.k1 * self.z_meas
-        J, kT = self._J, self._kT
+        # residual at the start of the step, sampled and held
+        T = T0 + kT * th
+        r = self.f_meas - (T + mb * ((-Kf * w + KT * i - tau_per_N * T) / J))
+        K1, K2, K3, K4 = self._K
         x = None
         if self._exact:
             tab = self._tab.get(dt)
             if tab is None:
                 tab = self._tab[dt] = exact_tables(c, J, kT, dt, self._substeps(dt))
-            x = drive_exact(c, tab, self.q_hat, self.xi_hat, self.theta_hat, self.w_hat,
-                            self.i_hat, u_in, J, T0, kT, K1 * r, K2 * r, K3 * r, K4 * r)
+            x = drive_exact(c, tab, q, xi, th, w, i, u_in, J, T0, kT,
+                            K1 * r, K2 * r, K3 * r, K4 * r)
         if x is None:
             n = self._n.get(dt) or self._substeps(dt)
-            x = drive_rk4(c, self.q_hat, self.xi_hat, self.theta_hat, self.w_hat, self.i_hat,
-                          u_in, n, dt / n, J, T0, kT, (K1 * r, K2 * r, K3 * r, K4 * r))
+            q, xi, th, w, i = drive_rk4(c, q, xi, th, w, i, u_in, n, dt / n, J, T0, kT,
+                                        (K1 * r, K2 * r, K3 * r, K4 * r))
         else:
-            x = x[:5]
-        self.q_hat, self.xi_hat, self.theta_hat, self.w_hat, self.i_hat = x
-        self._outputs(u_in)
+            q, xi, th, w, i, _ = x
+        self.q_hat, self.xi_hat, self.theta_hat, self.w_hat, self.i_hat = q, xi, th, w, i
+        T = T0 + kT * th
+        self.f_hat = T
+        self.f_pred = f_pred = T + mb * ((-Kf * w + KT * i - tau_per_N * T) / J)
+        self.f_tilde = self.f_meas - f_pred
+        self.l_hat = c[16] * th
 
     def _substeps(self, dt):
         n = self._n.get(dt)
