@@ -76,7 +76,7 @@ def cmd_run(args) -> int:
               file=sys.stderr)
     if args.real_time is not None:
         from .master import WallClock
-        clock = WallClock(args.real_time)
+        clock = WallClock(args.real_time, max_lateness_s=args.watchdog)
     try:
         s = run_scenario(args.scenario, args.output, args.until, progress=prog,
                          plot=not args.no_plot, observers=observers, clock=clock)
@@ -199,6 +199,9 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--no-plot", action="store_true", help="skip the figure")
     r.add_argument("--real-time", nargs="?", type=float, const=1.0, metavar="SPEED",
                    help="pace to the wall clock (SPEED x real time, default 1)")
+    r.add_argument("--watchdog", type=float, metavar="SECONDS",
+                   help="with --real-time: stop (safe state, exit 3) when a step starts "
+                        "this late")
     r.add_argument("--telemetry", metavar="ENDPOINT",
                    help="publish outputs live on Zenoh, listening on ENDPOINT "
                         "(e.g. tcp/127.0.0.1:7450)")

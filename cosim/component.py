@@ -191,6 +191,13 @@ class Component:
     def terminate(self) -> None:
         pass
 
+    def enter_safe_state(self) -> None:
+        """Drive outputs to their safe values (a stopped run calls this before terminate).
+
+        For hardware behind a proxy this is where motors are commanded to rest; the
+        default does nothing.
+        """
+
     def free(self) -> None:
         pass
 

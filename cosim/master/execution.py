@@ -4,7 +4,8 @@ Time is integer nanoseconds (:mod:`cosim.timebase`); the macro step n runs from
 ``start + n h`` to ``start + (n + 1) h``, so there is no accumulated drift.
 Events (manipulators) apply at the start of a macro step; observers see the
 state after initialization and after every macro step. A failing component,
-a lost remote or Ctrl-C stops the run cleanly: observers are stopped (flushing
+a lost remote, a missed real-time deadline or Ctrl-C stops the run cleanly:
+every component is put in its safe state, observers are stopped (flushing
 what they hold), components are terminated, and the :class:`RunResult` says
 what happened.
 """
@@ -236,6 +237,13 @@ class Execution:
                 raise ComponentError(f"event {ev}: {e}", None, t_ns / 1e9) from e
 
     def _finish(self, result: RunResult, started: bool) -> None:
+        if result.status != "completed":
+            for e in self.system.entries.values():
+                try:
+                    e.component.enter_safe_state()
+                except Exception as ex:  # noqa: BLE001 - the others must still get there
+                    log.error("%s: safe state failed: %s", e.name, ex)
+                    result.warnings.append(f"{e.name}: safe state failed: {ex}")
         if started:
             for obs in self.observers:
                 try:

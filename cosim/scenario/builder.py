@@ -103,7 +103,7 @@ def build(scenario: Scenario, src: Source, run_id: str | None = None,
                 raise UserError(e.message, src.where("connections", i)) from None
         if clock is None and scenario.real_time:
             speed = 1.0 if scenario.real_time is True else float(scenario.real_time)
-            clock = WallClock(speed)
+            clock = WallClock(speed, max_lateness_s=scenario.watchdog)
         try:
             ex = Execution(system, scenario.algorithm, scenario.base_step, scenario.start,
                            scenario.stop, clock=clock, order=scenario.order,

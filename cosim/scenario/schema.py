@@ -104,7 +104,8 @@ class Scenario(_Spec):
     order: list[str] | None = None
     extrapolation: Literal["none", "linear"] = "none"
     init_iterations: int = Field(1, ge=1)
-    real_time: Union[bool, float] = False
+    real_time: Union[bool, float] = False     # true or a speed factor: pace to the wall clock
+    watchdog: float | None = Field(None, gt=0)  # s: a real-time step this late stops the run
     components: dict[str, ComponentSpec]
     connections: list[Union[str, ConnectionSpec]] = Field(default_factory=list)
     record: RecordSpec = Field(default_factory=RecordSpec)

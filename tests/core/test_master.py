@@ -288,3 +288,53 @@ def test_failing_component_flushes_recording(tmp_path):
     assert list(df["boom.y"]) == pytest.approx([0.0, 0.0, 0.1, 0.2, 0.3, 0.4])
     meta = json.loads((tmp_path / "metadata.json").read_text())
     assert meta["status"] == "failed" and "diverged" in meta["error"]
+
+
+class Motor(NativeComponent):
+    """Stands for hardware: records whether it was sent to its safe state."""
+    type_name = "test_motor"
+    variables = [Real("u", "input", 0.0, "V"), Real("u_applied", "output", 0.0, "V")]
+
+    def initialize(self):
+        self.safe = False
+
+    def step(self, t, dt):
+        self.u_applied = self.u
+
+    def enter_safe_state(self):
+        self.safe = True
+        self.u_applied = 0.0
+
+
+def test_failure_sends_every_component_to_its_safe_state():
+    s = System()
+    s.add("boom", Exploder("boom"))
+    s.add("motor", Motor("motor"))
+    s.connect("boom.y", "motor.u")
+    assert Execution(s, base_step=0.1, stop=2.0).run().status == "failed"
+    assert s.component("motor").safe and s.component("motor").u_applied == 0.0
+    ok = System()
+    ok.add("motor", Motor("motor"))
+    assert Execution(ok, base_step=0.1, stop=0.5).run().status == "completed"
+    assert not ok.component("motor").safe
+
+
+class Sluggish(NativeComponent):
+    type_name = "test_sluggish"
+    variables = [Real("y", "output", 0.0)]
+
+    def step(self, t, dt):
+        import time
+        time.sleep(0.03 if t >= 0.1 else 0.0)
+
+
+def test_real_time_watchdog_stops_the_run():
+    from cosim.master import WallClock
+    s = System()
+    s.add("slow", Sluggish("slow"))
+    s.add("motor", Motor("motor"))
+    result = Execution(s, base_step=0.01, stop=2.0,
+                       clock=WallClock(max_lateness_s=0.05)).run()
+    assert result.status == "failed" and "watchdog" in result.error
+    assert result.t_end < 0.5
+    assert s.component("motor").safe
