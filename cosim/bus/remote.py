@@ -300,6 +300,10 @@ class RemoteComponent(Component):
                                  self.name, self._t)
         self._outputs = list(msg.values)
 
+    def enter_safe_state(self):
+        if self._lost is None:
+            self._ctl("safe_state")
+
     def terminate(self):
         if self._lost is None:
             self._ctl("terminate")

@@ -257,6 +257,8 @@ class Server:
         elif op == "set_state":
             c.set_state(self._states[body["id"]])
             return self._outputs(), None
+        elif op == "safe_state":
+            c.enter_safe_state()
         elif op == "terminate":
             c.terminate()
         elif op == "free":
@@ -269,8 +271,13 @@ class Server:
         if sample.kind == zenoh.SampleKind.DELETE:
             with self._lock:
                 if self._attached and str(sample.key_expr).endswith(f"/{self._master_id:016x}"):
-                    print(f"cosim serve {self.name}: master {self._master} disappeared",
-                          file=sys.stderr, flush=True)
+                    print(f"cosim serve {self.name}: master {self._master} disappeared; "
+                          "safe state", file=sys.stderr, flush=True)
+                    try:
+                        self.component.enter_safe_state()
+                    except Exception as e:  # noqa: BLE001 - still free it
+                        print(f"cosim serve {self.name}: safe state failed: {e}",
+                              file=sys.stderr, flush=True)
                     try:
                         self.component.free()
                     except Exception:

@@ -99,3 +99,8 @@ class ForceController(NativeComponent):
         self.u_pid = u
         tf = self.tu_filter
         self.u = u if tf <= 0.0 else (tf * self.u + dt * u) / (tf + dt)
+
+    def enter_safe_state(self):
+        """Command 0 V (the winch holds still) and clear the integrator."""
+        self.u = self.u_pid = 0.0
+        self.integral = 0.0

@@ -338,3 +338,14 @@ def test_real_time_watchdog_stops_the_run():
     assert result.status == "failed" and "watchdog" in result.error
     assert result.t_end < 0.5
     assert s.component("motor").safe
+
+
+def test_force_controller_commands_zero_volts_in_safe_state():
+    from cosim.registry import create
+    s = System()
+    s.add("boom", Exploder("boom"))
+    s.add("ctrl", create("force_controller", "ctrl", {"kp": 2.0, "ki": 0.0}))
+    s.connect("boom.y", "ctrl.f_ref")
+    result = Execution(s, base_step=0.1, stop=2.0).run()
+    assert result.status == "failed"
+    assert s.component("ctrl").u == 0.0
