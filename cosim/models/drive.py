@@ -513,8 +513,8 @@ def drive_rk4_held(c, q, xi, th, w, i, u_in, n, h, J, T):
 #   Gmin_k <= 0 <= Gmax_k are the extremes of g_k over [0, dt] (a sum of maxima bounds the
 #   maximum of the sum), tabulated once per (parameters, dt) on a grid of spacing
 #   dt / (32 n) <= max_substep / 32 (the fast drive mode moves < 0.06 rad between grid
-#   points; the extremes are taken 2 % wider to cover the samples' miss, < 0.05 %).  If
-#   that range leaves a limit (in particular if a limit is active at the start), the step
+#   points; the extremes are widened by 2 % of their range to cover the samples' miss of
+#   a peak, < 0.05 % of the oscillation).  If that range leaves a limit (in particular if a limit is active at the start), the step
 #   is taken with the RK4 substeps instead (saturation behaves exactly as before).
 #   Signed extremes matter: after a command step the PI output decays fast from its
 #   start value towards the end value, far from any straight line between them.
@@ -524,7 +524,7 @@ def drive_rk4_held(c, q, xi, th, w, i, u_in, n, h, J, T):
 # order of operations so that the C port (fmus/common/cosim_expm.h) gives the same bits.
 
 EXACT_GRID = 32           # grid points per RK4 substep for the extremes of g
-EXACT_MARGIN = 1.02       # the extremes of g are widened by this factor
+EXACT_MARGIN = 0.02       # the extremes of g are widened by this share of their range
 INTEGRATORS = ("exact", "rk4")
 
 
@@ -688,22 +688,61 @@ def exact_tables(c, J, kT, dt, n):
     a = A[1][0]
     rows = ([kp * a, ki, 0.0, -kp, 0.0],       # y1 = ua_pi
             [kp * a, ki, 0.0, -kp - KE, 0.0])  # y2 = ua_pi - K_E w
+    # the grid recursion written out (this is the table's cost); the sums in the order
+    # of _dot_col: rg(tau + d) = rg + rp Gamma(d),  rp(tau + d) = rp e^{A d}
+    (g00, g01, g02, g03, g04,
+     g10, g11, g12, g13, g14,
+     g20, g21, g22, g23, g24,
+     g30, g31, g32, g33, g34,
+     g40, g41, g42, g43, g44) = (v for row in Gd for v in row)
+    (p00, p01, p02, p03, p04,
+     p10, p11, p12, p13, p14,
+     p20, p21, p22, p23, p24,
+     p30, p31, p32, p33, p34,
+     p40, p41, p42, p43, p44) = (v for row in Pd for v in row)
     ext = []
     for cr in rows:
-        rp = list(cr)                          # c^T e^{A tau}
-        rg = [0.0] * 5                         # c^T Gamma(tau)
-        gmax = [0.0] * 5
-        gmin = [0.0] * 5
+        r0, r1, r2, r3, r4 = cr                # c^T e^{A tau}
+        s0 = s1 = s2 = s3 = s4 = 0.0            # c^T Gamma(tau)
+        x0 = x1 = x2 = x3 = x4 = 0.0            # max
+        m0 = m1 = m2 = m3 = m4 = 0.0            # min
         for _ in range(N):
-            rg, rp = ([rg[col] + _dot_col(rp, Gd, col) for col in range(5)],
-                      [_dot_col(rp, Pd, col) for col in range(5)])
-            for col in range(5):
-                v = rg[col]
-                if v > gmax[col]:
-                    gmax[col] = v
-                elif v < gmin[col]:
-                    gmin[col] = v
-        ext += [EXACT_MARGIN * v for v in gmax] + [EXACT_MARGIN * v for v in gmin]
+            s0, s1, s2, s3, s4, r0, r1, r2, r3, r4 = (
+                s0 + (r0 * g00 + r1 * g10 + r2 * g20 + r3 * g30 + r4 * g40),
+                s1 + (r0 * g01 + r1 * g11 + r2 * g21 + r3 * g31 + r4 * g41),
+                s2 + (r0 * g02 + r1 * g12 + r2 * g22 + r3 * g32 + r4 * g42),
+                s3 + (r0 * g03 + r1 * g13 + r2 * g23 + r3 * g33 + r4 * g43),
+                s4 + (r0 * g04 + r1 * g14 + r2 * g24 + r3 * g34 + r4 * g44),
+                r0 * p00 + r1 * p10 + r2 * p20 + r3 * p30 + r4 * p40,
+                r0 * p01 + r1 * p11 + r2 * p21 + r3 * p31 + r4 * p41,
+                r0 * p02 + r1 * p12 + r2 * p22 + r3 * p32 + r4 * p42,
+                r0 * p03 + r1 * p13 + r2 * p23 + r3 * p33 + r4 * p43,
+                r0 * p04 + r1 * p14 + r2 * p24 + r3 * p34 + r4 * p44)
+            if s0 > x0:
+                x0 = s0
+            elif s0 < m0:
+                m0 = s0
+            if s1 > x1:
+                x1 = s1
+            elif s1 < m1:
+                m1 = s1
+            if s2 > x2:
+                x2 = s2
+            elif s2 < m2:
+                m2 = s2
+            if s3 > x3:
+                x3 = s3
+            elif s3 < m3:
+                m3 = s3
+            if s4 > x4:
+                x4 = s4
+            elif s4 < m4:
+                m4 = s4
+        gmax = (x0, x1, x2, x3, x4)
+        gmin = (m0, m1, m2, m3, m4)
+        # widened by EXACT_MARGIN of the range (covers the samples' miss of a peak)
+        ext += [x + EXACT_MARGIN * (x - m) for x, m in zip(gmax, gmin)]
+        ext += [m - EXACT_MARGIN * (x - m) for x, m in zip(gmax, gmin)]
     return tuple(v for row in G for v in row) + tuple(ext)
 
 

@@ -11,7 +11,7 @@
 
 #define EXPM_NMAX 10
 #define EXACT_GRID 32
-#define EXACT_MARGIN 1.02
+#define EXACT_MARGIN 0.02
 #define EXACT_TAB 45          /* Gamma (25, row-major), Gmax1, Gmin1, Gmax2, Gmin2 (5 each) */
 
 typedef double expm_mat[EXPM_NMAX][EXPM_NMAX];
@@ -142,7 +142,7 @@ static double expm_dot_col(const double *row, expm_mat m, int col) {
 
 /* tab = Gamma(dt) (25, row-major), then for rows[0] and rows[1] in turn Gmax (5), Gmin (5):
  * the extremes of rows[f] Gamma(tau) over 0 <= tau <= dt on EXACT_GRID n intervals,
- * widened by EXACT_MARGIN (drive.py: exact_tables). */
+ * widened by EXACT_MARGIN of their range (drive.py: exact_tables). */
 static void exact_tables(expm_mat A, const double rows[2][5], double dt, int n, double *tab) {
     expm_mat Pd, Gd, P, G;
     int N = EXACT_GRID * n, r, c, k, f_;
@@ -167,8 +167,8 @@ static void exact_tables(expm_mat A, const double rows[2][5], double dt, int n, 
             }
         }
         for (c = 0; c < 5; c++) {
-            tab[25 + 10 * f_ + c] = EXACT_MARGIN * gmax[c];
-            tab[30 + 10 * f_ + c] = EXACT_MARGIN * gmin[c];
+            tab[25 + 10 * f_ + c] = gmax[c] + EXACT_MARGIN * (gmax[c] - gmin[c]);
+            tab[30 + 10 * f_ + c] = gmin[c] - EXACT_MARGIN * (gmax[c] - gmin[c]);
         }
     }
 }

@@ -254,3 +254,38 @@ def test_identified_rig_matches_monolithic_oracle_with_both_integrators(monkeypa
         else:
             assert np.max(np.abs(df["vessel.T"].to_numpy() - T_exact)) < 1e-3   # N
     assert err["exact"] < 0.02 and err["rk4"] < 0.02
+
+
+# -- the C twin on the exact path ------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def winch_fmu(tmp_path_factory):
+    import shutil
+    if shutil.which("gcc") is None:
+        pytest.skip("gcc needed to build the FMU")
+    from cosim.fmi.build import build_fmu, model_dirs
+    d = next(p for p in model_dirs() if p.name == "motor_winch")
+    return build_fmu(d, tmp_path_factory.mktemp("winch_fmu"))
+
+
+@pytest.mark.parametrize("ps", SETS)
+@pytest.mark.parametrize("inputs", [smooth_inputs, saturating_inputs], ids=["smooth", "saturating"])
+def test_c_twin_takes_the_same_exact_steps_bit_for_bit(winch_fmu, ps, inputs, monkeypatch):
+    from cosim.fmi import FmuComponent
+    count = _Count(monkeypatch)
+    native = started("motor_winch", inputs=inputs(0.0), parameter_set=ps)
+    fmu = FmuComponent(winch_fmu, "fmu", {"parameter_set": ps})
+    fmu.setup_experiment(0.0)
+    fmu.enter_initialization_mode()
+    fmu.set(inputs(0.0))
+    fmu.exit_initialization_mode()
+    worst = 0.0
+    for k in range(1000):
+        for comp in (native, fmu):
+            comp.set(inputs(k * 1e-3))
+            comp.do_step(k * 1e-3, 1e-3)
+        a, b = np.array(native.get(WATCH)), np.array(fmu.get(WATCH))
+        worst = max(worst, float(np.max(np.abs(a - b))))
+    fmu.free()
+    assert worst <= 1e-9                       # in practice 0: the same operations
+    assert count.taken > (990 if inputs is smooth_inputs else 0)
