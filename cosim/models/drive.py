@@ -514,8 +514,9 @@ def drive_rk4_held(c, q, xi, th, w, i, u_in, n, h, J, T):
 #   maximum of the sum), tabulated once per (parameters, dt) on a grid of spacing
 #   dt / (32 n) <= max_substep / 32 (the fast drive mode moves < 0.06 rad between grid
 #   points; the extremes are widened by 2 % of their range to cover the samples' miss of
-#   a peak, < 0.05 % of the oscillation).  If that range leaves a limit (in particular if a limit is active at the start), the step
-#   is taken with the RK4 substeps instead (saturation behaves exactly as before).
+#   a peak, < 0.05 % of the oscillation).  If that range leaves a limit (in particular if
+#   a limit is active at the start), the step is taken with the RK4 substeps instead
+#   (saturation behaves exactly as before).
 #   Signed extremes matter: after a command step the PI output decays fast from its
 #   start value towards the end value, far from any straight line between them.
 #
