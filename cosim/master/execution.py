@@ -106,8 +106,10 @@ class Execution:
             raise UserError(f"algebraic loop (direct feed-through cycle): {text}. "
                             "Break it, or set init_iterations: N to resolve it by fixed-point "
                             "iteration at initialization")
-        for ref in system.unconnected_inputs():
-            self.warnings.append(f"input {ref} is not connected; it keeps its start value")
+        loose = system.unconnected_inputs()
+        if loose:
+            self.warnings.append(f"{len(loose)} input(s) not connected, keeping their start "
+                                 f"values: {', '.join(loose)}")
 
     def _order(self, order: list[str] | None) -> list[str]:
         default = self.system.step_order()

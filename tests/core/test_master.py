@@ -349,3 +349,10 @@ def test_force_controller_commands_zero_volts_in_safe_state():
     result = Execution(s, base_step=0.1, stop=2.0).run()
     assert result.status == "failed"
     assert s.component("ctrl").u == 0.0
+
+
+def test_unconnected_inputs_are_warned_about():
+    s = System()
+    s.add("m", Motor("m"))
+    ex = Execution(s, base_step=0.1, stop=0.1)
+    assert any("m.u" in w and "not connected" in w for w in ex.warnings)
