@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from ..component import NativeComponent, Real
 from ..registry import register
-from .drive import (RPM, drive_exact, drive_rk4_held, exact_tables, integrator_variable,
+from .drive import (RPM, drive_exact, drive_rk4, exact_tables, integrator_variable,
                     motor_constants, motor_parameter_variables, motor_rhs,
                     resolve_motor_parameters, substeps_for, target_speed)
 
@@ -94,8 +94,8 @@ class MotorWinch(NativeComponent):
             x = drive_exact(c, tab, self.q, self.xi, self.theta, self.w, self.i, u_in, J, T)
         if x is None:
             n = self._n.get(dt) or self._substeps(dt)
-            q, xi, th, w, i = drive_rk4_held(c, self.q, self.xi, self.theta, self.w, self.i,
-                                             u_in, n, dt / n, J, T)
+            q, xi, th, w, i = drive_rk4(c, self.q, self.xi, self.theta, self.w, self.i,
+                                        u_in, n, dt / n, J, T)
             self.u_a = motor_rhs(c, q, xi, w, i, u_in, T, J)[5]
         else:
             q, xi, th, w, i, self.u_a = x
