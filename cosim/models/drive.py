@@ -234,131 +234,56 @@ def drive_rk4(c, q, xi, th, w, i, u_in, n, h, J, T0, kT=0.0, inj=None):
      tau_per_N, _) = c
     g1, g2, g3, g4 = inj if inj is not None else (0.0, 0.0, 0.0, 0.0)
 
-    # the right-hand side of motor_rhs written out for each of the four stages (no
-    # function calls in the hot loop); same operations in the same order
+    # the right-hand side of motor_rhs written out once, evaluated at the four RK4 stage
+    # points (no function calls in the hot loop); same operations in the same order
     h2 = 0.5 * h
     h6 = h / 6.0
+    advance = (h2, h2, h, 0.0)   # where the next stage point lies along this stage's slope
     for _ in range(n):
-        du = u_in - q
-        w0 = Kp * (q + tz_tp1 * du)
-        if w0 > w_max:
-            w0 = w_max
-        elif w0 < -w_max:
-            w0 = -w_max
-        e = w0 * rpm_s - w
-        ua_pi = kp * e + ki * xi
-        ua = ua_pi
-        if ua > u_sup:
-            ua = u_sup
-        elif ua < -u_sup:
-            ua = -u_sup
-        emf = KE * w
-        if ua > emf + ri_max:
-            ua = emf + ri_max
-        elif ua < emf - ri_max:
-            ua = emf - ri_max
-        if ua != ua_pi and e * (ua_pi - ua) > 0.0:
-            e = 0.0
-        a1 = du / Tp1
-        b1 = e + g1
-        c1 = w + g2
-        d1 = (-Kf * w + KT * i - tau_per_N * (T0 + kT * th)) / J + g3
-        e1 = (ua - R * i - emf) / L + g4
-        qs = q + h2 * a1
-        xs = xi + h2 * b1
-        ts = th + h2 * c1
-        ws = w + h2 * d1
-        is_ = i + h2 * e1
-        du = u_in - qs
-        w0 = Kp * (qs + tz_tp1 * du)
-        if w0 > w_max:
-            w0 = w_max
-        elif w0 < -w_max:
-            w0 = -w_max
-        e = w0 * rpm_s - ws
-        ua_pi = kp * e + ki * xs
-        ua = ua_pi
-        if ua > u_sup:
-            ua = u_sup
-        elif ua < -u_sup:
-            ua = -u_sup
-        emf = KE * ws
-        if ua > emf + ri_max:
-            ua = emf + ri_max
-        elif ua < emf - ri_max:
-            ua = emf - ri_max
-        if ua != ua_pi and e * (ua_pi - ua) > 0.0:
-            e = 0.0
-        a2 = du / Tp1
-        b2 = e + g1
-        c2 = ws + g2
-        d2 = (-Kf * ws + KT * is_ - tau_per_N * (T0 + kT * ts)) / J + g3
-        e2 = (ua - R * is_ - emf) / L + g4
-        qs = q + h2 * a2
-        xs = xi + h2 * b2
-        ts = th + h2 * c2
-        ws = w + h2 * d2
-        is_ = i + h2 * e2
-        du = u_in - qs
-        w0 = Kp * (qs + tz_tp1 * du)
-        if w0 > w_max:
-            w0 = w_max
-        elif w0 < -w_max:
-            w0 = -w_max
-        e = w0 * rpm_s - ws
-        ua_pi = kp * e + ki * xs
-        ua = ua_pi
-        if ua > u_sup:
-            ua = u_sup
-        elif ua < -u_sup:
-            ua = -u_sup
-        emf = KE * ws
-        if ua > emf + ri_max:
-            ua = emf + ri_max
-        elif ua < emf - ri_max:
-            ua = emf - ri_max
-        if ua != ua_pi and e * (ua_pi - ua) > 0.0:
-            e = 0.0
-        a3 = du / Tp1
-        b3 = e + g1
-        c3 = ws + g2
-        d3 = (-Kf * ws + KT * is_ - tau_per_N * (T0 + kT * ts)) / J + g3
-        e3 = (ua - R * is_ - emf) / L + g4
-        qs = q + h * a3
-        xs = xi + h * b3
-        ts = th + h * c3
-        ws = w + h * d3
-        is_ = i + h * e3
-        du = u_in - qs
-        w0 = Kp * (qs + tz_tp1 * du)
-        if w0 > w_max:
-            w0 = w_max
-        elif w0 < -w_max:
-            w0 = -w_max
-        e = w0 * rpm_s - ws
-        ua_pi = kp * e + ki * xs
-        ua = ua_pi
-        if ua > u_sup:
-            ua = u_sup
-        elif ua < -u_sup:
-            ua = -u_sup
-        emf = KE * ws
-        if ua > emf + ri_max:
-            ua = emf + ri_max
-        elif ua < emf - ri_max:
-            ua = emf - ri_max
-        if ua != ua_pi and e * (ua_pi - ua) > 0.0:
-            e = 0.0
-        a4 = du / Tp1
-        b4 = e + g1
-        c4 = ws + g2
-        d4 = (-Kf * ws + KT * is_ - tau_per_N * (T0 + kT * ts)) / J + g3
-        e4 = (ua - R * is_ - emf) / L + g4
-        q += h6 * (a1 + 2.0 * (a2 + a3) + a4)
-        xi += h6 * (b1 + 2.0 * (b2 + b3) + b4)
-        th += h6 * (c1 + 2.0 * (c2 + c3) + c4)
-        w += h6 * (d1 + 2.0 * (d2 + d3) + d4)
-        i += h6 * (e1 + 2.0 * (e2 + e3) + e4)
+        qs, xs, ts, ws, is_ = q, xi, th, w, i
+        ka, kb, kc, kd, ke = [], [], [], [], []
+        for hs in advance:
+            du = u_in - qs
+            w0 = Kp * (qs + tz_tp1 * du)
+            if w0 > w_max:
+                w0 = w_max
+            elif w0 < -w_max:
+                w0 = -w_max
+            e = w0 * rpm_s - ws
+            ua_pi = kp * e + ki * xs
+            ua = ua_pi
+            if ua > u_sup:
+                ua = u_sup
+            elif ua < -u_sup:
+                ua = -u_sup
+            emf = KE * ws
+            if ua > emf + ri_max:
+                ua = emf + ri_max
+            elif ua < emf - ri_max:
+                ua = emf - ri_max
+            if ua != ua_pi and e * (ua_pi - ua) > 0.0:
+                e = 0.0
+            a = du / Tp1
+            b = e + g1
+            cc = ws + g2
+            d = (-Kf * ws + KT * is_ - tau_per_N * (T0 + kT * ts)) / J + g3
+            ee = (ua - R * is_ - emf) / L + g4
+            ka.append(a)
+            kb.append(b)
+            kc.append(cc)
+            kd.append(d)
+            ke.append(ee)
+            if hs:
+                qs = q + hs * a
+                xs = xi + hs * b
+                ts = th + hs * cc
+                ws = w + hs * d
+                is_ = i + hs * ee
+        q += h6 * (ka[0] + 2.0 * (ka[1] + ka[2]) + ka[3])
+        xi += h6 * (kb[0] + 2.0 * (kb[1] + kb[2]) + kb[3])
+        th += h6 * (kc[0] + 2.0 * (kc[1] + kc[2]) + kc[3])
+        w += h6 * (kd[0] + 2.0 * (kd[1] + kd[2]) + kd[3])
+        i += h6 * (ke[0] + 2.0 * (ke[1] + ke[2]) + ke[3])
     return q, xi, th, w, i
 
 
