@@ -179,6 +179,7 @@ class Execution:
         status, error, code = "completed", None, 0
         started = False
         t_begin = self.time_ns
+        unexpected: BaseException | None = None
         try:
             if not hasattr(self, "_step"):
                 self.initialize()
@@ -195,6 +196,10 @@ class Execution:
             log.error("%s", e)
         except KeyboardInterrupt:
             status, error, code = "interrupted", "interrupted by user", 130
+        except BaseException as e:  # bad input found late, or a bug: clean up, then re-raise
+            status, error = "failed", f"{type(e).__name__}: {e}"
+            code = 2 if isinstance(e, UserError) else 70
+            unexpected = e
         finally:
             wall = time.perf_counter() - wall0
             result = RunResult(status, self.steps, self.time_ns / 1e9, wall, error, code,
@@ -202,6 +207,8 @@ class Execution:
                                sim_time=(self.time_ns - t_begin) / 1e9)
             if status != "completed" or self.time_ns >= self.stop_ns:
                 self._finish(result, started)
+        if unexpected is not None:
+            raise unexpected
         return result
 
     def _loop(self, stop_ns: int, progress, wall0: float) -> None:

@@ -16,7 +16,9 @@ from pathlib import Path
 from .. import registry
 from ..errors import UserError
 from ..events import Event
+from ..component import _coerce
 from ..master import Execution, System, WallClock
+from ..timebase import to_ns
 from .loader import Source
 from .schema import ConnectionSpec, Scenario
 
@@ -58,12 +60,16 @@ def make_component(name: str, spec, base: Path, src: Source, run_id: str):
     except KeyError as e:
         raise UserError(e.args[0], src.where("components", name, "type")) from None
     md = cls.model_description()
-    for key in params:
-        if key not in md.by_name:
-            try:
-                md.variable(key)
-            except KeyError as e:
-                raise UserError(e.args[0], src.where("components", name, "parameters", key)) from None
+    for key, value in params.items():
+        here = src.where("components", name, "parameters", key)
+        try:
+            var = md.variable(key)
+        except KeyError as e:
+            raise UserError(e.args[0], here) from None
+        try:
+            _coerce(var, value)
+        except (TypeError, ValueError):
+            raise UserError(f"expected a {var.type.value} value, got {value!r}", here) from None
     try:
         return cls(name, params)
     except UserError as e:
@@ -89,6 +95,11 @@ def build(scenario: Scenario, src: Source, run_id: str | None = None,
     base = src.path.parent
     run_id = run_id or uuid.uuid4().hex[:12]
     system = System()
+    base_ns = to_ns(scenario.base_step)
+    for name, spec in scenario.components.items():
+        if spec.step is not None and to_ns(spec.step) % base_ns:
+            raise UserError(f"step {spec.step} s is not a multiple of base_step "
+                            f"{scenario.base_step} s", src.where("components", name, "step"))
     try:
         for name, spec in scenario.components.items():
             try:

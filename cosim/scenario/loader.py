@@ -71,7 +71,7 @@ def parse(text: str, path: str | Path = "<scenario>") -> tuple[Scenario, Source]
         err = e.errors()[0]
         loc = tuple(x for x in err["loc"] if not (isinstance(x, str) and x in
                                                   ("str", "ConnectionSpec", "bool", "dict[str,any]")))
-        msg = err["msg"]
+        msg = err["msg"].removeprefix("Value error, ")
         if err["type"] == "extra_forbidden":
             msg = f"unknown key '{loc[-1]}'"
         elif err["type"] == "missing":

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Callable
 
 from .. import metrics
+from ..errors import UserError
 from ..observers import Recorder, read_recording
 from .builder import build
 from .loader import load
@@ -31,6 +32,22 @@ def _signals_needed(sc) -> list[str]:
     return names
 
 
+def _where_signal(sc, src, ref: str) -> str:
+    """The scenario place that names signal ``ref`` (record, expect or plot)."""
+    if sc.record.variables and ref in sc.record.variables:
+        return src.where("record", "variables", sc.record.variables.index(ref))
+    for i, e in enumerate(sc.expect):
+        if ref == e.signal:
+            return src.where("expect", i, "signal")
+        if ref == e.reference:
+            return src.where("expect", i, "reference")
+    if sc.plot:
+        for i, p in enumerate(sc.plot.panels):
+            if ref in p.signals or (p.error and ref in p.error):
+                return src.where("plot", "panels", i)
+    return src.where()
+
+
 def default_output(path: str | os.PathLike, name: str | None) -> Path:
     return Path("results") / (name or Path(path).stem)
 
@@ -41,13 +58,34 @@ def run_scenario(path: str | os.PathLike, out_dir: str | os.PathLike | None = No
     """Run the scenario at ``path``; returns the summary (also written to summary.json)."""
     sc, src = load(path)
     out = Path(out_dir) if out_dir else default_output(path, sc.name)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise UserError(f"cannot create the output directory {out}: {e.strerror}") from None
     ex = build(sc, src, clock=clock)
+    try:
+        return _run(ex, sc, src, path, out, until, progress, plot, observers)
+    except BaseException:
+        for entry in ex.system.entries.values():   # not started: free what build made
+            if not hasattr(ex, "_step"):
+                try:
+                    entry.component.free()
+                except Exception:  # noqa: BLE001 - already failing
+                    pass
+        raise
+
+
+def _run(ex, sc, src, path, out, until, progress, plot, observers) -> dict:
     variables = sc.record.variables
     if variables is None:
         variables = [f"{name}.*" for name in sc.components]
     variables = list(dict.fromkeys(variables + _signals_needed(sc)))
-    for ref in _signals_needed(sc):  # fail early on a misspelt signal
-        ex.system.variable(ref)
+    for i, ref in enumerate(variables):  # fail early, located, on a misspelt signal
+        if not ref.endswith(".*"):
+            try:
+                ex.system.variable(ref)
+            except UserError as e:
+                raise UserError(e.message, _where_signal(sc, src, ref)) from None
     rec = Recorder(out, variables, sc.record.decimation, sc.record.format, sc.record.chunk_rows,
                    metadata={"scenario_file": str(path), "scenario": src.text,
                              "run_id": getattr(ex, "run_id", None)})

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any, Literal, Union
 
+from ..metrics import METRICS
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 
@@ -61,7 +62,7 @@ class EventSpec(_Spec):
 
 
 class ExpectSpec(_Spec):
-    metric: str
+    metric: Literal[METRICS]
     signal: str
     reference: str | float | None = None
     window: tuple[float, float] | None = None

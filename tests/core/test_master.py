@@ -356,3 +356,21 @@ def test_unconnected_inputs_are_warned_about():
     s.add("m", Motor("m"))
     ex = Execution(s, base_step=0.1, stop=0.1)
     assert any("m.u" in w and "not connected" in w for w in ex.warnings)
+
+
+class Freeable(Counter):
+    type_name = "test_freeable"
+
+    def free(self):
+        self.freed = True
+
+
+def test_late_bad_input_still_frees_components():
+    from cosim.observers import MemoryRecorder
+    s = System()
+    s.add("c", Freeable("c"))
+    ex = Execution(s, base_step=0.1, stop=1.0)
+    ex.add_observer(MemoryRecorder(["c.nope"]))
+    with pytest.raises(UserError, match="no variable 'nope'"):
+        ex.run()
+    assert s.component("c").freed

@@ -86,6 +86,16 @@ BAD = {
                             r"components\.ref\.parameters: .*must be > 0"),
     "bad metric signal": (GOOD.replace("signal: g.y, window: [0, 0.99]", "signal: g.z, window: [0, 0.99]"),
                           r"'gain' has no variable 'z'"),
+    "unknown recorded variable": (GOOD.replace("variables: [g.y]", "variables: [g.y, g.q]"),
+                                  r"s\.yaml:14: record\.variables\[1\]: 'gain' has no variable 'q'"),
+    "parameter of the wrong type": (GOOD.replace("{k: 3.0}", "{k: abc}"),
+                                    r"s\.yaml:10: components\.g\.parameters\.k: expected a Real"),
+    "unknown metric": (GOOD.replace("metric: max,", "metric: maximum,"),
+                       r"s\.yaml:18: expect\[0\]\.metric: Input should be 'settling_time'"),
+    "step not a multiple": (GOOD.replace("    type: gain\n", "    type: gain\n    step: 0.015\n"),
+                            r"s\.yaml:10: components\.g\.step: step 0\.015 s is not a multiple"),
+    "unknown plot signal": (GOOD.replace("signals: [ref.y, g.y]", "signals: [ref.y, g.yy]"),
+                            r"s\.yaml:22: plot\.panels\[0\]: 'gain' has no variable 'yy'"),
     "event on connected input": (GOOD.replace("target: g.k", "target: g.u"),
                                  r"s\.yaml:16: events\[0\]: .*connected from ref\.y"),
 }
@@ -146,6 +156,13 @@ def test_unit_mismatch_and_loop(tmp_path, capsys):
     assert main(["validate", str(p)]) == 2
     err = capsys.readouterr().err
     assert "algebraic loop" in err and "g1.y -> g2.u -> g2.y -> g1.u" in err and "s.yaml:6" in err
+
+
+def test_unwritable_output_is_a_clear_error(tmp_path, capsys):
+    p = write(tmp_path, GOOD)
+    (tmp_path / "file").write_text("")
+    assert main(["run", str(p), "-o", str(tmp_path / "file" / "out")]) == 2
+    assert "cannot create the output directory" in capsys.readouterr().err
 
 
 def test_cli_subprocess_no_traceback(tmp_path):
