@@ -23,7 +23,7 @@ import zenoh
 
 from ..errors import UserError
 from . import keys
-from .remote import RemoteComponent, RemoteNotFound
+from .remote import RemoteComponent, RemoteLost, RemoteNotFound
 from .session import loopback_endpoint, make_config, open_session
 
 DEFAULT_TIMEOUT = 10.0          # s, per exchange
@@ -97,8 +97,14 @@ def spawn_server(name: str, run: str, connect: str, type_name: str | None = None
            "--params-json", json.dumps(dict(parameters or {}))]
     cmd += ["--type", type_name] if type_name else ["--fmu", fmu]
     log = tempfile.NamedTemporaryFile(prefix=f"cosim-serve-{name}-", suffix=".log", delete=False)
-    proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log, stderr=log,
-                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    try:
+        proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log, stderr=log,
+                                env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    except OSError as e:
+        log.close()
+        os.unlink(log.name)
+        raise UserError(f"cannot start a server process ({' '.join(cmd[:3])}): {e}",
+                        f"component '{name}'") from None
     log.close()
     proc.log_path = log.name
     return proc
@@ -131,7 +137,11 @@ def spawn_remote(name: str, run: str, type_name: str | None = None, fmu: str | N
     """Spawn a server on this host and connect to it; the server dies with ``free``."""
     key = ("hub",)
     session, endpoint = acquire_session(key, _make_hub)
-    proc = spawn_server(name, run, endpoint, type_name, fmu, parameters)
+    try:
+        proc = spawn_server(name, run, endpoint, type_name, fmu, parameters)
+    except BaseException:
+        release_session(key)
+        raise
 
     def on_free():
         try:
@@ -251,5 +261,44 @@ def remote_from_scenario(name: str, spec: Mapping[str, Any], run_id: str,
     except RemoteNotFound as e:
         raise UserError(e.message, f"{where}.remote") from None
     if params:
-        comp.set(params)
+        try:
+            _set_parameters(comp, params, where)
+        except BaseException:
+            comp.free()
+            raise
     return comp
+
+
+def _set_parameters(comp: RemoteComponent, params: Mapping[str, Any], where: str) -> None:
+    """Set scenario ``parameters:`` on a connected server; a bad one is a located UserError."""
+    from ..component import Causality, ComponentError, VarType
+    for key, value in params.items():
+        at = f"{where}.parameters.{key}"
+        try:
+            var = comp.description.variable(key)
+        except KeyError as e:
+            raise UserError(e.args[0], at) from None
+        if var.causality not in (Causality.PARAMETER, Causality.INPUT, Causality.LOCAL):
+            raise UserError(f"'{key}' is {var.causality.value}; only parameters, inputs and "
+                            "locals take a start value", at)
+        try:
+            if var.type == VarType.REAL:
+                if isinstance(value, bool):
+                    raise TypeError(value)
+                value = float(value)
+            elif var.type == VarType.INTEGER:
+                if isinstance(value, float) and not value.is_integer():
+                    raise ValueError(value)
+                value = int(value)
+            elif var.type == VarType.BOOLEAN:
+                value = bool(value)
+            else:
+                value = str(value)
+        except (TypeError, ValueError):
+            raise UserError(f"'{key}' expects a {var.type.value}, got {value!r}", at) from None
+        try:
+            comp.set({key: value})
+        except ComponentError as e:
+            if isinstance(e, RemoteLost):
+                raise
+            raise UserError(f"the server rejected {key} = {value!r}: {e.message}", at) from None

@@ -61,9 +61,9 @@ class _Watchdog:
                 items = list(self._items)
             for r in items:
                 d = r._deadline
-                if d is not None and now > d:
-                    r._deadline = None
-                    r._wake()
+                if d is not None and now > d and r._woken != d:
+                    r._woken = d     # once per step; the deadline itself stays (no race
+                    r._wake()        # with a do_step_begin setting the next one)
 
 
 _watchdog = _Watchdog()
@@ -124,6 +124,7 @@ class RemoteComponent(Component):
         self._out_key = key("out")
         self._out = session.declare_subscriber(self._out_key)
         self._deadline: float | None = None
+        self._woken: float | None = None
         self._subs = [self._out, session.declare_subscriber(key("state"), on_state),
                       session.liveliness().declare_subscriber(key("alive"), self._on_alive,
                                                               history=True)]
@@ -148,7 +149,12 @@ class RemoteComponent(Component):
                                  f"{connect_timeout:g} s (start one with `cosim serve "
                                  f"--name {self.server_name} --run {self.run} ...`)", self.name)
         master = f"{os.getpid()}.{next(_masters)}"
-        reply = self._ctl("hello", {"master": master}).json()
+        try:
+            reply = self._ctl("hello", {"master": master}).json()
+        except RemoteLost:
+            raise
+        except ComponentError as e:   # e.g. busy with another master: not usable at start
+            raise RemoteNotFound(e.message, self.name) from None
         self.description = description_from_json(reply["description"])
         self.server_pid = reply.get("pid")
         md = self.description
@@ -280,18 +286,27 @@ class RemoteComponent(Component):
         seq, self._pending = self._pending, None
         if seq is None:
             raise ComponentError("do_step_end without do_step_begin", self.name)
-        data = self._out.recv().payload.to_bytes()   # blocks in Zenoh, GIL released
-        self._deadline = None
-        if len(data) == self._out_struct.size:   # hot path: the expected OUTPUTS
-            f = self._out_struct.unpack(data)
-            if (f[0] == MAGIC and f[1] == VERSION and f[2] == OUTPUTS and f[5] == seq
-                    and f[8] == self._out_schema):
-                self._outputs = f[9:]
-                return
-        if data == WAKE:
+        while True:
+            data = self._out.recv().payload.to_bytes()   # blocks in Zenoh, GIL released
+            if len(data) == self._out_struct.size:   # hot path: the expected OUTPUTS
+                f = self._out_struct.unpack(data)
+                if (f[0] == MAGIC and f[1] == VERSION and f[2] == OUTPUTS and f[5] == seq
+                        and f[8] == self._out_schema):
+                    self._deadline = None
+                    self._outputs = f[9:]
+                    return
+            if data != WAKE:
+                break
+            # a wake meant for an earlier step (the watchdog fired as its reply came in)
+            # says nothing about this one: only a loss or this step's deadline counts
+            deadline = self._deadline
+            if self._lost is None and deadline is not None and time.monotonic() <= deadline:
+                continue
+            self._deadline = None
             if self._lost is None:
                 self._lost = f"no reply within {self.timeout:g} s"
             raise RemoteLost(f"server {self._where}: {self._lost} (step)", self.name, self._t)
+        self._deadline = None
         msg = self._wait(seq, "step", self._t, first=data)   # anything else: full checks
         if msg.kind != OUTPUTS or msg.schema != self._out_schema \
                 or len(msg.values) != len(self._outputs):
@@ -313,10 +328,12 @@ class RemoteComponent(Component):
             if self._lost is None and self._token is not None:
                 self._ctl("free")
         finally:
-            self._close_bus()
-            if self._on_free is not None:
-                on_free, self._on_free = self._on_free, None
-                on_free()
+            try:
+                self._close_bus()
+            finally:   # even if the session is already closed: stop the spawned server
+                if self._on_free is not None:
+                    on_free, self._on_free = self._on_free, None
+                    on_free()
 
     def _close_bus(self) -> None:
         _watchdog.forget(self)

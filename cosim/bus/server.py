@@ -39,10 +39,31 @@ def make_component(name: str, type_name: str | None = None, fmu: str | None = No
         raise UserError("give exactly one of a component type or an FMU path")
     if type_name is not None:
         from .. import registry
+        from ..component import _coerce
         try:
-            return registry.create(type_name, name, parameters or {})
+            cls = registry.lookup(type_name)
+        except KeyError as e:
+            raise UserError(e.args[0], f"component '{name}'") from None
+        md = cls.model_description()
+        for key, value in (parameters or {}).items():   # locate a bad one by its name
+            where = f"component '{name}': parameters.{key}"
+            try:
+                var = md.variable(key)
+            except KeyError as e:
+                raise UserError(e.args[0], where) from None
+            try:
+                _coerce(var, value)
+            except (TypeError, ValueError):
+                raise UserError(f"'{key}' expects a {var.type.value}, got {value!r}",
+                                where) from None
+        try:
+            return cls(name, parameters or {})
+        except UserError:
+            raise
         except (KeyError, ValueError, TypeError) as e:
-            raise UserError(str(e).strip("'\""), f"component '{name}'") from None
+            msg = e.args[0] if e.args else str(e)
+            raise UserError(f"invalid parameters for '{type_name}': {msg}",
+                            f"component '{name}'") from None
     try:
         from ..fmi import FmuComponent
     except ImportError as e:
@@ -122,9 +143,27 @@ class Server:
     def _step_loop(self, sub) -> None:
         """STEPs are served on this thread, blocked in Zenoh (GIL released) in between."""
         while not self.stopped.is_set():
-            data = sub.recv().payload.to_bytes()
-            if data != WAKE:
+            try:
+                data = sub.recv().payload.to_bytes()
+            except Exception:  # noqa: BLE001 - the subscriber is gone: the server closes
+                break
+            if data == WAKE:
+                continue
+            try:
                 self._on_step(data)
+            except Exception as e:  # noqa: BLE001 - e.g. an output that is not a number
+                self._reply_failure(self._pub_out, data, e)
+
+    def _reply_failure(self, pub, data: bytes, e: BaseException) -> None:
+        """Answer a message whose handling failed unexpectedly, so the master is not left
+        waiting for its timeout (and this server thread keeps serving)."""
+        seq = int.from_bytes(data[12:20], "little") if len(data) >= 20 else 0
+        who = int.from_bytes(data[36:44], "little") if len(data) >= 44 else 0
+        try:
+            self._error(pub, seq, _describe(e), who if pub is self._pub_state else 0)
+        except Exception as e2:  # noqa: BLE001 - cannot even answer: say so here
+            print(f"cosim serve {self.name}: cannot answer seq {seq}: {e2}", file=sys.stderr,
+                  flush=True)
 
     def _on_step(self, data: bytes) -> None:
         with self._lock:
@@ -191,12 +230,22 @@ class Server:
                 c._setter(v.type)([v.vr], [_to_type(v.type, x)])
 
     def _on_ctl(self, sample: zenoh.Sample) -> None:
+        data = sample.payload.to_bytes()
+        try:
+            self._handle_ctl(data)
+        except Exception as e:  # noqa: BLE001 - never leave the master without a reply
+            self._reply_failure(self._pub_state, data, e)
+
+    def _handle_ctl(self, data: bytes) -> None:
         with self._lock:
             try:
-                msg = codec.decode(sample.payload.to_bytes())
+                msg = codec.decode(data)
                 body = msg.json() or {}
             except codec.CodecError as e:
                 return self._error(self._pub_state, 0, f"undecodable CTL: {e}")
+            if not isinstance(body, dict):
+                return self._error(self._pub_state, msg.seq, "CTL body is not a JSON object",
+                                   msg.schema)
             op, who = body.get("op"), msg.schema
             if msg.kind != CTL:
                 return self._error(self._pub_state, msg.seq, "expected CTL on 'ctl'", who)
@@ -287,8 +336,15 @@ class Server:
     def _detach(self) -> None:
         if self.once:
             self.stop()
-        else:
+            return
+        try:
             self._new_component()
+        except Exception as e:  # noqa: BLE001 - e.g. the FMU file went away: stop serving
+            self._attached = False
+            self._fast = None
+            print(f"cosim serve {self.name}: cannot make a fresh component for the next "
+                  f"master ({e}); exiting", file=sys.stderr, flush=True)
+            self.stop()
 
     # ------------------------------------------------------------------
     def stop(self) -> None:
@@ -333,8 +389,14 @@ def _watch_parent(stop: threading.Event, interval: float = 0.5) -> None:
 def serve(args) -> int:
     """Handler of ``cosim serve``."""
     from .session import config_from_args, open_session
-    keys.check_chunk(args.name, "component name")
-    keys.check_chunk(args.run, "run id")
+    for value, what, opt in ((args.name, "component name", "--name"),
+                             (args.run, "run id", "--run")):
+        try:
+            keys.check_chunk(value, what)
+            if opt == "--name" and value == keys.TELEMETRY:
+                raise UserError(f"component name '{keys.TELEMETRY}' is reserved on the bus")
+        except UserError as e:
+            raise UserError(e.message, opt) from None
     params = _parse_params(args)
     factory = lambda: make_component(args.name, args.type, args.fmu, params)  # noqa: E731
     factory()  # fail early (exit 2) on a bad type, FMU or parameter
@@ -367,9 +429,13 @@ def _parse_params(args) -> dict:
     params: dict = {}
     if args.params_json:
         try:
-            params.update(json.loads(args.params_json))
+            given = json.loads(args.params_json)
         except ValueError as e:
             raise UserError(f"not valid JSON: {e}", "--params-json") from None
+        if not isinstance(given, dict):
+            raise UserError(f"expected a JSON object of name: value, got {args.params_json!r}",
+                            "--params-json")
+        params.update(given)
     for item in args.param or ():
         k, sep, v = item.partition("=")
         if not sep or not k:

@@ -14,6 +14,7 @@ from __future__ import annotations
 import atexit
 import json
 import os
+import re
 import socket
 import threading
 from typing import Sequence
@@ -56,7 +57,7 @@ def make_config(mode: str = "peer", listen: Sequence[str] | None = None,
         try:
             cfg = zenoh.Config.from_file(config_file)
         except Exception as e:  # zenoh raises ZError with the parser's message
-            raise UserError(f"invalid Zenoh config: {e}", config_file) from None
+            raise UserError(f"invalid Zenoh config: {zenoh_message(e)}", config_file) from None
         explicit_mode = mode != "peer"
     else:
         cfg = zenoh.Config()
@@ -90,11 +91,27 @@ def make_config(mode: str = "peer", listen: Sequence[str] | None = None,
     return cfg
 
 
+_RUST_LOCATION = re.compile(r"\s+at /\S+\.rs:\d+\.?")
+_JSON5_MSG = re.compile(r'Json5Err\(Message \{ msg: "(.*?)(?:\s+at /\S+\.rs:\d+\.?)?", '
+                        r'location: (?:None|Some\(Location \{[^}]*\}\)) \}\)')
+
+
+def zenoh_message(e: BaseException) -> str:
+    """Zenoh's error text without the Rust source locations and Debug wrappers."""
+    text = str(e)
+    text = _JSON5_MSG.sub(lambda m: m.group(1), text)
+    return _RUST_LOCATION.sub("", text).strip()
+
+
+_OPTION = {"listen/endpoints": "--listen", "connect/endpoints": "--connect", "mode": "--mode"}
+
+
 def _insert(cfg: zenoh.Config, key: str, value) -> None:
     try:
         cfg.insert_json5(key, json.dumps(value))
     except Exception as e:
-        raise UserError(f"cannot set Zenoh config {key} = {value!r}: {e}") from None
+        raise UserError(f"cannot set Zenoh config {key} = {value!r}: {zenoh_message(e)}",
+                        _OPTION.get(key)) from None
 
 
 _opened: list[zenoh.Session] = []
@@ -128,7 +145,7 @@ def open_session(config: zenoh.Config | None = None, **options) -> zenoh.Session
     except Exception as e:
         ep = options.get("connect") or options.get("listen") or ""
         raise UserError(f"cannot open Zenoh session{' on ' + ', '.join(ep) if ep else ''}: "
-                        f"{e}") from None
+                        f"{zenoh_message(e)}") from None
     _opened[:] = [s for s in _opened if not s.is_closed()]
     _opened.append(session)
     return session

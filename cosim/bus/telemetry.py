@@ -44,14 +44,21 @@ class TelemetryPublisher:
         self.count = 0
 
     def start(self, execution) -> None:
-        from ..observers import Sampler
         if self.run_id is None:
             self.run_id = keys.check_chunk(getattr(execution, "run_id", None) or "default",
                                            "run id")
         if self._session is None:
             from .session import open_session
             self._session = open_session(**self._options)
-        system = execution.system
+        try:
+            self._declare(execution.system)
+        except BaseException:   # the execution calls stop() only after a good start
+            self.stop(None)
+            raise
+        self._n = 0
+
+    def _declare(self, system) -> None:
+        from ..observers import Sampler
         sampler = Sampler(self.variables)
         sampler.bind(system)
         by_comp: dict[str, list[str]] = {}
@@ -68,7 +75,6 @@ class TelemetryPublisher:
             pub = self._session.declare_publisher(keys.telemetry_key(self.run_id, comp),
                                                   congestion_control=zenoh.CongestionControl.DROP)
             self._groups.append((pub, readers, codec.schema_hash(names), {"names": names}))
-        self._n = 0
 
     def observe(self, t_ns: int) -> None:
         n = self._n
@@ -91,15 +97,38 @@ class TelemetryPublisher:
 
 def monitor(args) -> int:
     """Handler of ``cosim monitor``: print (and/or record as CSV) telemetry live."""
-    from .session import config_from_args, open_session
-    keyexpr = args.keyexpr if "/" in args.keyexpr else keys.telemetry_key(args.keyexpr, "*")
+    from .session import config_from_args, open_session, zenoh_message
+    if "/" in args.keyexpr:
+        keyexpr = args.keyexpr
+        try:
+            zenoh.KeyExpr(keyexpr)
+        except Exception as e:  # noqa: BLE001 - zenoh raises ZError
+            raise UserError(f"not a valid key expression: {zenoh_message(e)}",
+                            "monitor KEYEXPR") from None
+    else:
+        try:
+            keyexpr = keys.telemetry_key(args.keyexpr, "*")
+        except UserError as e:
+            raise UserError(e.message, "monitor KEYEXPR") from None
+    if args.count < 0:
+        raise UserError(f"must be >= 0, got {args.count}", "--count")
+    if args.timeout < 0:
+        raise UserError(f"must be >= 0, got {args.timeout:g}", "--timeout")
     if not (args.connect or args.listen or args.zenoh_config):
         raise UserError("say where the run publishes: --connect ENDPOINT (e.g. the "
                         "TelemetryPublisher's tcp/127.0.0.1:7450), --listen or --zenoh-config")
-    session = open_session(config_from_args(args))
+    try:
+        out = open(args.csv, "w", newline="") if args.csv else None
+    except OSError as e:
+        raise UserError(f"cannot write: {e.strerror}", args.csv) from None
+    try:
+        session = open_session(config_from_args(args))
+    except BaseException:
+        if out:
+            out.close()
+        raise
     done = threading.Event()
     lock = threading.Lock()
-    out = open(args.csv, "w", newline="") if args.csv else None
     writer = csv.writer(out) if out else None
     if writer:
         writer.writerow(["time", "run", "component", "variable", "value"])

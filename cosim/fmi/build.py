@@ -334,7 +334,13 @@ def package_fmu(model_description: str, c_files: Iterable[str | os.PathLike],
         raise UserError("model description has no modelIdentifier or fmiVersion 2/3", where)
     ident, fmi3 = ident.group(1), version.group(1) == "3"
     target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise UserError(f"cannot create the output directory: {e.strerror}",
+                        str(target.parent)) from None
+    if target.is_dir():
+        raise UserError("is a directory, cannot write the FMU there", str(target))
     c_files = [Path(f) for f in c_files]
     with tempfile.TemporaryDirectory(prefix="cosim_fmu_build_") as tmp:
         root = Path(tmp) / "fmu"
@@ -343,7 +349,11 @@ def package_fmu(model_description: str, c_files: Iterable[str | os.PathLike],
         cmd = ["gcc", "-shared", "-fPIC", "-O2", "-std=c99", "-ffp-contract=off", "-Wall", "-Wno-unused-parameter",
                "-Wno-unused-variable", *[f"-I{d}" for d in include_dirs], f"-I{fmi_headers()}",
                *map(str, c_files), "-o", str(lib_dir / (ident + fmpy.sharedLibraryExtension)), "-lm"]
-        res = subprocess.run(cmd, capture_output=True, text=True)
+        try:
+            res = subprocess.run(cmd, capture_output=True, text=True)
+        except FileNotFoundError:
+            raise UserError("gcc not found: building the C FMUs needs a C compiler on "
+                            "PATH", where) from None
         if res.returncode != 0:
             raise UserError(f"gcc failed (exit {res.returncode}):\n{res.stderr.strip()}\n"
                             f"command: {' '.join(cmd)}", where)
@@ -425,7 +435,12 @@ def add_arguments(p) -> None:
 
 def run(args) -> int:
     if args.check:
-        stale = [p for d in model_dirs() if not args.names or d.name in args.names
+        dirs = model_dirs()
+        unknown = set(args.names or ()) - {d.name for d in dirs}
+        if unknown:
+            raise UserError(f"no model directory {', '.join(sorted(unknown))} "
+                            f"(have: {', '.join(d.name for d in dirs)})", str(FMU_SRC))
+        stale = [p for d in dirs if not args.names or d.name in args.names
                  for p in generate(load_spec(d), check=True)]
         for p in stale:
             print(f"out of date: {p} (run python tools/build_fmus.py)")

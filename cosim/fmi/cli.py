@@ -85,9 +85,12 @@ def _info(args) -> int:
 def _validate(args) -> int:
     from fmpy.validation import validate_fmu
     bad = 0
+    import zipfile
     for path in args.paths:
         if not os.path.isfile(path):
             raise UserError("FMU file not found", path)
+        if not zipfile.is_zipfile(path):
+            raise UserError("not an FMU: the file is not a zip archive", path)
         problems = validate_fmu(path)
         if problems:
             bad += 1

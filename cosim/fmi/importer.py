@@ -104,6 +104,8 @@ def read_description(path: str | os.PathLike, fmpy_md=None) -> tuple[ModelDescri
 
     path = os.fspath(path)
     if fmpy_md is None:
+        if os.path.isdir(path):
+            raise UserError("is a directory, expected an FMU file (.fmu)", path)
         if not os.path.isfile(path):
             raise UserError("FMU file not found", path)
         if not zipfile.is_zipfile(path):
@@ -210,6 +212,7 @@ class FmuComponent(Component):
         self._last_error = ""
         self._freed = False
         self._failed = False
+        self._fatal = False
         self._live = [True]          # cleared by free(); checked by prepared readers/writers
         self._states: "weakref.WeakSet[FmuState]" = weakref.WeakSet()
         self._start, self._stop, self._tol = 0.0, None, None
@@ -218,11 +221,13 @@ class FmuComponent(Component):
         self._get_cache: dict[tuple, Callable] = {}
         self._set_cache: dict[tuple, Callable] = {}
 
+        tmp = tempfile.mkdtemp(prefix=f"cosim_fmu_{name}_")
+        self._cleanup = weakref.finalize(self, shutil.rmtree, tmp, True)
         try:
-            self.unzip_dir = extract(self.path, tempfile.mkdtemp(prefix=f"cosim_fmu_{name}_"))
+            self.unzip_dir = extract(self.path, tmp)
         except Exception as e:
+            self._cleanup()
             raise UserError(f"cannot unpack FMU: {e}", self.path) from None
-        self._cleanup = weakref.finalize(self, shutil.rmtree, str(self.unzip_dir), True)
         if logging_on is None:
             logging_on = log.isEnabledFor(logging.DEBUG)
         ident = md.coSimulation.modelIdentifier
@@ -339,6 +344,8 @@ class FmuComponent(Component):
         if status > 1:
             if status >= 3:
                 self._failed = True      # FMI: no terminate after Error/Fatal
+                if status == 4:
+                    self._fatal = True   # ... and nothing at all after Fatal
             label = _STATUS[status] if 0 <= status < 6 else f"illegal status {status}"
             raise self._error(f"{fname} returned {'fmi3' if self.fmi3 else 'fmi2'}{label}")
 
@@ -406,16 +413,22 @@ class FmuComponent(Component):
             self._call("fmi3Terminate" if self.fmi3 else "fmi2Terminate")
 
     def free(self):
-        """Free the instance, unload the library and remove the unpacked files."""
+        """Free the instance, unload the library and remove the unpacked files (after an
+        fmi2Fatal/fmi3Fatal nothing is called: FMI allows no call then)."""
         if self._freed:
             return
-        for s in list(self._states):
-            s.release()
         self._live[0] = False
-        if self._instantiated:
-            self._fmu.freeInstance()
         self._freed = True
-        self._cleanup()
+        try:
+            for s in list(self._states):
+                if self._fatal:   # FMI: after Fatal no function may be called any more
+                    s._free = None
+                else:
+                    s.release()
+            if self._instantiated and not self._fatal:
+                self._fmu.freeInstance()
+        finally:
+            self._cleanup()
 
     # batched values -------------------------------------------------------------
     def _groups(self, vrs: tuple, vtype: VarType) -> list[tuple[str, list[int]]]:
