@@ -44,6 +44,25 @@ def _assignments(text: str, name: str) -> dict:
     return out
 
 
+def _check_outputs(args, *options: str) -> None:
+    """Before any computation: the files of --plot (a supported image format) and of
+    ``options`` (e.g. --out) can be written - a long run must not end in a traceback."""
+    from cosim.analysis.data import check_output_path
+    if getattr(args, "plot", None):
+        from cosim.analysis.plot import check_plot_path
+        check_plot_path(args.plot)
+    for opt in options:
+        path = getattr(args, opt.lstrip("-").replace("-", "_"), None)
+        if path:
+            check_output_path(path, opt)
+
+
+def _positive(value: float, name: str) -> float:
+    if not value > 0 or not np.isfinite(value):
+        raise UserError(f"must be a finite number > 0, got {value}", name)
+    return value
+
+
 def _print_json(obj) -> None:
     """Strict JSON: numpy scalars as numbers, inf/nan as null."""
     from cosim.analysis.data import jsonable
@@ -67,6 +86,7 @@ def _complex_pairs(text: str, name: str) -> list[complex]:
 # identify -------------------------------------------------------------------
 def _identify_p1z(args) -> int:
     from cosim.analysis import p1z
+    _check_outputs(args)
     res = p1z.fit_file(args.data, time_col=args.time_col, u_col=args.input_col,
                        y_col=args.output_col, hold=args.hold, plot=args.plot)
     if args.json:
@@ -84,6 +104,16 @@ def _identify_p1z(args) -> int:
 
 def _identify_motor(args) -> int:
     from cosim.analysis import motor
+    _check_outputs(args)
+    _positive(args.shaft_ratio, "--shaft-ratio")
+    target = None
+    if args.target_model:
+        target = _floats(args.target_model, "--target-model", 3)
+        if not all(np.isfinite(target)) or target[0] == 0 or not target[2] > 0:
+            raise UserError(f"expected KP,TZ,TP1 with KP != 0 and TP1 > 0 s (finite), got "
+                            f"{args.target_model!r}", "--target-model")
+    input_scale = (motor.speed_scale(args.input_unit, "--input-unit") if args.input_unit
+                   else motor.speed_scale(args.speed_unit))
     fixed = motor.parse_assignments(args.fixed, "--fixed") if args.fixed else {}
     free = [s.strip() for s in args.free.split(",") if s.strip()] if args.free else None
     start = motor.parse_assignments(args.start, "--start") if args.start else None
@@ -91,11 +121,8 @@ def _identify_motor(args) -> int:
                               w_col=args.speed_col, i_col=args.current_col,
                               free=free, fixed=fixed, start=start,
                               speed_scale=motor.speed_scale(args.speed_unit),
-                              input_scale=motor.speed_scale(args.input_unit or args.speed_unit)
-                              / args.shaft_ratio,
-                              hold=args.hold, plot=args.plot,
-                              target=_floats(args.target_model, "--target-model", 3)
-                              if args.target_model else None)
+                              input_scale=input_scale / args.shaft_ratio,
+                              hold=args.hold, plot=args.plot, target=target)
     if args.json:
         _print_json(res.as_json())
     else:
@@ -114,6 +141,7 @@ def _identify_motor(args) -> int:
 # calibrate ------------------------------------------------------------------
 def _calibrate_force_ring(args) -> int:
     from cosim.analysis import calibration
+    _check_outputs(args)
     cal = calibration.calibrate_file(args.data, u_col=args.voltage_col,
                                      f_col=args.force_col, plot=args.plot)
     if args.json:
@@ -132,8 +160,11 @@ def _calibrate_force_ring(args) -> int:
 # tune -----------------------------------------------------------------------
 def _tune_lqr_pid(args) -> int:
     from cosim.analysis import lqr_pid, motor_params
+    _check_outputs(args)
     params = motor_params.load_motor(args.motor)
     q = _floats(args.q, "--q", 3)
+    if not args.load_inertia >= 0 or not np.isfinite(args.load_inertia):
+        raise UserError(f"must be >= 0 kg.m2, got {args.load_inertia}", "--load-inertia")
     res = lqr_pid.design(params, q=q, r=float(args.r), load_inertia=args.load_inertia)
     if args.plot:
         lqr_pid.plot_step(args.plot, params, res, load_inertia=args.load_inertia)
@@ -151,13 +182,21 @@ def _tune_lqr_pid(args) -> int:
 
 def _tune_observer(args) -> int:
     from cosim.analysis import observer
+    _check_outputs(args, "--out")
     model = observer.rig_model(case=args.case, motor=args.motor, params_file=args.params,
                                drive_kp=args.drive_kp, drive_ki=args.drive_ki, k1=args.k1,
                                r=args.radius)
     if args.method == "poles":
         poles = _complex_pairs(args.poles, "--poles") if args.poles else None
+        if poles is None:
+            _positive(args.omega, "--omega")
         res = observer.place(model, poles=poles, omega=args.omega, move=args.move)
     else:
+        if args.measurement_noise is None:
+            _positive(args.noise_std, "--noise-std")
+            _positive(args.sample_time, "--sample-time")
+        if args.process_noise is None and not args.force_drift >= 0:
+            raise UserError(f"must be >= 0 N^2/s, got {args.force_drift}", "--force-drift")
         V = (float(args.measurement_noise) if args.measurement_noise is not None
              else args.noise_std ** 2 * args.sample_time)
         W = (_floats(args.process_noise, "--process-noise", 4) if args.process_noise
@@ -184,6 +223,7 @@ def _tune_observer(args) -> int:
 
 def _tune_controller(args) -> int:
     from cosim.analysis import tuning
+    _check_outputs(args, "--out")
     res = tuning.tune_file(args.scenario, objective=args.objective,
                            overshoot_max=args.overshoot, budget=args.budget,
                            method=args.method, controller=args.controller,

@@ -75,9 +75,10 @@ def design(params: dict, q=(100.0, 5000.0, 0.0), r: float = 1.0,
     q = np.asarray(q, float).ravel()
     if q.size != 3:
         raise UserError(f"Q needs 3 diagonal entries (int e, e, e_d), got {q.size}", "--q")
-    if np.any(q < 0):
-        raise UserError("Q entries must be >= 0", "--q")
-    if not r > 0:
+    if np.any(q < 0) or not np.all(np.isfinite(q)):
+        raise UserError(f"Q entries must be finite and >= 0, got {', '.join(map(str, q))}",
+                        "--q")
+    if not r > 0 or not np.isfinite(r):
         raise UserError(f"R must be > 0, got {r}", "--r")
     a, b, c = motor_coefficients(params, load_inertia)
     A, B = augmented_system(a, b, c)

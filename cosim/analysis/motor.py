@@ -40,14 +40,14 @@ UNITS = {"R_a": "ohm", "K_E": "V.s/rad", "K_f": "N.m.s/rad", "L_a": "H", "K_T": 
 DEFAULT_FREE = ("R_a", "K_E", "K_f", "L_a", "K_T")
 
 
-def speed_scale(unit: str) -> float:
-    """Factor from ``unit`` (rad/s or rpm) to rad/s."""
+def speed_scale(unit: str, option: str = "--speed-unit") -> float:
+    """Factor from ``unit`` (rad/s or rpm) to rad/s; a UserError names ``option``."""
     u = unit.strip().lower()
     if u in ("rad/s", "rad_s", "rads"):
         return 1.0
     if u in ("rpm", "r/min", "1/min"):
         return 2 * np.pi / 60.0
-    raise UserError(f"unknown speed unit '{unit}', expected rad/s or rpm", "--speed-unit")
+    raise UserError(f"unknown speed unit '{unit}', expected rad/s or rpm", option)
 
 
 def parse_assignments(text: str, opt: str) -> dict:

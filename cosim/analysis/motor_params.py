@@ -40,11 +40,13 @@ def normalize(params: dict, where: str = "motor parameters") -> dict:
         if key is None:
             continue  # other entries (kp, ki, stds, fit ...) are ignored here
         try:
+            if isinstance(v, bool):
+                raise TypeError
             val = float(v)
         except (TypeError, ValueError):
             raise UserError(f"'{k}' must be a number, got {v!r}", where) from None
-        if not val > 0:
-            raise UserError(f"'{k}' must be > 0, got {val}", where)
+        if not val > 0 or val == float("inf"):
+            raise UserError(f"'{k}' must be a finite number > 0, got {val}", where)
         out[key] = val
     missing = [k for k in KEYS if k not in out]
     if missing:
@@ -64,6 +66,8 @@ def load_motor(spec: str) -> dict:
     if not os.path.exists(spec):
         raise UserError(f"motor parameter set or file not found; use "
                         f"{'|'.join(SETS)} or a JSON/YAML file", spec)
+    if os.path.isdir(spec):
+        raise UserError("is a directory, expected a JSON/YAML file of motor parameters", spec)
     try:
         with open(spec, encoding="utf-8") as fh:
             text = fh.read()
@@ -80,8 +84,14 @@ def load_motor(spec: str) -> dict:
                 data = yaml.safe_load(text)
     except UserError:
         raise
-    except Exception as exc:
-        raise UserError(f"cannot read motor parameters: {exc}", spec) from None
+    except UnicodeDecodeError:
+        raise UserError("not UTF-8 text; expected a JSON/YAML file of motor parameters",
+                        spec) from None
+    except Exception as exc:  # yaml errors carry a line mark
+        mark = getattr(exc, "problem_mark", None)
+        where = f"{spec}:{mark.line + 1}" if mark is not None else spec
+        msg = getattr(exc, "problem", None) or str(exc).strip().splitlines()[0]
+        raise UserError(f"cannot read motor parameters: {msg}", where) from None
     if not isinstance(data, dict):
         raise UserError("expected a mapping of motor parameters", spec)
     if isinstance(data.get("parameters"), dict):

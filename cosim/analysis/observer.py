@@ -80,16 +80,39 @@ class RigModel:
         return float(self.C[0, 1])
 
 
+_OPTION = {"r": "--radius", "k1": "--k1", "drive_kp": "--drive-kp", "drive_ki": "--drive-ki"}
+
+
+def _number(value, key: str, where: str) -> float:
+    """``value`` as a float, or a UserError naming ``key`` at ``where``."""
+    try:
+        if isinstance(value, bool):
+            raise TypeError
+        return float(value)
+    except (TypeError, ValueError):
+        raise UserError(f"'{key}' must be a number, got {value!r}", where) from None
+
+
 def _load_file(path: str) -> dict:
     if not os.path.exists(path):
         raise UserError("parameter file not found", path)
-    with open(path, encoding="utf-8") as fh:
-        text = fh.read()
+    if os.path.isdir(path):
+        raise UserError("is a directory, expected a JSON/YAML parameter file", path)
+    try:
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read()
+    except UnicodeDecodeError:
+        raise UserError("not UTF-8 text; expected a JSON/YAML parameter file", path) from None
+    except OSError as exc:
+        raise UserError(f"cannot read parameters: {exc.strerror or exc}", path) from None
     try:
         import yaml
         data = yaml.safe_load(text)
     except Exception as exc:  # yaml error
-        raise UserError(f"cannot parse parameters: {exc}", path) from None
+        mark = getattr(exc, "problem_mark", None)
+        where = f"{path}:{mark.line + 1}" if mark is not None else path
+        msg = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise UserError(f"cannot parse parameters: {msg}", where) from None
     if not isinstance(data, dict):
         raise UserError("expected a mapping of parameters", path)
     return data.get("parameters", data) if isinstance(data.get("parameters"), dict) else data
@@ -113,7 +136,7 @@ def rig_model(case: str = "1", motor: str = "identified", params_file: str | Non
         from cosim.analysis.motor_params import load_motor
         p = {**sets["identified"], **load_motor(motor)}
         extra = _load_file(motor)
-        p.update({k: float(v) for k, v in extra.items() if k in RIG_KEYS})
+        p.update({k: _number(v, k, motor) for k, v in extra.items() if k in RIG_KEYS})
     p.setdefault("r", 0.04)
     p.update(_rig_defaults())
     p["m"] = CASE_MASS[case]
@@ -124,12 +147,21 @@ def rig_model(case: str = "1", motor: str = "identified", params_file: str | Non
         if bad:
             raise UserError(f"unknown parameter(s) {', '.join(bad)}; known: "
                             f"{', '.join(sorted(known))}", params_file)
-        p.update({k: float(v) for k, v in extra.items()})
+        p.update({k: _number(v, k, params_file) for k, v in extra.items()})
     p.update({k: float(v) for k, v in overrides.items() if v is not None})
+
+    def source(k):  # where a value came from: option, parameter file or motor file
+        if overrides.get(k) is not None:
+            return _OPTION.get(k, f"--{k}")
+        return params_file or (motor if motor not in sets else f"motor set '{motor}'")
+
     for k in ("R_a", "L_a", "K_T", "J_m", "k1", "r", "gear_ratio", "gear_efficiency",
               "shaft_ratio"):
-        if not p[k] > 0:
-            raise UserError(f"{k} must be > 0, got {p[k]}", params_file or f"--{k}")
+        if not p[k] > 0 or not np.isfinite(p[k]):
+            raise UserError(f"{k} must be > 0, got {p[k]}", source(k))
+    for k in ("K_E", "K_f", "drive_kp", "drive_ki"):
+        if not p[k] >= 0 or not np.isfinite(p[k]):
+            raise UserError(f"{k} must be >= 0, got {p[k]}", source(k))
     beta = p["r"] * p["shaft_ratio"] / p["gear_ratio"]
     alpha = beta / p["gear_efficiency"]
     kT = p["k1"] * beta

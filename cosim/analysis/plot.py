@@ -16,12 +16,31 @@ def _pyplot():
     return plt
 
 
+FORMATS = ("png", "pdf", "svg", "svgz", "eps", "ps", "jpg", "jpeg", "tif", "tiff", "webp")
+
+
+def check_plot_path(path: str, option: str = "--plot") -> None:
+    """UserError unless ``path`` is a writable file name with an image suffix (.png, ...)."""
+    from cosim.analysis.data import check_output_path
+    ext = os.path.splitext(path)[1].lower().lstrip(".")
+    if ext not in FORMATS:
+        raise UserError(f"unsupported figure format {('.' + ext) if ext else '(no suffix)'}; "
+                        f"expected one of {', '.join('.' + f for f in FORMATS)}",
+                        f"{option} {path}")
+    check_output_path(path, option)
+
+
 def _save(fig, path: str) -> str:
     d = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(d):
-        raise UserError("directory for the plot does not exist", path)
-    fig.savefig(path, dpi=110)
-    _pyplot().close(fig)
+    try:
+        if not os.path.isdir(d):
+            raise UserError("directory for the plot does not exist", path)
+        try:
+            fig.savefig(path, dpi=110)
+        except (OSError, ValueError) as exc:
+            raise UserError(f"cannot write the figure: {exc}", path) from None
+    finally:
+        _pyplot().close(fig)
     return path
 
 

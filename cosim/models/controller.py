@@ -26,6 +26,8 @@ Units: kp V/N, ki V/(N s), kd V s/N.  Gains of the scenarios are documented ther
 
 from __future__ import annotations
 
+import math
+
 from ..component import NativeComponent, Real
 from ..registry import register
 
@@ -58,8 +60,15 @@ class ForceController(NativeComponent):
     ]
 
     def check_parameters(self):
-        if not self.u_max > 0 or self.td_filter < 0 or self.tu_filter < 0:
-            raise ValueError("u_max must be > 0, td_filter and tu_filter >= 0")
+        if not self.u_max > 0:
+            raise ValueError(f"u_max must be > 0 V, got {self.u_max}")
+        for k in ("td_filter", "tu_filter"):
+            v = getattr(self, k)
+            if not v >= 0 or v == math.inf:
+                raise ValueError(f"{k} must be >= 0 s, got {v}")
+        for k in ("kp", "ki", "kd", "u_start"):
+            if not math.isfinite(getattr(self, k)):
+                raise ValueError(f"{k} must be a finite number, got {getattr(self, k)}")
 
     def _clamp(self, u):
         lim = self.u_max

@@ -140,8 +140,12 @@ def resolve_motor_parameters(comp) -> None:
               "i_max", "max_substep", "Tp1", "u_max", "w_max", "u_supply", "r"):
         if not getattr(comp, k) > 0:
             raise ValueError(f"{k} must be > 0, got {getattr(comp, k)}")
-    if comp.Tz < 0 or comp.K_f < 0 or comp.K_E < 0:
-        raise ValueError("Tz, K_f and K_E must be >= 0")
+    for k in ("Tz", "K_f", "K_E", "drive_kp", "drive_ki"):
+        if not getattr(comp, k) >= 0:
+            raise ValueError(f"{k} must be >= 0, got {getattr(comp, k)}")
+    for k in MOTOR_KEYS + ("Kp_target", "Tp1", "Tz", "r"):
+        if not math.isfinite(getattr(comp, k)):
+            raise ValueError(f"{k} must be a finite number, got {getattr(comp, k)}")
 
 
 def motor_constants(comp) -> tuple:

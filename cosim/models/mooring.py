@@ -24,7 +24,6 @@ right only for that motion, like the study's RIFLEX table.
 from __future__ import annotations
 
 import bisect
-import csv
 from pathlib import Path
 
 from ..component import NativeComponent, Real, String
@@ -33,20 +32,22 @@ from ..registry import register
 DEFAULT_TABLE = Path(__file__).with_name("data") / "mooring_table_1to70.csv"
 
 
-def read_table(path) -> tuple[list[float], list[float], list[float]]:
-    """(heave, force_rising, force_falling) lists from a mooring CSV."""
-    path = Path(path)
-    with open(path, newline="") as fh:
-        lines = [ln for ln in fh if not ln.lstrip().startswith("#") and ln.strip()]
-    rows = list(csv.DictReader(lines))
-    try:
-        h = [float(r["heave"]) for r in rows]
-        up = [float(r["force_rising"]) for r in rows]
-        down = [float(r["force_falling"]) for r in rows]
-    except (KeyError, TypeError) as e:
-        raise ValueError(f"{path}: needs columns heave, force_rising, force_falling ({e})") from None
-    if len(h) < 2 or any(b <= a for a, b in zip(h, h[1:])):
-        raise ValueError(f"{path}: 'heave' must have >= 2 strictly increasing values")
+def read_table(path, key: str = "file") -> tuple[list[float], list[float], list[float]]:
+    """(heave, force_rising, force_falling) lists from a mooring CSV.
+
+    Bad files (missing, binary, wrong columns, a non-number, too few or non-increasing
+    heave values) raise ``ValueError`` naming ``key``, the file and the line."""
+    from .csvtable import read_numeric_columns
+
+    path = str(path)
+    (h, up, down), lines = read_numeric_columns(path, ("heave", "force_rising",
+                                                       "force_falling"), key)
+    if len(h) < 2:
+        raise ValueError(f"{key}: {path}: {len(h)} table row(s), need at least 2")
+    for k in range(1, len(h)):
+        if not h[k] > h[k - 1]:
+            raise ValueError(f"{key}: {path}:{lines[k]}: 'heave' must be strictly "
+                             f"increasing ({h[k]:g} after {h[k - 1]:g})")
     return h, up, down
 
 

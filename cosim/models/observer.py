@@ -69,7 +69,7 @@ from ..registry import register
 from .drive import (drive_exact, drive_rk4, exact_tables, integrator_variable,
                     motor_constants, motor_parameter_variables, motor_rhs,
                     resolve_motor_parameters, substeps_for)
-from .vessel import rig_parameter_variables
+from .vessel import check_rig_parameters, rig_parameter_variables
 
 _NAN = float("nan")
 
@@ -106,8 +106,9 @@ class ForceObserver(NativeComponent):
 
     def check_parameters(self):
         resolve_motor_parameters(self)
-        if self.k1 <= 0 or self.m < 0:
-            raise ValueError("k1 must be > 0 and m >= 0")
+        check_rig_parameters(self)
+        if not self.omega_o >= 0 or not math.isfinite(self.omega_o):
+            raise ValueError(f"omega_o must be >= 0 rad/s, got {self.omega_o}")
 
     def initialize(self):
         resolve_motor_parameters(self)

@@ -76,10 +76,14 @@ class ForceRing(NativeComponent):
                 self.slope = slope
             if math.isnan(self.intercept):
                 self.intercept = intercept
-        if self.slope == 0:
-            raise ValueError("slope must be nonzero")
-        if self.noise_std < 0 or self.quantization < 0 or self.delay < 0 or self.delay_steps < 0:
-            raise ValueError("noise_std, quantization, delay and delay_steps must be >= 0")
+        if self.slope == 0 or not math.isfinite(self.slope):
+            raise ValueError(f"slope must be nonzero and finite, got {self.slope}")
+        if not math.isfinite(self.intercept):
+            raise ValueError(f"intercept must be finite, got {self.intercept}")
+        for k in ("noise_std", "quantization", "delay", "delay_steps", "seed"):
+            v = getattr(self, k)
+            if not v >= 0 or v == math.inf:
+                raise ValueError(f"{k} must be >= 0, got {v}")
 
     def _voltage(self, f):
         u = (f - self.intercept) / self.slope

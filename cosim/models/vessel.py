@@ -73,6 +73,18 @@ def rig_parameter_variables():
     ]
 
 
+def check_rig_parameters(comp) -> None:
+    """ValueError naming the key for a bad ``m`` (>= 0 kg), ``k1`` (> 0 N/m) or a
+    non-finite ``y0``, ``x0``, ``g``."""
+    if not comp.m >= 0 or not math.isfinite(comp.m):
+        raise ValueError(f"m must be >= 0 kg (0: case 1, massless junction), got {comp.m}")
+    if not comp.k1 > 0 or not math.isfinite(comp.k1):
+        raise ValueError(f"k1 must be > 0 N/m, got {comp.k1}")
+    for k in ("y0", "x0", "g"):
+        if not math.isfinite(getattr(comp, k)):
+            raise ValueError(f"{k} must be a finite number, got {getattr(comp, k)}")
+
+
 @register
 class HeaveVessel(NativeComponent):
     """Mass-spring heave rig with an elastic tension-only line to the winch."""
@@ -96,11 +108,12 @@ class HeaveVessel(NativeComponent):
     ]
 
     def check_parameters(self):
-        for k in ("k1", "k_line", "max_substep"):
+        check_rig_parameters(self)
+        for k in ("k_line", "max_substep"):
             if not getattr(self, k) > 0:
                 raise ValueError(f"{k} must be > 0, got {getattr(self, k)}")
-        if self.m < 0 or self.c_line < 0:
-            raise ValueError("m and c_line must be >= 0")
+        if not self.c_line >= 0 or self.c_line == math.inf:
+            raise ValueError(f"c_line must be >= 0 N.s/m and finite, got {self.c_line}")
 
     # -- helpers -----------------------------------------------------------
     def tension(self, x, v, l_w, v_w):

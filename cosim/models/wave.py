@@ -45,16 +45,14 @@ class WaveSine(NativeComponent):
             raise ValueError(f"period must be > 0 s, got {self.period}")
         self._t = self._z = None
         if self.file:
-            import csv
-            with open(self.file, newline="") as fh:
-                rows = list(csv.DictReader(fh))
-            try:
-                self._t = [float(r["time"]) for r in rows]
-                self._z = [float(r["z"]) for r in rows]
-            except KeyError as e:
-                raise ValueError(f"{self.file}: needs columns 'time' and 'z' ({e})") from None
-            if len(self._t) < 2 or any(b <= a for a, b in zip(self._t, self._t[1:])):
-                raise ValueError(f"{self.file}: 'time' must have >= 2 increasing values")
+            from .csvtable import read_numeric_columns
+            (self._t, self._z), lines = read_numeric_columns(self.file, ("time", "z"))
+            if len(self._t) < 2:
+                raise ValueError(f"file: {self.file}: {len(self._t)} row(s), need at least 2")
+            for k in range(1, len(self._t)):
+                if not self._t[k] > self._t[k - 1]:
+                    raise ValueError(f"file: {self.file}:{lines[k]}: 'time' must be strictly "
+                                     f"increasing ({self._t[k]:g} s after {self._t[k - 1]:g} s)")
 
     def _eval(self, t):
         if self._t is not None:

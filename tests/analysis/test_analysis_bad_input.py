@@ -1,0 +1,154 @@
+"""Bad input to the analysis commands: exit 2 with a located message, never a traceback
+or an 'internal error' (exit 70)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from cosim.analysis.data import read_columns, read_csv_text
+from cosim.errors import UserError
+
+cli = pytest.importorskip("cosim.cli")
+
+
+def _write(tmp_path, text, name="d.csv"):
+    p = tmp_path / name
+    if isinstance(text, bytes):
+        p.write_bytes(text)
+    else:
+        p.write_text(text)
+    return str(p)
+
+
+def _run(capsys, argv):
+    rc = cli.main(argv)
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and "internal error" not in err, err
+    return rc, err
+
+
+# -- data files ---------------------------------------------------------------------
+def test_line_numbers_count_comment_and_blank_lines(tmp_path):
+    # pandas skipped the comments and blank lines and reported line 4 for line 8
+    p = _write(tmp_path, "# rig A\n# 2024\nu,y\n\n1,2\n2,4\n\n3,nan\n4,6\n")
+    with pytest.raises(UserError, match="column 'y'") as ei:
+        read_columns(p, ["u", "y"])
+    assert ei.value.where == f"{p}:8"
+    p = _write(tmp_path, "u,y\n# note\n1,2\n2,abc\n", "b.csv")
+    with pytest.raises(UserError, match="non-numeric") as ei:
+        read_columns(p, ["u", "y"])
+    assert ei.value.where == f"{p}:4"
+
+
+def test_row_with_extra_field_is_an_error_not_shifted_columns(tmp_path):
+    # pandas took the first column as an index and shifted every value one column left
+    p = _write(tmp_path, "time,u,y\n0,1,2,3\n0.1,2,3,4\n0.2,3,4,5\n")
+    with pytest.raises(UserError, match="4 field") as ei:
+        read_columns(p, ["u", "y"], time="time")
+    assert ei.value.where == f"{p}:2"
+    p = _write(tmp_path, "u,y\n1,2\n2\n3,4\n", "short.csv")
+    with pytest.raises(UserError, match="1 field") as ei:
+        read_columns(p, ["u", "y"])
+    assert ei.value.where == f"{p}:3"
+
+
+def test_duplicate_columns_binary_and_separator_hint(tmp_path):
+    with pytest.raises(UserError, match="duplicate column name.*'u'"):
+        read_columns(_write(tmp_path, "u,u,y\n1,2,3\n2,3,4\n"), ["u", "y"])
+    p = _write(tmp_path, bytes(range(256)) * 4, "bin.csv")
+    with pytest.raises(UserError, match="binary") as ei:
+        read_columns(p, ["u"])
+    assert ei.value.where == p and "\x00" not in str(ei.value)
+    p = _write(tmp_path, "u,y\n1,2\n".encode() + b"\xff\xfe3,4\n", "latin.csv")
+    with pytest.raises(UserError, match="UTF-8") as ei:
+        read_columns(p, ["u"])
+    assert ei.value.where == f"{p}:3"
+    with pytest.raises(UserError, match="separated by ';'"):
+        read_columns(_write(tmp_path, "u;y\n1;2\n2;3\n", "semi.csv"), ["u", "y"])
+    with pytest.raises(UserError, match="is a directory"):
+        read_columns(str(tmp_path), ["u"])
+
+
+def test_csv_reader_keeps_values_and_lines(tmp_path):
+    p = _write(tmp_path, "\ufeffu, y  # units: V, N\n1, 2\n\n3,4 # last\n")
+    header, rows, lines = read_csv_text(p)
+    assert header == ["u", "y"] and rows == [["1", "2"], ["3", "4"]] and lines == [2, 4]
+    d = read_columns(p, ["u", "y"])
+    assert np.allclose(d["y"], [2, 4])
+
+
+# -- command line -------------------------------------------------------------------
+@pytest.fixture
+def motor_csv(tmp_path):
+    t = np.arange(1, 101) * 1e-3
+    w0 = np.where(t > 0.02, 10.0, 0.0)
+    p = tmp_path / "motor.csv"
+    np.savetxt(p, np.column_stack([t, w0, w0 * 0.9, w0 * 0.01]), delimiter=",",
+               header="time,w0,w,i", comments="")
+    return str(p)
+
+
+@pytest.mark.parametrize("extra, where, what", [
+    (["--shaft-ratio", "0"], "--shaft-ratio", "> 0"),          # was ZeroDivisionError
+    (["--shaft-ratio=-43"], "--shaft-ratio", "> 0"),
+    (["--target-model", "1,2,0"], "--target-model", "TP1 > 0"),  # was ZeroDivisionError
+    (["--target-model=1,0.004,-0.01"], "--target-model", "TP1 > 0"),
+    (["--input-unit", "furlong"], "--input-unit", "rad/s or rpm"),  # named --speed-unit
+    (["--plot", "fit.txt"], "--plot", "unsupported figure format"),  # was ValueError
+])
+def test_identify_motor_bad_options(capsys, motor_csv, extra, where, what):
+    rc, err = _run(capsys, ["identify", "motor", motor_csv,
+                            "--fixed", "J_m=0.00213,kp=1,ki=10"] + extra)
+    assert rc == 2 and err.startswith(f"error: {where}") and what in err
+
+
+def test_plot_and_out_checked_before_the_work(capsys, tmp_path):
+    rc, err = _run(capsys, ["tune", "lqr-pid", "--plot", str(tmp_path / "x.txt")])
+    assert rc == 2 and "unsupported figure format .txt" in err
+    # an unwritable --out used to fail with FileNotFoundError after the design
+    rc, err = _run(capsys, ["tune", "observer", "--out", str(tmp_path / "no" / "k.json")])
+    assert rc == 2 and err.startswith("error: --out") and "does not exist" in err
+    rc, err = _run(capsys, ["tune", "observer", "--out", str(tmp_path)])
+    assert rc == 2 and "is a directory" in err
+    # tune controller: checked before the (long) optimization starts
+    rc, err = _run(capsys, ["tune", "controller", str(tmp_path / "none.yaml"), "--out",
+                            str(tmp_path / "no" / "g.yaml")])
+    assert rc == 2 and err.startswith("error: --out")
+
+
+def test_tune_bad_numbers(capsys, tmp_path):
+    rc, err = _run(capsys, ["tune", "lqr-pid", "--load-inertia=-1"])
+    assert rc == 2 and err.startswith("error: --load-inertia")
+    rc, err = _run(capsys, ["tune", "lqr-pid", "--q", "nan,1,1"])
+    assert rc == 2 and "finite" in err
+    rc, err = _run(capsys, ["tune", "observer", "--omega", "0"])
+    assert rc == 2 and err.startswith("error: --omega")
+    rc, err = _run(capsys, ["tune", "observer", "--radius", "0"])
+    assert rc == 2 and err.startswith("error: --radius")   # was named '--r'
+    rc, err = _run(capsys, ["tune", "observer", "--method", "kalman", "--sample-time", "0"])
+    assert rc == 2 and err.startswith("error: --sample-time")
+
+
+def test_parameter_files_with_bad_values(capsys, tmp_path):
+    p = _write(tmp_path, json.dumps({"k1": "abc"}), "p.json")
+    rc, err = _run(capsys, ["tune", "observer", "--params", p])   # was ValueError
+    assert rc == 2 and err.startswith(f"error: {p}:") and "'k1' must be a number" in err
+    p = _write(tmp_path, "k1: [1, 2]\n", "p.yaml")
+    rc, err = _run(capsys, ["tune", "observer", "--params", p])   # was TypeError
+    assert rc == 2 and "'k1' must be a number" in err
+    p = _write(tmp_path, bytes(range(256)), "p.bin")
+    rc, err = _run(capsys, ["tune", "observer", "--params", p])   # was UnicodeDecodeError
+    assert rc == 2 and "UTF-8" in err
+    p = _write(tmp_path, json.dumps({"drive_kp": -5}), "kp.json")
+    rc, err = _run(capsys, ["tune", "observer", "--params", p])
+    assert rc == 2 and err.startswith(f"error: {p}:") and "drive_kp must be >= 0" in err
+    m = {"R_a": 1.2, "K_E": 0.02, "K_f": 1e-6, "L_a": 2e-4, "K_T": 0.02, "J_m": 3e-6, "r": "x"}
+    p = _write(tmp_path, json.dumps(m), "m.json")
+    rc, err = _run(capsys, ["tune", "observer", "--motor", p])
+    assert rc == 2 and "'r' must be a number" in err
+    p = _write(tmp_path, "R_a: [1\n", "bad.yaml")
+    rc, err = _run(capsys, ["tune", "lqr-pid", "--motor", p])
+    assert rc == 2 and err.startswith(f"error: {p}:2:") and "\n" not in err.strip()
+    rc, err = _run(capsys, ["tune", "lqr-pid", "--motor", str(tmp_path)])
+    assert rc == 2 and "is a directory" in err
