@@ -124,7 +124,13 @@ def integrator_variable():
 
 
 def resolve_motor_parameters(comp) -> None:
-    """Fill NaN motor parameters of ``comp`` from its ``parameter_set``; check them."""
+    """Fill NaN motor parameters of ``comp`` from its ``parameter_set``; check them.
+
+    Called at creation and again at initialization: a parameter still holding the
+    value the set filled in earlier is refilled from the *current* set, so a
+    ``parameter_set`` changed after creation (an exported FMU or a remote server gets
+    its parameters set after instantiation) takes effect; values given explicitly
+    (different from the filled ones) are kept."""
     if comp.integrator not in INTEGRATORS:
         raise ValueError(f"integrator must be one of {', '.join(INTEGRATORS)}, "
                          f"got '{comp.integrator}'")
@@ -133,9 +139,14 @@ def resolve_motor_parameters(comp) -> None:
     except KeyError:
         raise ValueError(f"parameter_set must be one of {', '.join(PARAMETER_SETS)}, "
                          f"got '{comp.parameter_set}'") from None
+    filled = comp.__dict__.get("_motor_filled") or {}
+    now = {}
     for k in MOTOR_KEYS:
-        if math.isnan(getattr(comp, k)):
-            setattr(comp, k, float(ps[k]))
+        v = getattr(comp, k)
+        if math.isnan(v) or (k in filled and v == filled[k]):
+            now[k] = float(ps[k])
+            setattr(comp, k, now[k])
+    comp._motor_filled = now
     for k in ("R_a", "L_a", "K_T", "J_m", "gear_ratio", "gear_efficiency", "shaft_ratio",
               "i_max", "max_substep", "Tp1", "u_max", "w_max", "u_supply", "r"):
         if not getattr(comp, k) > 0:

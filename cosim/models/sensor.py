@@ -70,12 +70,18 @@ class ForceRing(NativeComponent):
     ]
 
     def check_parameters(self):
-        if math.isnan(self.slope) or math.isnan(self.intercept):
+        # a value filled from the file earlier is refilled (calibration_file may have been
+        # set after creation, e.g. in an exported FMU); explicit values are kept
+        filled = self.__dict__.get("_cal_filled") or {}
+        todo = [k for k in ("slope", "intercept")
+                if math.isnan(getattr(self, k)) or (k in filled and getattr(self, k) == filled[k])]
+        self._cal_filled = {}
+        if todo:
             slope, intercept = calibration(self.calibration_file)
-            if math.isnan(self.slope):
-                self.slope = slope
-            if math.isnan(self.intercept):
-                self.intercept = intercept
+            for k, v in (("slope", slope), ("intercept", intercept)):
+                if k in todo:
+                    setattr(self, k, v)
+                    self._cal_filled[k] = v
         if self.slope == 0 or not math.isfinite(self.slope):
             raise ValueError(f"slope must be nonzero and finite, got {self.slope}")
         if not math.isfinite(self.intercept):
@@ -94,6 +100,7 @@ class ForceRing(NativeComponent):
 
     def initialize(self):
         import numpy as np
+        self.check_parameters()   # parameters may have been set after creation
         self._rng = np.random.default_rng(self.seed)
         self._noise = []
         self._buf = None                      # sized on the first step (needs dt)

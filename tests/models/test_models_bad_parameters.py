@@ -103,3 +103,34 @@ def test_validate_names_line_and_key(tmp_path, capsys, comp, key, value, message
     assert "internal error" not in err and "Traceback" not in err, err
     assert err.startswith(f"error: {p}:") and f"components.{comp}" in err
     assert message in err and key in err
+
+
+# -- parameters set after creation (exported FMU, remote server) ---------------------
+def _init_with(type_name, created, later):
+    comp = registry.create(type_name, "c", created)
+    comp.setup_experiment(0.0)
+    comp.enter_initialization_mode()
+    comp.set(later)
+    comp.exit_initialization_mode()
+    return comp
+
+
+@pytest.mark.parametrize("type_name", ["motor_winch", "force_observer"])
+def test_parameter_set_changed_after_creation_takes_effect(type_name):
+    from cosim.models.drive import PARAMETER_SETS
+    ident = PARAMETER_SETS["identified"]
+    # the datasheet values filled in at creation used to stay (NaN was gone)
+    c = _init_with(type_name, {}, {"parameter_set": "identified"})
+    assert (c.R_a, c.J_m, c.shaft_ratio) == (ident["R_a"], ident["J_m"], ident["shaft_ratio"])
+    # explicit values are kept, given at creation or later
+    c = _init_with(type_name, {"R_a": 2.0}, {"parameter_set": "identified", "K_T": 0.5})
+    assert (c.R_a, c.K_T, c.L_a) == (2.0, 0.5, ident["L_a"])
+
+
+def test_ring_calibration_file_set_after_creation_takes_effect(tmp_path):
+    p = tmp_path / "cal.csv"
+    p.write_text("voltage_mV,force_N\n0,1\n1000,3\n2000,5\n")
+    c = _init_with("force_ring", {}, {"calibration_file": str(p)})
+    assert c.slope == pytest.approx(2.0) and c.intercept == pytest.approx(1.0)
+    c = _init_with("force_ring", {"slope": -10.0}, {"calibration_file": str(p)})
+    assert c.slope == -10.0 and c.intercept == pytest.approx(1.0)
