@@ -65,3 +65,20 @@ def test_case1_quasi_static_series_stiffness():
     assert v.T == pytest.approx(ks * (0.8 + 0.07 - 0.45 - 0.3), rel=1e-12)
     assert v.T == v.f_spring
     assert math.isfinite(v.x)
+
+
+def test_mooring_table_script_documents_its_constants():
+    """The generator's docstring gave c1 = 120 kN s/m; the code (and the table) use 150."""
+    import importlib.util
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[2] / "tools" / "data" / "make_mooring_table.py"
+    spec = importlib.util.spec_from_file_location("make_mooring_table", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    doc = " ".join(mod.__doc__.split())
+    assert f"c1 = {mod.C1 / 1e3:g} kN s/m" in doc
+    assert f"c2 = {mod.C2 / 1e3:g} kN s^2/m^2" in doc
+    assert f"EA = {mod.EA:g} N".replace("e+09", "e9") in doc
+    header = (Path(__file__).resolve().parents[2] / "cosim/models/data/"
+              "mooring_table_1to70.csv").read_text().splitlines()[0]
+    assert f"c1={mod.C1:g}" in header and f"c2={mod.C2:g}" in header

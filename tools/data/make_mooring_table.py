@@ -17,7 +17,7 @@ top-node vertical force for a sinusoidal heave of 4 m / 13 s full scale, i.e. 0.
    F_el = (EA / L) sin^2(phi) eta with EA = 1e9 N and phi the top angle from the
    horizontal (about 200 kN/m vertical, cf. 800-4800 kN over -9..+11 m for the FPSO line);
 3. plus a damping term for the line's drag and inertia, which is what makes the real
-   force hysteretic: F_dyn = c1 eta' + c2 eta' |eta'|, c1 = 120 kN s/m,
+   force hysteretic: F_dyn = c1 eta' + c2 eta' |eta'|, c1 = 150 kN s/m,
    c2 = 30 kN s^2/m^2 at full scale (chosen so the loop's half-width, ~400 kN, is about
    half the quasi-static swing; a plausible share for a deep-water line, not from RIFLEX).
 
