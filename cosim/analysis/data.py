@@ -88,10 +88,13 @@ def read_csv_text(path: str) -> tuple[list[str], list[list[str]], list[int]]:
         body = raw.split("#", 1)[0]
         if not body.strip():
             continue
-        try:
-            cells = [c.strip() for c in next(csv.reader([body], skipinitialspace=True))]
-        except (csv.Error, StopIteration) as exc:
-            raise UserError(f"cannot parse CSV line: {exc}", f"{path}:{k}") from None
+        if '"' in body:
+            try:
+                cells = [c.strip() for c in next(csv.reader([body], skipinitialspace=True))]
+            except (csv.Error, StopIteration) as exc:
+                raise UserError(f"cannot parse CSV line: {exc}", f"{path}:{k}") from None
+        else:
+            cells = [c.strip() for c in body.split(",")]
         if header is None:
             header, hline = cells, k
             dup = sorted({c for c in cells if cells.count(c) > 1})
@@ -151,6 +154,11 @@ def read_columns(path: str, columns: list[str], *, min_samples: int = 2,
             values = np.asarray(_to_float(frame[c], c, where_of), dtype=float)
         else:
             j = present.index(c)
+            try:
+                values = np.array([row[j] for row in rows], dtype=float)
+            except ValueError:  # find and name the bad cell
+                values = None
+        if values is None:
             values = np.empty(n)
             for k, row in enumerate(rows):
                 try:
