@@ -239,6 +239,24 @@ def remote_from_scenario(name: str, spec: Mapping[str, Any], run_id: str,
     if unknown:
         raise UserError(f"unknown key(s) {', '.join(sorted(unknown))}; expected "
                         f"{', '.join(sorted(known))}", f"{where}.remote")
+    for k in ("name", "endpoint", "run", "config", "user", "password_env"):
+        if remote.get(k) is not None and not isinstance(remote[k], str):
+            raise UserError(f"'{k}' must be a string, got {remote[k]!r}",
+                            f"{where}.remote.{k}")
+    for k, what in (("name", "component name"), ("run", "run id")):
+        if remote.get(k) is not None:
+            try:
+                keys.check_chunk(remote[k], what)
+            except UserError as e:
+                raise UserError(e.message, f"{where}.remote.{k}") from None
+    timeouts = {}
+    for k, default in (("timeout", DEFAULT_TIMEOUT), ("connect_timeout", DEFAULT_CONNECT_TIMEOUT)):
+        value = remote.get(k, default)
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if not ok or not 0 < value < float("inf"):
+            raise UserError(f"'{k}' must be a time in seconds > 0, got {value!r}",
+                            f"{where}.remote.{k}")
+        timeouts[k] = float(value)
     endpoint, config = remote.get("endpoint"), remote.get("config")
     if not endpoint and not config:
         raise UserError("give endpoint: (e.g. tcp/10.0.0.5:7447) or config: (a Zenoh "
@@ -255,9 +273,8 @@ def remote_from_scenario(name: str, spec: Mapping[str, Any], run_id: str,
         comp = connect_remote(name, str(remote.get("run", run_id)), endpoint,
                               server_name=remote.get("name"), config_file=config,
                               user=remote.get("user"), password=password,
-                              timeout=float(remote.get("timeout", DEFAULT_TIMEOUT)),
-                              connect_timeout=float(remote.get("connect_timeout",
-                                                               DEFAULT_CONNECT_TIMEOUT)))
+                              timeout=timeouts["timeout"],
+                              connect_timeout=timeouts["connect_timeout"])
     except RemoteNotFound as e:
         raise UserError(e.message, f"{where}.remote") from None
     if params:

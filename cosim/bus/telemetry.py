@@ -138,7 +138,11 @@ def monitor(args) -> int:
         try:
             msg = codec.decode(sample.payload.to_bytes())
             run, comp = keys.parse_telemetry_key(sample.key_expr)
-            names = (msg.json() or {}).get("names", [])
+            body = msg.json() or {}
+            names = body.get("names", []) if isinstance(body, dict) else None
+            if msg.kind != codec.TELEMETRY or not isinstance(names, list):
+                raise ValueError(f"not a TELEMETRY message with a list of names "
+                                 f"({codec.KIND_NAMES[msg.kind]})")
         except (codec.CodecError, ValueError) as e:
             print(f"warning: {sample.key_expr}: {e}", file=sys.stderr)
             return

@@ -178,6 +178,7 @@ class FmuState:
         if self._free is not None and self.ptr:
             self._free(self.ptr)
         self._free = None
+        self.ptr = None      # a released state can never be set again (use after free)
 
     def __del__(self):
         try:
@@ -422,7 +423,7 @@ class FmuComponent(Component):
         try:
             for s in list(self._states):
                 if self._fatal:   # FMI: after Fatal no function may be called any more
-                    s._free = None
+                    s._free = s.ptr = None
                 else:
                     s.release()
             if self._instantiated and not self._fatal:
@@ -624,8 +625,10 @@ class FmuComponent(Component):
 
     def set_state(self, state: FmuState) -> None:
         self._require_state()
-        if not isinstance(state, FmuState) or not state.ptr:
-            raise ComponentError("set_state: not a state of this FMU", self.name, self.time)
+        if not isinstance(state, FmuState) or not state.ptr or state not in self._states:
+            # another instance's (or a released) snapshot would be memory the FMU does not own
+            raise ComponentError("set_state: not a state of this FMU instance (or released)",
+                                 self.name, self.time)
         self._call("fmi3SetFMUState" if self.fmi3 else "fmi2SetFMUstate", state.ptr)
         self.time = state.time
 

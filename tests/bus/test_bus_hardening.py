@@ -200,3 +200,48 @@ def test_a_server_that_cannot_be_started_leaves_no_log_and_no_session(tmp_path, 
         deploy.spawn_remote("g", "hard7", "gain")
     assert not list(tmp_path.glob("cosim-serve-*"))
     assert users() == before      # the shared hub session was released
+
+
+@pytest.mark.parametrize("remote, key, text", [
+    ({"timeout": "abc"}, "timeout", "'timeout' must be a time in seconds > 0, got 'abc'"),
+    ({"connect_timeout": -1}, "connect_timeout", "'connect_timeout' must be a time"),
+    ({"name": "a/b"}, "name", "component name 'a/b' must match"),
+    ({"run": "x*"}, "run", "run id 'x*' must match"),
+    ({"endpoint": 7447}, "endpoint", "'endpoint' must be a string, got 7447"),
+])
+def test_bad_remote_options_are_located_before_connecting(remote, key, text):
+    spec = {"type": "gain", "remote": {"name": "g", "endpoint": "tcp/127.0.0.1:1", **remote}}
+    t0 = time.monotonic()
+    with pytest.raises(UserError) as e:
+        remote_from_scenario("g", spec, "hard8")
+    assert e.value.where == f"components.g.remote.{key}" and text in e.value.message
+    assert time.monotonic() - t0 < 1.0      # no connection attempted (nor a hang)
+
+
+def test_monitor_warns_about_a_foreign_message_and_keeps_going():
+    import subprocess
+    import sys
+
+    from bus_helpers import ROOT
+    ep = loopback_endpoint()
+    mon = subprocess.Popen([sys.executable, "-m", "cosim.cli", "monitor", "hard9", "--listen", ep,
+                            "--count", "1", "--timeout", "20"], cwd=ROOT, text=True,
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        assert "listening on" in mon.stderr.readline()
+        session = open_session(mode="client", connect=[ep], listen=[])
+        try:
+            key = keys.telemetry_key("hard9", "g")
+            time.sleep(0.5)
+            session.put(key, codec.encode(codec.TELEMETRY, 1, [1.0], body=[1, 2]))
+            time.sleep(0.3)
+            session.put(key, codec.encode(codec.TELEMETRY, 2, [2.0], body={"names": ["y"]}))
+            out, err = mon.communicate(timeout=20)
+        finally:
+            session.close()
+    finally:
+        if mon.poll() is None:
+            mon.kill()
+    assert mon.returncode == 0 and "g.y=2" in out
+    assert "warning: cosim/v1/hard9/telemetry/g: not a TELEMETRY message" in err
+    assert "Traceback" not in err

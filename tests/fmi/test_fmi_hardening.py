@@ -66,3 +66,24 @@ def test_no_free_instance_after_fatal(ticker, version, tmp_path, monkeypatch):
     with pytest.raises(ComponentError, match="after free"):
         c.do_step(0.0, 0.1)
     real_free()   # the test's own cleanup of the (healthy) instance
+
+
+@pytest.mark.parametrize("name", ["lag.fmu", "lag_fmi3.fmu"])
+def test_a_state_is_only_set_on_its_own_live_instance(fmu_dir, name):
+    a, b = FmuComponent(fmu_dir / name, "a"), FmuComponent(fmu_dir / name, "b")
+    try:
+        for c in (a, b):
+            c.setup_experiment()
+            c.enter_initialization_mode()
+            c.exit_initialization_mode()
+        s = a.get_state()
+        with pytest.raises(ComponentError, match="not a state of this FMU instance"):
+            b.set_state(s)            # memory instance a owns, not b
+        a.set_state(s)                # its own: fine
+        s.release()
+        assert s.ptr is None          # released: cannot be set again (no use after free)
+        with pytest.raises(ComponentError, match="not a state of this FMU instance"):
+            a.set_state(s)
+    finally:
+        a.free()
+        b.free()
