@@ -95,8 +95,9 @@ class SampledSine(_Sine, Source):
     variables = _SINE_VARS + [Real("sample_time", "parameter", 0.1, "s")] + Source.variables
 
     def check_parameters(self):
-        if not (self.period > 0 and self.sample_time > 0):
-            raise ValueError("period and sample_time must be > 0 s")
+        for key in ("period", "sample_time"):
+            if not getattr(self, key) > 0:
+                raise ValueError(f"{key} must be > 0 s, got {getattr(self, key)}")
 
     def signal(self, t):
         k = math.floor(t / self.sample_time + 1e-9)

@@ -74,10 +74,11 @@ def make_component(name: str, spec, base: Path, src: Source, run_id: str):
         return cls(name, params)
     except UserError as e:
         raise UserError(e.message, src.where("components", name, "parameters")) from None
-    except (ValueError, TypeError, KeyError) as e:
-        msg = e.args[0] if e.args else str(e)
-        raise UserError(f"invalid parameters for '{spec.type}': {msg}",
-                        src.where("components", name, "parameters")) from None
+    except (ValueError, TypeError, KeyError, OSError) as e:
+        msg = str(e.args[0]) if e.args else str(e)
+        first = re.split(r"[\s:,]", msg, maxsplit=1)[0]
+        keys = ("components", name, "parameters") + ((first,) if first in params else ())
+        raise UserError(f"invalid parameters for '{spec.type}': {msg}", src.where(*keys)) from None
 
 
 def connection_ends(item) -> tuple[str, str, float, float]:

@@ -37,12 +37,24 @@ class Source:
         return f"{self.path}:{line}" + (f": {dotted}" if dotted else "")
 
 
+class _Duplicate(Exception):
+    def __init__(self, message: str, line: int):
+        super().__init__(message)
+        self.line = line
+
+
 def _line_map(node, prefix=(), out=None) -> dict[tuple, int]:
     out = {} if out is None else out
     out.setdefault(prefix, node.start_mark.line + 1)
     if isinstance(node, yaml.MappingNode):
+        seen: dict = {}
         for k, v in node.value:
             key = k.value
+            if key in seen:
+                dotted = ".".join(str(x) for x in prefix + (key,))
+                raise _Duplicate(f"key '{dotted}' given twice (first on line {seen[key]})",
+                                 k.start_mark.line + 1)
+            seen[key] = k.start_mark.line + 1
             out[prefix + (key,)] = k.start_mark.line + 1
             _line_map(v, prefix + (key,), out)
             out[prefix + (key,)] = k.start_mark.line + 1
@@ -64,7 +76,11 @@ def parse(text: str, path: str | Path = "<scenario>") -> tuple[Scenario, Source]
         raise UserError(f"malformed YAML: {problem}", f"{path}{line}") from None
     if not isinstance(data, dict):
         raise UserError("a scenario must be a mapping (key: value lines)", f"{path}:1")
-    src = Source(path, text, _line_map(node) if node is not None else {})
+    try:
+        lines = _line_map(node) if node is not None else {}
+    except _Duplicate as e:
+        raise UserError(str(e), f"{path}:{e.line}") from None
+    src = Source(path, text, lines)
     try:
         scenario = Scenario.model_validate(data)
     except ValidationError as e:
