@@ -399,7 +399,7 @@ def serve(args) -> int:
             raise UserError(e.message, opt) from None
     params = _parse_params(args)
     factory = lambda: make_component(args.name, args.type, args.fmu, params)  # noqa: E731
-    factory()  # fail early (exit 2) on a bad type, FMU or parameter
+    factory().free()  # fail early (exit 2) on a bad type, FMU or parameter
     if args.listen is None and not args.connect and not args.zenoh_config:
         args.listen = [DEFAULT_LISTEN]
     session = open_session(config_from_args(args))

@@ -327,7 +327,8 @@ class FmuComponent(Component):
             try:
                 value = _coerce(var.type, value)
             except (TypeError, ValueError):
-                raise UserError(f"expected a {var.type.value}, got {value!r}", where) from None
+                raise UserError(f"expected a {var.type.value} for '{key}', got {value!r}",
+                                where) from None
             try:
                 self._setter(var.type)([var.vr], [value])
             except ComponentError as e:

@@ -245,3 +245,20 @@ def test_monitor_warns_about_a_foreign_message_and_keeps_going():
     assert mon.returncode == 0 and "g.y=2" in out
     assert "warning: cosim/v1/hard9/telemetry/g: not a TELEMETRY message" in err
     assert "Traceback" not in err
+
+
+def test_serve_frees_the_component_it_makes_to_check_the_input(monkeypatch):
+    from cosim.bus import server, session
+    made = []
+
+    class Probe:
+        def free(self):
+            made.append("freed")
+
+    monkeypatch.setattr(server, "make_component", lambda *a, **k: made.append("made") or Probe())
+
+    def no_bus(*a, **k):
+        raise UserError("no bus in this test")
+    monkeypatch.setattr(session, "open_session", no_bus)
+    assert main(["serve", "--type", "gain", "--name", "a"]) == 2
+    assert made == ["made", "freed"]     # e.g. an FMU instance and its unpacked files

@@ -87,3 +87,9 @@ def test_a_state_is_only_set_on_its_own_live_instance(fmu_dir, name):
     finally:
         a.free()
         b.free()
+
+
+def test_a_bad_parameter_value_names_the_parameter(ticker):
+    with pytest.raises(UserError) as e:
+        FmuComponent(ticker[2], "tk", {"k": "fast"})
+    assert e.value.message == "expected a Real for 'k', got 'fast'"
