@@ -34,6 +34,21 @@ def _resolve_paths(params: dict, base: Path) -> dict:
     return out
 
 
+def _locate(src: Source, where: str | None, default: tuple, name: str | None = None) -> str:
+    """A scenario place for an error another module located by key path.
+
+    ``components.g.remote.timeout`` is used as is; ``X.fmu: parameters.k`` (an
+    FMU's own location) becomes ``components.<name>.parameters.k``.
+    """
+    if where:
+        tail = where.rsplit(": ", 1)[-1]
+        if tail.startswith("components."):
+            return src.where(*tail.split("."))
+        if name and tail.startswith("parameters."):
+            return src.where("components", name, *tail.split("."))
+    return src.where(*default)
+
+
 def make_component(name: str, spec, base: Path, src: Source, run_id: str):
     where = src.where("components", name)
     params = _resolve_paths(spec.parameters, base)
@@ -46,7 +61,7 @@ def make_component(name: str, spec, base: Path, src: Source, run_id: str):
         try:
             return remote_from_scenario(name, data, run_id, base)
         except UserError as e:
-            raise UserError(e.message, where) from None
+            raise UserError(e.message, _locate(src, e.where, ("components", name))) from None
     if spec.fmu:
         from ..fmi import FmuComponent
         path = Path(spec.fmu)
@@ -54,7 +69,8 @@ def make_component(name: str, spec, base: Path, src: Source, run_id: str):
         try:
             return FmuComponent(str(path), name, params)
         except UserError as e:
-            raise UserError(e.message, src.where("components", name, "fmu")) from None
+            raise UserError(e.message,
+                            _locate(src, e.where, ("components", name, "fmu"), name)) from None
     try:
         cls = registry.lookup(spec.type)
     except KeyError as e:

@@ -183,3 +183,10 @@ def test_list_shows_types(capsys):
     assert main(["list", "gain"]) == 0
     out = capsys.readouterr().out
     assert "gain" in out and "input" in out and "y" in out
+
+
+def test_remote_option_errors_point_at_their_key(tmp_path, capsys):
+    p = write(tmp_path, GOOD.replace("parameters: {k: 3.0}", "parameters: {k: 3.0}\n"
+                                     "    remote: {name: ghost, endpoint: 'tcp/127.0.0.1:1', timeout: -1}"))
+    assert main(["validate", str(p)]) == 2
+    assert "s.yaml:11: components.g.remote.timeout" in capsys.readouterr().err
