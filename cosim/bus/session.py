@@ -59,6 +59,8 @@ def make_config(mode: str = "peer", listen: Sequence[str] | None = None,
         except Exception as e:  # zenoh raises ZError with the parser's message
             raise UserError(f"invalid Zenoh config: {zenoh_message(e)}", config_file) from None
         explicit_mode = mode != "peer"
+        if listen is None:
+            _warn_if_exposed(cfg, config_file)
     else:
         cfg = zenoh.Config()
         explicit_mode = True
@@ -89,6 +91,23 @@ def make_config(mode: str = "peer", listen: Sequence[str] | None = None,
     if usrpwd:
         _insert(cfg, "transport/auth/usrpwd", usrpwd)
     return cfg
+
+
+def _warn_if_exposed(cfg: zenoh.Config, config_file: str) -> None:
+    """A config file used as is may leave Zenoh's defaults (all interfaces, multicast on): say so."""
+    import json
+    import logging
+    log = logging.getLogger("cosim.bus")
+    endpoints = json.loads(cfg.get_json("listen/endpoints") or "null")
+    flat = endpoints if isinstance(endpoints, list) else [
+        e for v in (endpoints or {}).values() for e in (v if isinstance(v, list) else [v])]
+    if not flat or any("[::]" in e or "0.0.0.0" in e for e in flat):
+        log.warning("%s: listen endpoints not restricted (%s): Zenoh listens on all "
+                    "interfaces; set listen.endpoints to tcp/127.0.0.1:PORT to stay on loopback",
+                    config_file, flat or "default")
+    if json.loads(cfg.get_json("scouting/multicast/enabled") or "null") is not False:
+        log.warning("%s: multicast scouting is not switched off "
+                    "(scouting.multicast.enabled: false)", config_file)
 
 
 _RUST_LOCATION = re.compile(r"\s+at /\S+\.rs:\d+\.?")
