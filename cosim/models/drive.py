@@ -202,6 +202,12 @@ def motor_rhs(c, q, xi, w, i, u_in, T, J):
     return du / Tp1, dxi, w, (-Kf * w + KT * i - tau_per_N * T) / J, (ua - R * i - emf) / L, ua
 
 
+def clamp_input(c, u: float) -> float:
+    """The analog command clamped to the drive's input range +-u_max [V]."""
+    u_max = c[0]
+    return u_max if u > u_max else (-u_max if u < -u_max else u)
+
+
 def target_speed(c, q, u_in) -> float:
     """Target motor speed [rpm] for filter state q [V] and analog input u_in [V]."""
     w0 = c[3] * (q + c[2] * (u_in - q))

@@ -66,8 +66,8 @@ import math
 
 from ..component import Integer, NativeComponent, Real
 from ..registry import register
-from .drive import (drive_exact, drive_rk4, exact_tables, integrator_variable,
-                    motor_constants, motor_parameter_variables, motor_rhs,
+from .drive import (clamp_input, drive_exact, drive_rk4, exact_tables,
+                    integrator_variable, motor_constants, motor_parameter_variables, motor_rhs,
                     resolve_motor_parameters, substeps_for)
 from .vessel import check_rig_parameters, rig_parameter_variables
 
@@ -125,7 +125,7 @@ class ForceObserver(NativeComponent):
         self._n = {}
         self._tab = {}
         self._exact = self.integrator == "exact"
-        u_in = max(-self.u_max, min(self.u_max, self.u))
+        u_in = clamp_input(self._c, self.u)
         self.q_hat = u_in
         self.w_hat = 0.0
         if self.init_from_measurement:
@@ -151,11 +151,7 @@ class ForceObserver(NativeComponent):
     def step(self, t, dt):
         # the arithmetic of _outputs (and motor_rhs's dw) written out with locals
         c = self._c
-        u_in = self.u
-        if u_in > c[0]:
-            u_in = c[0]
-        elif u_in < -c[0]:
-            u_in = -c[0]
+        u_in = clamp_input(c, self.u)
         q, xi, th, w, i = self.q_hat, self.xi_hat, self.theta_hat, self.w_hat, self.i_hat
         J, kT, mb = self._J, self._kT, self._mb
         Kf, KT, tau_per_N = c[13], c[14], c[15]

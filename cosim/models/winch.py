@@ -24,8 +24,8 @@ from __future__ import annotations
 
 from ..component import NativeComponent, Real
 from ..registry import register
-from .drive import (RPM, drive_exact, drive_rk4, exact_tables, integrator_variable,
-                    motor_constants, motor_parameter_variables, motor_rhs,
+from .drive import (RPM, clamp_input, drive_exact, drive_rk4, exact_tables,
+                    integrator_variable, motor_constants, motor_parameter_variables, motor_rhs,
                     resolve_motor_parameters, substeps_for, target_speed)
 
 
@@ -61,7 +61,7 @@ class MotorWinch(NativeComponent):
         self._tab = {}
         self._exact = self.integrator == "exact"
         # at rest: filter settled on the initial command, drive at standstill
-        u_in = max(-self.u_max, min(self.u_max, self.u))
+        u_in = clamp_input(self._c, self.u)
         self.q = u_in
         self.theta = self.l_start / self._c[16]
         self.w = 0.0
@@ -80,11 +80,7 @@ class MotorWinch(NativeComponent):
 
     def step(self, t, dt):
         c = self._c
-        u_in = self.u
-        if u_in > c[0]:
-            u_in = c[0]
-        elif u_in < -c[0]:
-            u_in = -c[0]
+        u_in = clamp_input(c, self.u)
         T, J = self.T, self.J_m
         x = None
         if self._exact:
