@@ -203,6 +203,44 @@ def _load_parquet(path: str):
         raise UserError(f"cannot read data file: {msg}", path) from None
 
 
+def read_mapping_file(path: str, what: str = "parameters") -> dict:
+    """A JSON or YAML file holding a mapping of ``what``; keys at top level or under ``parameters``.
+
+    ``.json`` files are parsed as JSON (errors with the JSON line), anything else as
+    YAML (errors with the YAML line); every failure is a :class:`UserError` naming the file.
+    """
+    expected = f"a JSON/YAML file of {what}"
+    if not os.path.exists(path):
+        raise UserError(f"file not found, expected {expected}", path)
+    if os.path.isdir(path):
+        raise UserError(f"is a directory, expected {expected}", path)
+    try:
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read()
+    except UnicodeDecodeError:
+        raise UserError(f"not UTF-8 text; expected {expected}", path) from None
+    except OSError as exc:
+        raise UserError(f"cannot read {what}: {exc.strerror or exc}", path) from None
+    if path.endswith(".json"):
+        import json
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise UserError(f"invalid JSON: {exc.msg}", f"{path}:{exc.lineno}") from None
+    else:
+        import yaml
+        try:
+            data = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            mark = getattr(exc, "problem_mark", None)
+            where = f"{path}:{mark.line + 1}" if mark is not None else path
+            msg = getattr(exc, "problem", None) or str(exc).strip().splitlines()[0]
+            raise UserError(f"cannot read {what}: {msg}", where) from None
+    if not isinstance(data, dict):
+        raise UserError(f"expected a mapping of {what}", path)
+    return data["parameters"] if isinstance(data.get("parameters"), dict) else data
+
+
 def _check_exists(path: str) -> None:
     if not os.path.exists(path):
         raise UserError("data file not found", path)

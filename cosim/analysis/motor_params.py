@@ -8,7 +8,6 @@ pulley, not physical motor constants).
 
 from __future__ import annotations
 
-import json
 import os
 
 from cosim.errors import UserError
@@ -66,34 +65,6 @@ def load_motor(spec: str) -> dict:
     if not os.path.exists(spec):
         raise UserError(f"motor parameter set or file not found; use "
                         f"{'|'.join(SETS)} or a JSON/YAML file", spec)
-    if os.path.isdir(spec):
-        raise UserError("is a directory, expected a JSON/YAML file of motor parameters", spec)
-    try:
-        with open(spec, encoding="utf-8") as fh:
-            text = fh.read()
-        if spec.endswith((".yaml", ".yml")):
-            import yaml
-            data = yaml.safe_load(text)
-        else:
-            try:
-                data = json.loads(text)
-            except json.JSONDecodeError as exc:
-                if spec.endswith(".json"):
-                    raise UserError(f"invalid JSON: {exc.msg}", f"{spec}:{exc.lineno}") from None
-                import yaml
-                data = yaml.safe_load(text)
-    except UserError:
-        raise
-    except UnicodeDecodeError:
-        raise UserError("not UTF-8 text; expected a JSON/YAML file of motor parameters",
-                        spec) from None
-    except Exception as exc:  # yaml errors carry a line mark
-        mark = getattr(exc, "problem_mark", None)
-        where = f"{spec}:{mark.line + 1}" if mark is not None else spec
-        msg = getattr(exc, "problem", None) or str(exc).strip().splitlines()[0]
-        raise UserError(f"cannot read motor parameters: {msg}", where) from None
-    if not isinstance(data, dict):
-        raise UserError("expected a mapping of motor parameters", spec)
-    if isinstance(data.get("parameters"), dict):
-        data = data["parameters"]
+    from cosim.analysis.data import read_mapping_file
+    data = read_mapping_file(spec, "motor parameters")
     return normalize(data, spec)

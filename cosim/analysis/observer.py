@@ -26,13 +26,13 @@ components use) with the rig defaults of :mod:`cosim.models.vessel`.
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
 import scipy.signal
 
+from cosim.analysis.data import read_mapping_file
 from cosim.errors import UserError
 
 STATES = ("xi", "theta", "w", "i")
@@ -93,31 +93,6 @@ def _number(value, key: str, where: str) -> float:
         raise UserError(f"'{key}' must be a number, got {value!r}", where) from None
 
 
-def _load_file(path: str) -> dict:
-    if not os.path.exists(path):
-        raise UserError("parameter file not found", path)
-    if os.path.isdir(path):
-        raise UserError("is a directory, expected a JSON/YAML parameter file", path)
-    try:
-        with open(path, encoding="utf-8") as fh:
-            text = fh.read()
-    except UnicodeDecodeError:
-        raise UserError("not UTF-8 text; expected a JSON/YAML parameter file", path) from None
-    except OSError as exc:
-        raise UserError(f"cannot read parameters: {exc.strerror or exc}", path) from None
-    try:
-        import yaml
-        data = yaml.safe_load(text)
-    except Exception as exc:  # yaml error
-        mark = getattr(exc, "problem_mark", None)
-        where = f"{path}:{mark.line + 1}" if mark is not None else path
-        msg = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise UserError(f"cannot parse parameters: {msg}", where) from None
-    if not isinstance(data, dict):
-        raise UserError("expected a mapping of parameters", path)
-    return data.get("parameters", data) if isinstance(data.get("parameters"), dict) else data
-
-
 def rig_model(case: str = "1", motor: str = "identified", params_file: str | None = None,
               **overrides) -> RigModel:
     """The observer's linear model for ``case`` ('1': no mass, '2': 0.64 kg) and ``motor``.
@@ -135,13 +110,13 @@ def rig_model(case: str = "1", motor: str = "identified", params_file: str | Non
     else:
         from cosim.analysis.motor_params import load_motor
         p = {**sets["identified"], **load_motor(motor)}
-        extra = _load_file(motor)
+        extra = read_mapping_file(motor)
         p.update({k: _number(v, k, motor) for k, v in extra.items() if k in RIG_KEYS})
     p.setdefault("r", 0.04)
     p.update(_rig_defaults())
     p["m"] = CASE_MASS[case]
     if params_file:
-        extra = _load_file(params_file)
+        extra = read_mapping_file(params_file)
         known = set(RIG_KEYS) | {"R_a", "K_E", "K_f", "L_a", "K_T", "J_m"}
         bad = [k for k in extra if k not in known]
         if bad:
