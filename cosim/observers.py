@@ -140,7 +140,7 @@ class Recorder(MemoryRecorder):
     def start(self, execution) -> None:
         super().start(execution)
         self.directory.mkdir(parents=True, exist_ok=True)
-        for stale in (self.path, self.parts_dir):
+        for stale in (self.path, self.parts_dir, self.faults_path):
             if stale.is_dir():
                 shutil.rmtree(stale)
             elif stale.exists():
@@ -203,11 +203,23 @@ class Recorder(MemoryRecorder):
         self.rows_written += len(self.rows)
         self.rows = []
 
+    @property
+    def faults_path(self) -> Path:
+        return self.directory / "faults.jsonl"
+
+    def on_fault(self, fault) -> None:
+        """Append a :class:`cosim.safety.Fault` to ``faults.jsonl`` at once (one JSON line),
+        and flush the samples held so far, so a fault is on disk with what led to it."""
+        with open(self.faults_path, "a") as f:
+            f.write(json.dumps(fault.as_dict()) + "\n")
+        self.flush()
+
     def stop(self, result) -> None:
         self.flush()
         if self.format == "parquet":
             self._consolidate()
         self.metadata.update({
+            "faults": getattr(result, "faults", []),
             "status": getattr(result, "status", "unknown"),
             "error": getattr(result, "error", None),
             "t_end": getattr(result, "t_end", None),

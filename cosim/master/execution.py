@@ -19,6 +19,7 @@ from typing import Any, Callable
 
 from ..component import ComponentError, VarType
 from ..errors import UserError
+from ..safety import Supervisor
 from ..timebase import to_ns
 from .algorithms import ALGORITHMS, compile_plan, make_stepper, publish
 from .clock import SimulationClock
@@ -29,7 +30,7 @@ log = logging.getLogger("cosim.master")
 
 @dataclass
 class RunResult:
-    status: str                  # "completed" | "failed" | "interrupted"
+    status: str                  # "completed" | "failed" | "lost" | "safe_stop" | "interrupted"
     steps: int                   # macro steps done
     t_end: float                 # s, simulation time reached
     wall_time: float             # s
@@ -44,13 +45,14 @@ class RunResult:
         return self.sim_time / self.wall_time if self.wall_time > 0 else float("inf")
 
     sim_time: float = 0.0        # s simulated in this run
+    faults: list[dict] = field(default_factory=list)   # cosim.safety.Fault.as_dict()
 
     def as_dict(self) -> dict[str, Any]:
         return {"status": self.status, "steps": self.steps, "t_end": self.t_end,
                 "sim_time": self.sim_time, "wall_time": self.wall_time,
                 "real_time_factor": self.real_time_factor, "error": self.error,
                 "exit_code": self.exit_code, "warnings": self.warnings,
-                "overruns": self.overruns}
+                "overruns": self.overruns, "faults": self.faults}
 
 
 class Execution:
@@ -60,13 +62,16 @@ class Execution:
     strings). ``order`` overrides the Gauss-Seidel order (component names;
     the rest follow in graph order). ``init_iterations`` > 1 allows algebraic
     loops, resolved at initialization by fixed-point iteration.
+    ``supervisor`` (:class:`cosim.safety.Supervisor`) receives faults; a
+    component with ``attach_supervisor(supervisor, name)`` is handed it at
+    initialization.
     """
 
     def __init__(self, system: System, algorithm: str = "gauss-seidel",
                  base_step: float | str = 1e-3, start: float | str = 0.0,
                  stop: float | str = 10.0, clock=None, order: list[str] | None = None,
                  extrapolation: str = "none", init_iterations: int = 1,
-                 init_tolerance: float = 1e-10):
+                 init_tolerance: float = 1e-10, supervisor: Supervisor | None = None):
         if algorithm not in ALGORITHMS:
             raise UserError(f"unknown algorithm '{algorithm}', expected one of: {', '.join(ALGORITHMS)}")
         if extrapolation not in ("none", "linear"):
@@ -92,6 +97,8 @@ class Execution:
                                 f"of base_step ({base_step} s)")
             self.step_ns[name] = ns
         self.clock = clock or SimulationClock()
+        self.supervisor = supervisor or Supervisor()
+        self.supervisor.attach(self)
         self.order = self._order(order)
         self.init_iterations = int(init_iterations)
         self.init_tolerance = init_tolerance
@@ -140,6 +147,10 @@ class Execution:
         """Set up, propagate connections through feed-through chains, exit initialization."""
         t0, t1 = self.start_ns / 1e9, self.stop_ns / 1e9
         comps = [e.component for e in self.system.entries.values()]
+        for name, e in self.system.entries.items():
+            attach = getattr(e.component, "attach_supervisor", None)
+            if attach is not None:
+                attach(self.supervisor, name)
         for c in comps:
             c.setup_experiment(t0, t1)
         for c in comps:
@@ -192,7 +203,8 @@ class Execution:
                 started = True
             self._loop(stop_ns, progress, wall0)
         except ComponentError as e:
-            status, error, code = "failed", str(e), getattr(e, "exit_code", 3)
+            status, error = getattr(e, "status", "failed"), str(e)
+            code = getattr(e, "exit_code", 3)
             log.error("%s", e)
         except KeyboardInterrupt:
             status, error, code = "interrupted", "interrupted by user", 130
@@ -204,7 +216,8 @@ class Execution:
             wall = time.perf_counter() - wall0
             result = RunResult(status, self.steps, self.time_ns / 1e9, wall, error, code,
                                list(self.warnings), self.clock.overruns,
-                               sim_time=(self.time_ns - t_begin) / 1e9)
+                               sim_time=(self.time_ns - t_begin) / 1e9,
+                               faults=[f.as_dict() for f in self.supervisor.faults])
             if status != "completed" or self.time_ns >= self.stop_ns:
                 self._finish(result, started)
         if unexpected is not None:
@@ -214,7 +227,7 @@ class Execution:
     def _loop(self, stop_ns: int, progress, wall0: float) -> None:
         step, observers, events = self._step, self.observers, self.events
         base, start = self.base_ns, self.start_ns
-        clock = self.clock
+        clock, supervisor = self.clock, self.supervisor
         n = (self.time_ns - start) // base
         n_stop = (stop_ns - start) // base
         clock.start(self.time_ns)
@@ -222,6 +235,8 @@ class Execution:
         while n < n_stop:
             t_ns = start + n * base
             clock.wait_until(t_ns)
+            if supervisor.pending:
+                supervisor.check()
             if events:
                 self._apply_events(t_ns)
             step(n, t_ns)
