@@ -30,6 +30,7 @@ Times are simulation seconds.
 
 from __future__ import annotations
 
+import math
 import threading
 from dataclasses import asdict, dataclass
 from typing import Any
@@ -60,6 +61,34 @@ class Fault:
 
     def __str__(self) -> str:
         return f"{self.source}: {self.kind}: {self.message} (t = {self.t:.6g} s)"
+
+
+@dataclass(frozen=True)
+class Limit:
+    """A bound on one signal (``component.variable``), in the signal's own unit:
+    ``min``/``max`` on the value, ``max_rate`` on its rate of change (unit/s).
+    A value that is not finite always breaks it."""
+
+    signal: str
+    min: float | None = None
+    max: float | None = None
+    max_rate: float | None = None
+
+    def violation(self, value: float, previous: float | None = None,
+                  dt: float | None = None) -> str | None:
+        """How ``value`` breaks the limit (``previous`` was ``dt`` s earlier), or None."""
+        if not math.isfinite(value):
+            return f"{self.signal} = {value} is not finite"
+        if self.max is not None and value > self.max:
+            return f"{self.signal} = {value:.6g} above its maximum {self.max:.6g}"
+        if self.min is not None and value < self.min:
+            return f"{self.signal} = {value:.6g} below its minimum {self.min:.6g}"
+        if self.max_rate is not None and previous is not None and dt:
+            rate = abs(value - previous) / dt
+            if rate > self.max_rate:
+                return (f"{self.signal} changes at {rate:.6g}/s, above its rate limit "
+                        f"{self.max_rate:.6g}/s")
+        return None
 
 
 class SafetyStop(ComponentError):

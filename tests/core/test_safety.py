@@ -103,3 +103,13 @@ def test_trip_from_another_thread_acts_at_the_next_step(tmp_path):
 def test_unknown_policy_refused():
     with pytest.raises(ValueError, match="unknown fault policy"):
         Supervisor("ignore")
+
+
+@pytest.mark.parametrize("value,prev,expect", [
+    (5.0, None, None), (12.5, None, "above its maximum 12"), (0.1, None, "below its minimum 0.5"),
+    (float("nan"), None, "not finite"), (6.0, 5.0, "rate limit"), (5.05, 5.0, None)])
+def test_limit_violation(value, prev, expect):
+    from cosim.safety import Limit
+    lim = Limit("vessel.T", min=0.5, max=12.0, max_rate=100.0)
+    got = lim.violation(value, prev, 0.001)
+    assert (got is None) if expect is None else (expect in got)
