@@ -26,6 +26,8 @@ from xml.sax.saxutils import quoteattr
 
 from ..component import Boolean, Causality, Integer, Real, String, Variable, VarType
 from ..errors import UserError
+from ..models.kernels import CFLAGS as KERNEL_CFLAGS
+from ..models.kernels import HERE as KERNEL_DIR
 
 REPO = Path(__file__).resolve().parents[2]
 FMU_SRC = REPO / "fmus"
@@ -53,6 +55,7 @@ class FmuSpec:
     default_step: float | None = None
     python_type: str | None = None
     c_constants: dict | None = None   # C name -> "module:attribute" (float or dict of dicts)
+    kernels: tuple[str, ...] = ()     # sources in cosim/models/kernels/ (the model's physics)
 
     @property
     def guid(self) -> str:
@@ -97,7 +100,7 @@ def load_spec(model_dir: str | os.PathLike) -> FmuSpec:
                    description=description, variables=variables, source_dir=model_dir,
                    sources=cfg.get("sources", ["model.c"]), n_states=int(cfg.get("n_states", 0)),
                    default_step=step, python_type=cfg.get("python_type"),
-                   c_constants=cfg.get("c_constants"))
+                   c_constants=cfg.get("c_constants"), kernels=tuple(cfg.get("kernels", ())))
 
 
 # generated files -----------------------------------------------------------------
@@ -323,7 +326,8 @@ def package_fmu(model_description: str, c_files: Iterable[str | os.PathLike],
     """Compile ``c_files`` with gcc and zip them with ``model_description`` into ``target``.
 
     The model identifier and FMI version (2 or 3) are read from the XML; the C
-    sources are copied to ``sources/``. ``where`` locates compiler errors.
+    sources (and headers among ``c_files``) are copied to ``sources/``. ``where`` locates
+    compiler errors.
     """
     import re
     import fmpy
@@ -346,9 +350,9 @@ def package_fmu(model_description: str, c_files: Iterable[str | os.PathLike],
         root = Path(tmp) / "fmu"
         lib_dir = root / "binaries" / (fmpy.platform_tuple if fmi3 else fmpy.platform)
         lib_dir.mkdir(parents=True)
-        cmd = ["gcc", "-shared", "-fPIC", "-O2", "-std=c99", "-ffp-contract=off", "-Wall", "-Wno-unused-parameter",
-               "-Wno-unused-variable", *[f"-I{d}" for d in include_dirs], f"-I{fmi_headers()}",
-               *map(str, c_files), "-o", str(lib_dir / (ident + fmpy.sharedLibraryExtension)), "-lm"]
+        # the kernels' flags: the FMU and the native component run the same bits
+        cmd = ["gcc", "-shared", *KERNEL_CFLAGS, *[f"-I{d}" for d in include_dirs], f"-I{fmi_headers()}",
+               *[str(f) for f in c_files if f.suffix == ".c"], "-o", str(lib_dir / (ident + fmpy.sharedLibraryExtension)), "-lm"]
         try:
             res = subprocess.run(cmd, capture_output=True, text=True)
         except FileNotFoundError:
@@ -383,9 +387,12 @@ def build_fmu(model_dir: str | os.PathLike, out_dir: str | os.PathLike | None = 
     with tempfile.TemporaryDirectory(prefix="cosim_fmu_gen_") as gen:
         (Path(gen) / "vars.h").write_text(render_vars_h(spec))
         wrapper = COMMON / ("fmi2_cs.c" if fmi_version == 2 else "fmi3_cs.c")
+        kernels = [KERNEL_DIR / k for k in spec.kernels]
+        if kernels:   # the headers go into sources/ too, so the FMU's sources are complete
+            kernels += sorted(KERNEL_DIR.glob("*.h"))
         return package_fmu(render_model_description(spec, fmi_version),
-                           [wrapper, *[spec.source_dir / s for s in spec.sources]],
-                           [gen, spec.source_dir, COMMON],
+                           [wrapper, *[spec.source_dir / s for s in spec.sources], *kernels],
+                           [gen, spec.source_dir, COMMON, KERNEL_DIR],
                            out_dir / f"{spec.model_identifier}{suffix}.fmu", str(spec.source_dir))
 
 

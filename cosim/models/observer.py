@@ -25,8 +25,9 @@ any useful gain (case 2, kp = 0.3 V/N diverged); with it in neither, the residua
 drags the estimate by ~0.5 N after each step and it recovers only at omega_o.  In case
 1 (m = 0) f_pred = f_hat.
 
-Integration: as the winch's (``integrator`` exact | rk4, :mod:`cosim.models.winch`); the
-stiff-line spring law T = T0 + kT theta and the injection are part of the exact step's
+Integration: the winch's drive kernel (``cosim/models/kernels/drive.c``, ``integrator``
+exact | rk4, :mod:`cosim.models.winch`), with the reflected mass in the inertia; the
+stiff-line spring law T = T0 + kT theta and the injection are part of each phase's
 linear system, the residual and z_meas held over the step.
 
 Sampling: the residual is formed once per step, at its start, from the measurement and
@@ -41,8 +42,7 @@ scenarios run controller and observer at 1 kHz; at 100 Hz the case 1 gains would
 retuning (checked: the 2 s-hold steps then no longer settle within 0.15 s).
 
 Sign slip fixed: the study prints the observer's speed equation with +K_f w_hat; the
-copy uses the plant's -K_f w_hat (the same :func:`cosim.models.drive.motor_rhs` as the
-winch), otherwise the copy's friction would feed energy in and the estimate drift.
+copy uses the plant's -K_f w_hat (the same C drive kernel as the winch), otherwise the copy's friction would feed energy in and the estimate drift.
 
 Gains.  The rig's K1..K4 (7000, 4300, 3300, 7000 / 1500, 1900, 1800, 1500) are in the
 rig's own units and do not transfer.  Here the default (K1..K4 = NaN) is
@@ -66,11 +66,15 @@ import math
 
 from ..component import Integer, NativeComponent, Real
 from ..registry import register
-from .drive import (clamp_input, drive_exact, drive_rk4, exact_tables,
-                    integrator_variable, motor_constants, motor_parameter_variables, motor_rhs,
-                    resolve_motor_parameters, substeps_for)
+from . import kernels
+from .drive import (integrator_variable, motor_parameter_variables, motor_params,
+                    resolve_motor_parameters)
 from .vessel import check_rig_parameters, rig_parameter_variables
 
+#: the kernel's outputs (cosim_observer.out), in its order
+OUTPUTS = ("f_hat", "f_pred", "f_tilde", "l_hat", "w_hat", "i_hat", "theta_hat", "xi_hat",
+           "q_hat")
+_lib = None
 _NAN = float("nan")
 
 
@@ -111,77 +115,19 @@ class ForceObserver(NativeComponent):
             raise ValueError(f"omega_o must be >= 0 rad/s, got {self.omega_o}")
 
     def initialize(self):
+        global _lib
         resolve_motor_parameters(self)
-        c = self._c = motor_constants(self)
-        beta = c[16]                                    # line metres per shaft radian
-        alpha = c[15]                                   # drum torque per newton
-        self._kT = self.k1 * beta                       # K: N per shaft radian
-        self._F0 = self.k1 * (self.x0 - self.y0) - self.m * self.g
-        self._mb = self.m * beta
-        self._J = self.J_m + alpha * self.m * beta
-        k = [self.K1, self.K2, self.K3, self.K4]
-        default = [0.0, self.omega_o / self._kT, 0.0, 0.0]
-        self._K = tuple(d if math.isnan(v) else v for v, d in zip(k, default))
-        self._n = {}
-        self._tab = {}
-        self._exact = self.integrator == "exact"
-        u_in = clamp_input(self._c, self.u)
-        self.q_hat = u_in
-        self.w_hat = 0.0
-        if self.init_from_measurement:
-            # at rest f_hat = K theta + F0 - k1 z  ->  solve for theta
-            self.theta_hat = (self.f_meas - self._F0 + self.k1 * self.z_meas) / self._kT
-        else:
-            self.theta_hat = self.l_start / beta
-        # at rest: holding current for the load and the drive integrator that supplies it
-        t_s = self._F0 - self.k1 * self.z_meas + self._kT * self.theta_hat
-        self.i_hat = alpha * t_s / self.K_T
-        self.xi_hat = self.R_a * self.i_hat / self.drive_ki if self.drive_ki > 0 else 0.0
-        self._outputs(u_in)
-
-    def _outputs(self, u_in):
-        c = self._c
-        T = self._F0 - self.k1 * self.z_meas + self._kT * self.theta_hat
-        dw = motor_rhs(c, self.q_hat, self.xi_hat, self.w_hat, self.i_hat, u_in, T, self._J)[3]
-        self.f_hat = T
-        self.f_pred = T + self._mb * dw
-        self.f_tilde = self.f_meas - self.f_pred
-        self.l_hat = c[16] * self.theta_hat
+        _, _lib = kernels.load()
+        k = self._k = kernels.Kernel("cosim_observer")
+        _lib.cosim_observer_setup(k.ptr, motor_params(self), self.integrator == "exact",
+                                  self.m, self.k1, self.y0, self.x0, self.g,
+                                  [self.K1, self.K2, self.K3, self.K4], self.omega_o)
+        _lib.cosim_observer_init(k.ptr, self.u, self.f_meas, self.z_meas,
+                                 int(self.init_from_measurement), self.l_start)
+        self.__dict__.update(zip(OUTPUTS, k.out))
 
     def step(self, t, dt):
-        # the arithmetic of _outputs (and motor_rhs's dw) written out with locals
-        c = self._c
-        u_in = clamp_input(c, self.u)
-        q, xi, th, w, i = self.q_hat, self.xi_hat, self.theta_hat, self.w_hat, self.i_hat
-        J, kT, mb = self._J, self._kT, self._mb
-        Kf, KT, tau_per_N = c[13], c[14], c[15]
-        T0 = self._F0 - self.k1 * self.z_meas
-        # residual at the start of the step, sampled and held
-        T = T0 + kT * th
-        r = self.f_meas - (T + mb * ((-Kf * w + KT * i - tau_per_N * T) / J))
-        K1, K2, K3, K4 = self._K
-        x = None
-        if self._exact:
-            tab = self._tab.get(dt)
-            if tab is None:
-                tab = self._tab[dt] = exact_tables(c, J, kT, dt, self._substeps(dt))
-            x = drive_exact(c, tab, q, xi, th, w, i, u_in, J, T0, kT,
-                            K1 * r, K2 * r, K3 * r, K4 * r)
-        if x is None:
-            n = self._n.get(dt) or self._substeps(dt)
-            q, xi, th, w, i = drive_rk4(c, q, xi, th, w, i, u_in, n, dt / n, J, T0, kT,
-                                        (K1 * r, K2 * r, K3 * r, K4 * r))
-        else:
-            q, xi, th, w, i, _ = x
-        self.q_hat, self.xi_hat, self.theta_hat, self.w_hat, self.i_hat = q, xi, th, w, i
-        T = T0 + kT * th
-        self.f_hat = T
-        self.f_pred = f_pred = T + mb * ((-Kf * w + KT * i - tau_per_N * T) / J)
-        self.f_tilde = self.f_meas - f_pred
-        self.l_hat = c[16] * th
-
-    def _substeps(self, dt):
-        n = self._n.get(dt)
-        if n is None:
-            n = self._n[dt] = substeps_for(dt, self.max_substep)
-        return n
+        k = self._k
+        _lib.cosim_observer_step(k.ptr, self.u, self.f_meas, self.z_meas, dt)
+        (self.f_hat, self.f_pred, self.f_tilde, self.l_hat, self.w_hat, self.i_hat,
+         self.theta_hat, self.xi_hat, self.q_hat) = k.out

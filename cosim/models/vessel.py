@@ -28,7 +28,9 @@ Why the line lives here and not in its own component or in the winch
   the 0.64 kg mass it rings at 177 rad/s; c_line = 100 N s/m gives that mode a damping
   ratio of 0.44 - a choice, not a measured value: with 20 N s/m, 0.09, case 2 rings for
   a long time after every command step).  Inside this component it is integrated with
-  the mass by RK4 substeps (case 2) or exactly (case 1), so no stiff spring is coupled
+  the mass by RK4 substeps (case 2) or exactly (case 1) - in the C kernel
+  ``cosim/models/kernels/vessel.c``, the one source shared with the ``heave_vessel``
+  FMU - so no stiff spring is coupled
   explicitly through the master.  What crosses the master is the drum's *kinematics*
   (l_w, v_w, from the winch's states, no feed-through) and the tension T back.  The drum
   side is a stiff speed servo (the drive's PI loop), so the tension held over one step
@@ -57,6 +59,9 @@ import math
 
 from ..component import NativeComponent, Real
 from ..registry import register
+from . import kernels
+
+_lib = None
 
 _FT = ("z_osc", "l_w", "v_w")
 
@@ -115,118 +120,28 @@ class HeaveVessel(NativeComponent):
         if not self.c_line >= 0 or self.c_line == math.inf:
             raise ValueError(f"c_line must be >= 0 N.s/m and finite, got {self.c_line}")
 
-    # -- helpers -----------------------------------------------------------
+    def _kernel(self):
+        global _lib
+        _, _lib = kernels.load()
+        k = kernels.Kernel("cosim_vessel")
+        for name in ("m", "k1", "y0", "x0", "g", "k_line", "c_line", "max_substep"):
+            setattr(k.ptr, name, getattr(self, name))
+        return k
+
     def tension(self, x, v, l_w, v_w):
         """Line tension [N] for mass state (x, v) and drum (l_w, v_w); tension only."""
-        s = self.x0 + l_w - x
-        if s <= 0.0:
-            return 0.0
-        t = self.k_line * s + self.c_line * (v_w - v)
-        return t if t > 0.0 else 0.0
+        return _lib.cosim_vessel_tension(self._kernel().ptr, x, v, l_w, v_w)
 
     def static_position(self, z, l_w):
         """Equilibrium x at rest (v = v_w = 0) for oscillator z and drum l_w."""
-        k1, kl = self.k1, self.k_line
-        x_taut = (self.m * self.g + kl * (self.x0 + l_w) + k1 * (z + self.y0)) / (k1 + kl)
-        if self.x0 + l_w - x_taut > 0.0:
-            return x_taut
-        return z + self.y0 + self.m * self.g / k1
+        return _lib.cosim_vessel_static_position(self._kernel().ptr, z, l_w)
 
     def initialize(self):
-        self._n = {}
-        self.x = self.static_position(self.z_osc, self.l_w)
-        self.v = 0.0
-        self.slack = 0.0
-        self._prev = (self.z_osc, self.l_w, self.v_w)
-        if self.m == 0.0:
-            self._massless(0.0)
-        else:
-            self._outputs()
-
-    def _outputs(self):
-        self.T = self.tension(self.x, self.v, self.l_w, self.v_w)
-        self.f_spring = self.k1 * (self.x - self.z_osc - self.y0)
-        self.slack = 0.0 if self.T > 0.0 else 1.0
-
-    def _massless(self, dt):
-        """Case 1: advance the massless junction exactly over dt.
-
-        The inputs are linear in time over the step (previous -> current value), so the
-        taut-line law c x' = F(t) - k x with F linear has the closed-form solution
-        x(h) = xp(h) + (x(0) - xp(0)) exp(-k h / c), xp(t) = F(t)/k - c F'/k^2.
-        """
-        k1, kl, c = self.k1, self.k_line, self.c_line
-        z, l_w, v_w = self.z_osc, self.l_w, self.v_w
-        x_free = z + self.y0
-        if self.x0 + l_w - x_free <= 0.0:          # line geometrically slack
-            self._slack_state(x_free)
-            return
-        k = k1 + kl
-        f_end = kl * (self.x0 + l_w) + c * v_w + k1 * x_free
-        x = self.x
-        if dt > 0.0:
-            zp, lp, vp = self._prev
-            f_start = kl * (self.x0 + lp) + c * vp + k1 * (zp + self.y0)
-            slope = (f_end - f_start) / dt
-            if self.slack or x < zp + self.y0:      # re-engaging: from the free point
-                x = zp + self.y0
-            if c > 0.0:
-                shift = c * slope / (k * k)
-                decay = math.exp(-k * dt / c)
-                x = f_end / k - shift + (x - (f_start / k - shift)) * decay
-            else:
-                x = f_end / k
-        f = k1 * (x - x_free)
-        if f <= 0.0:                                # the line would have to push
-            self._slack_state(x_free)
-            return
-        self.x = x
-        self.v = (kl * (self.x0 + l_w - x) + c * v_w - k1 * (x - x_free)) / c if c > 0 else v_w
-        self.T = self.f_spring = f
-        self.slack = 0.0
-
-    def _slack_state(self, x_free):
-        self.x, self.v = x_free, 0.0
-        self.T = self.f_spring = 0.0
-        self.slack = 1.0
+        k = self._k = self._kernel()
+        _lib.cosim_vessel_init(k.ptr, self.z_osc, self.l_w, self.v_w)
+        self.x, self.v, self.T, self.f_spring, self.slack = k.out
 
     def step(self, t, dt):
-        if self.m == 0.0:
-            self._massless(dt)
-            self._prev = (self.z_osc, self.l_w, self.v_w)
-            return
-        n = self._n.get(dt)
-        if n is None:
-            n = self._n[dt] = max(1, int(math.ceil(dt / self.max_substep - 1e-9)))
-        h = dt / n
-        h2 = 0.5 * h
-        m, g, k1, y0 = self.m, self.g, self.k1, self.y0
-        kl, cl = self.k_line, self.c_line
-        zp, lp, vp = self._prev
-        z1, l1, v1 = self.z_osc, self.l_w, self.v_w
-        # inputs linear over the step: value(tau) = p + (1 - p) * tau / dt
-        dz, dl, dv = (z1 - zp) / dt, (l1 - lp) / dt, (v1 - vp) / dt
-        xl0 = self.x0 + lp
-
-        def acc(x, v, tau):
-            s = xl0 + dl * tau - x
-            t_ = 0.0
-            if s > 0.0:
-                t_ = kl * s + cl * (vp + dv * tau - v)
-                if t_ < 0.0:
-                    t_ = 0.0
-            return g + (t_ - k1 * (x - zp - dz * tau - y0)) / m
-
-        x, v = self.x, self.v
-        tau = 0.0
-        for _ in range(n):
-            a1 = acc(x, v, tau)
-            a2 = acc(x + h2 * v, v + h2 * a1, tau + h2)
-            a3 = acc(x + h2 * (v + h2 * a1), v + h2 * a2, tau + h2)
-            a4 = acc(x + h * (v + h2 * a2), v + h * a3, tau + h)
-            x, v = (x + h * (v + h * (a1 + a2 + a3) / 6.0),
-                    v + h * (a1 + 2.0 * (a2 + a3) + a4) / 6.0)
-            tau += h
-        self.x, self.v = x, v
-        self._prev = (z1, l1, v1)
-        self._outputs()
+        k = self._k
+        _lib.cosim_vessel_step(k.ptr, self.z_osc, self.l_w, self.v_w, dt)
+        self.x, self.v, self.T, self.f_spring, self.slack = k.out

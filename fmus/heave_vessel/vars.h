@@ -7,7 +7,7 @@
 #define MODEL_IDENTIFIER "heave_vessel"
 #define MODEL_GUID "{ffe10c45-411d-55e4-9875-e24afb7e7c67}"
 #define N_VARS 16
-#define N_STATES 3
+#define N_STATES 16
 #define N_STRINGS 0
 #define STRING_SIZE 256
 

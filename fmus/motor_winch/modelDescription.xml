@@ -63,7 +63,7 @@
     <ScalarVariable name="drive_ki" valueReference="12" description="drive speed-loop integral gain (NaN: from parameter_set)" causality="parameter" variability="fixed" initial="exact">
       <Real start="NaN" unit="V/rad"/>
     </ScalarVariable>
-    <ScalarVariable name="max_substep" valueReference="13" description="largest internal RK4 substep (NaN: from parameter_set)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="max_substep" valueReference="13" description="largest internal step: RK4 substep, or grid interval of the exact step's switch search (NaN: from parameter_set)" causality="parameter" variability="fixed" initial="exact">
       <Real start="NaN" unit="s"/>
     </ScalarVariable>
     <ScalarVariable name="Kp_target" valueReference="14" description="analog input -&gt; target speed gain (motor rpm per V)" causality="parameter" variability="fixed" initial="exact">
@@ -126,7 +126,7 @@
     <ScalarVariable name="q" valueReference="33" description="target-speed filter state" causality="local" variability="continuous" initial="exact">
       <Real start="0.0" unit="V"/>
     </ScalarVariable>
-    <ScalarVariable name="integrator" valueReference="34" description="exact: matrix-exponential step while no drive limit is active, RK4 substeps otherwise | rk4: RK4 substeps always" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="integrator" valueReference="34" description="exact: piecewise matrix-exponential step with the limit switches located inside the step | rk4: RK4 substeps" causality="parameter" variability="fixed" initial="exact">
       <String start="exact"/>
     </ScalarVariable>
   </ModelVariables>

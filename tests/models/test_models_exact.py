@@ -1,14 +1,16 @@
-"""The drive's exact (matrix-exponential) step against RK4, the fine-RK4 reference and the
-monolithic oracle, with and without saturation (cosim/models/drive.py: drive_exact).
+"""The drive kernel's exact piecewise-linear step (cosim/models/kernels/drive.c) against
+independent references.
 
-* expm / balance / _gamma agree with scipy.linalg.expm;
-* the certification is sound: whenever drive_exact takes a step, a fine RK4 run of the
-  clamped equations over that step never touches a limit, and lands on the same state;
-* winch trajectories: unsaturated, the exact step is taken every step and is closer to the
-  fine reference than RK4 at max_substep; saturated, the steps with a limit fall back to
-  RK4 and the two integrators give the same saturation behaviour;
-* the rig against the monolithic solve_ivp oracle with the identified set (where the
-  exact step is taken every step).
+* each mode's matrix is the Jacobian of the kernel's right-hand side, and that
+  right-hand side is the clamped model of cosim/models/drive.py (written again here in
+  numpy-free Python from the docstring's equations);
+* Gamma(tau) agrees with scipy.linalg.expm;
+* the exact step against a fine reference - scipy's DOP853 at rtol 1e-12 on the same
+  piecewise model with the same held inputs - with saturating commands (supply and
+  current limit, anti-windup, the +-10 V input clamp): the stated accuracy, for the
+  winch and for the observer's form (tension slope kT and output injection);
+* the rig against the monolithic oracle, the kernel state in get_state/set_state, the
+  native and FMU forms bit for bit, and the missing-compiler error.
 """
 
 import math
@@ -17,191 +19,204 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 from scipy.linalg import expm as scipy_expm
 
-import cosim.models.drive as drive
 from cosim import registry
+from cosim.errors import UserError
 from cosim.master import Execution, System
+from cosim.models import kernels
+from cosim.models.drive import PARAMETER_SETS, RPM, TARGET_DEFAULTS, motor_params
 from cosim.models.monolithic import RigParameters, simulate
 from cosim.observers import MemoryRecorder
 
 from models_helpers import started
 
-SETS = list(drive.PARAMETER_SETS)
+SETS = list(PARAMETER_SETS)
 WATCH = ["q", "xi", "theta", "w", "i", "u_a", "w0", "l_w", "v_w"]
+STATES = ["q", "xi", "theta", "w", "i"]
 
 
-def constants(ps, **over):
-    p = {**drive.PARAMETER_SETS[ps], **drive.TARGET_DEFAULTS, **over}
-    return drive.motor_constants(SimpleNamespace(**p)), p
+def params(ps, **over):
+    return SimpleNamespace(**{**PARAMETER_SETS[ps], **TARGET_DEFAULTS, **over})
+
+
+def reference_rhs(p, J, kT, inj=(0.0, 0.0, 0.0, 0.0)):
+    """The clamped drive of cosim/models/drive.py's docstring, held inputs u_in, T0."""
+    n_s, N = p.shaft_ratio, p.gear_ratio
+    alpha = p.r * n_s / (N * p.gear_efficiency)
+
+    def f(t, y, u_in, T0):
+        q, xi, th, w, i = y
+        w0 = p.Kp_target * (q + p.Tz / p.Tp1 * (u_in - q))
+        w0 = min(max(w0, -p.w_max), p.w_max)
+        e = w0 * RPM / n_s - w
+        ua_pi = p.drive_kp * e + p.drive_ki * xi
+        ua = min(max(ua_pi, -p.u_supply), p.u_supply)
+        ua = min(max(ua, p.K_E * w - p.R_a * p.i_max), p.K_E * w + p.R_a * p.i_max)
+        dxi = 0.0 if (ua != ua_pi and e * (ua_pi - ua) > 0) else e
+        return [(u_in - q) / p.Tp1, dxi + inj[0], w + inj[1],
+                (-p.K_f * w + p.K_T * i - alpha * (T0 + kT * th)) / J + inj[2],
+                (ua - p.R_a * i - p.K_E * w) / p.L_a + inj[3]]
+    return f
+
+
+def drive(ps, J=None, kT=0.0, exact=True, **over):
+    ffi, lib = kernels.load()
+    p = params(ps, **over)
+    d = ffi.new("cosim_drive *")
+    lib.cosim_drive_setup(d, motor_params(p), p.J_m if J is None else J, kT, exact)
+    return d, p
+
+
+def random_state(p, rng):
+    u_in = rng.uniform(-10.0, 10.0)
+    q = u_in + rng.gauss(0.0, 0.05)
+    if rng.random() < 0.2:                     # target speed beyond +-w_max
+        q = rng.choice((-1.0, 1.0)) * rng.uniform(10.2, 11.0)
+    w = p.Kp_target * q * RPM / p.shaft_ratio + rng.gauss(0.0, 30.0 / p.drive_kp)
+    return u_in, [q, rng.gauss(0.0, 0.5), rng.uniform(-50.0, 50.0), w, rng.gauss(0.0, 1.5)]
 
 
 @pytest.mark.parametrize("ps", SETS)
-@pytest.mark.parametrize("kT", [0.0, 0.0465])
-@pytest.mark.parametrize("tau", [4e-5, 1e-3, 1e-2])
-def test_gamma_matches_scipy_expm(ps, kT, tau):
-    c, p = constants(ps)
-    A = drive.drive_matrix(c, p["J_m"], kT)
-    P, G = drive._gamma(A, tau)
-    M = np.zeros((10, 10))
-    M[:5, :5] = np.array(A) * tau
-    M[:5, 5:] = np.eye(5) * tau
-    E = scipy_expm(M)
-    for mine, ref in ((P, E[:5, :5]), (G, E[:5, 5:])):
-        # column-wise relative: the states have very different units
-        err = np.abs(np.array(mine) - ref) / np.abs(ref).max(axis=0)
-        assert err.max() < 1e-11
-
-
-def test_balance_is_an_exact_similarity():
-    c, p = constants("datasheet")
-    A = drive.drive_matrix(c, p["J_m"])
-    Ab, d = drive.balance(A)
-    assert all(math.frexp(x)[0] == 0.5 for x in d)          # powers of two
-    for r in range(5):
+def test_kernel_rhs_is_the_clamped_model_and_modes_are_affine(ps):
+    ffi, lib = kernels.load()
+    rng = random.Random(3)
+    kT, J = 0.05, PARAMETER_SETS[ps]["J_m"] * 1.4
+    d, p = drive(ps, J=J, kT=kT)
+    inj = [0.01, -0.2, 3.0, 0.5]
+    ref = reference_rhs(p, J, kT, inj)
+    seen = set()
+    A = ffi.new("double[25]")
+    dx, dx2 = ffi.new("double[5]"), ffi.new("double[5]")
+    for _ in range(400):
+        u_in, x = random_state(p, rng)
+        T0 = rng.uniform(0.0, 10.0)
+        lib.cosim_drive_rhs(d, x, u_in, T0, inj, dx)
+        want = ref(0.0, x, u_in, T0)
+        scale = [1e3, 1e3, 1e3, 1e6, 1e5]
+        assert all(abs(a - b) <= 1e-12 * s for a, b, s in zip(dx, want, scale)), (x, list(dx))
+        mode = lib.cosim_drive_mode(d, x, u_in)
+        seen.add(mode)
+        # within the mode the right-hand side is affine with the mode's matrix
+        lib.cosim_drive_matrix(d, mode, A)
+        step = [1e-7, 1e-7, 1e-5, 1e-5, 1e-7]
         for col in range(5):
-            assert Ab[r][col] * d[r] / d[col] == A[r][col]   # A = D Ab D^-1, no rounding
-
-
-def _fine_clamped(c, x, u_in, dt, J, T0, kT, inj, n=2000):
-    """Fine RK4 of the full (clamped) equations; also whether any limit was touched."""
-    (_, Tp1, tz_tp1, Kp, w_max, rpm_s, kp, ki, u_sup, ri_max, R, KE, *_rest) = c
-    touched = False
-    h = dt / n
-    for _ in range(n):
-        q, xi, th, w, i = x
-        for s in (0.0, 0.5 * h, h):                         # probe along the substep
-            qs = q + s * (u_in - q) / Tp1
-            w0 = Kp * (qs + tz_tp1 * (u_in - qs))
-            ua = kp * (w0 * rpm_s - w) + ki * xi
-            if abs(w0) > w_max or abs(ua) > u_sup or abs(ua - KE * w) > ri_max:
-                touched = True
-        x = drive.drive_rk4(c, *x, u_in, 1, h, J, T0, kT, inj)
-    return x, touched
+            y = list(x)
+            y[col] += step[col]
+            if lib.cosim_drive_mode(d, y, u_in) != mode:
+                continue
+            lib.cosim_drive_rhs(d, y, u_in, T0, inj, dx2)
+            for r in range(5):
+                fd = (dx2[r] - dx[r]) / step[col]
+                rounding = 1e-13 * scale[r] / step[col]      # cancellation in the sums
+                assert abs(fd - A[5 * r + col]) <= 1e-6 * abs(A[5 * r + col]) + rounding, \
+                    (mode, r, col, fd, A[5 * r + col])
+    # free, supply (and for the datasheet current) limits, frozen integrator, w_max
+    assert len(seen) >= 4, seen
 
 
 @pytest.mark.parametrize("ps", SETS)
-def test_certified_steps_never_touch_a_limit(ps):
-    """Random states near the operating region, random held inputs: drive_exact only
-    takes the step when the clamped dynamics stay off every limit over it."""
-    c, p = constants(ps)
-    rng = random.Random(7)
-    dt = 1e-3
-    n = drive.substeps_for(dt, p["max_substep"])
-    taken = refused_touching = 0
-    for trial in range(120):
-        observer = trial % 2 == 1
-        kT = 0.0465 if observer else 0.0
-        J = p["J_m"] * (1.3 if observer else 1.0)
-        tab = drive.exact_tables(c, J, kT, dt, n)
-        u_in = rng.uniform(-10.0, 10.0)
-        q = u_in + rng.gauss(0.0, 0.02)                  # filter near the command
-        w_target = drive.target_speed(c, q, u_in) * c[5]
-        w = w_target + rng.gauss(0.0, 1.2 / p["drive_kp"])     # ~1 V of PI error
-        T0 = rng.uniform(0.0, 15.0)
-        i = c[15] * T0 / p["K_T"] + rng.gauss(0.0, 0.1)
-        xi = (p["R_a"] * i + c[11] * w) / p["drive_ki"] + rng.gauss(0.0, 0.002)
-        th = rng.uniform(-100.0, 100.0) if not observer else rng.uniform(-1.0, 1.0)
-        inj = (0.0, rng.gauss(0.0, 0.1), 0.0, 0.0) if observer else None
-        x0 = (q, xi, th, w, i)
-        args = (c, tab) + x0 + (u_in, J, T0, kT) + (inj or (0.0,) * 4)
-        got = drive.drive_exact(*args)
-        ref, touched = _fine_clamped(c, x0, u_in, dt, J, T0, kT, inj)
-        if got is None:
-            refused_touching += touched
-            continue
-        taken += 1
-        assert not touched, (trial, x0)
-        scale = [1.0, 1e-3, 1.0, 1.0, 0.1]               # V, rad, rad, rad/s, A
-        assert max(abs(a - b) / s for a, b, s in zip(got, ref, scale)) < 1e-6, trial
-    assert taken >= 20 and refused_touching >= 5         # both branches exercised
-
-
-def _winch_run(params, inputs, steps=1500, dt=1e-3):
-    comp = started("motor_winch", inputs=inputs(0.0), **params)
-    rows = []
-    for k in range(steps):
-        comp.set(inputs(k * dt))
-        comp.do_step(k * dt, dt)
-        rows.append(comp.get(WATCH))
-    return np.array(rows)
-
-
-class _Count:
-    def __init__(self, monkeypatch):
-        self.taken = self.refused = 0
-        orig = drive.drive_exact
-
-        def counted(*args):
-            x = orig(*args)
-            if x is None:
-                self.refused += 1
-            else:
-                self.taken += 1
-            return x
-        monkeypatch.setattr(drive, "drive_exact", counted)
-        import cosim.models.observer as observer
-        import cosim.models.winch as winch
-        monkeypatch.setattr(winch, "drive_exact", counted)
-        monkeypatch.setattr(observer, "drive_exact", counted)
-
-
-def smooth_inputs(t):
-    # small and smooth enough that even the datasheet drive stays off its limits
-    return {"u": 0.3 * math.sin(2.0 * t) + 0.1, "T": 6.0 + 2.0 * math.sin(3.0 * t)}
+@pytest.mark.parametrize("mode", [0, 3, 8, 11, 14])
+@pytest.mark.parametrize("tau", [1e-5, 1e-3])
+def test_gamma_matches_scipy_expm(ps, mode, tau):
+    ffi, lib = kernels.load()
+    d, _ = drive(ps, kT=0.0465)
+    A, G = ffi.new("double[25]"), ffi.new("double[25]")
+    lib.cosim_drive_matrix(d, mode, A)
+    lib.cosim_drive_gamma(d, mode, tau, G)
+    M = np.zeros((10, 10))
+    M[:5, :5] = np.array(list(A)).reshape(5, 5) * tau
+    M[:5, 5:] = np.eye(5) * tau
+    ref = scipy_expm(M)[:5, 5:]
+    err = np.abs(np.array(list(G)).reshape(5, 5) - ref) / np.abs(ref).max(axis=0)
+    assert err.max() < 1e-11
 
 
 def saturating_inputs(t):
-    # tests/fmi twin input: big command, a pulse beyond +-u_max, current limit
-    return {"u": 4.0 * math.sin(6.0 * t) + (12.0 if 0.8 < t < 0.9 else 0.0),
+    # a command beyond +-u_max, current and supply limits, a jittering command (every
+    # step puts the datasheet drive into its current limit, as the controller does)
+    return {"u": 4.0 * math.sin(6.0 * t) + (12.0 if 0.08 < t < 0.09 else 0.0)
+            + 0.02 * math.sin(917.0 * t),
             "T": max(0.0, 6.0 + 8.0 * math.sin(11.0 * t))}
 
 
-FINE = {"datasheet": 1e-6, "identified": 1e-5}
+def _reference_run(p, J, kT, x0, inputs, steps, dt, inj=None):
+    """DOP853 at rtol 1e-12 over each held-input step of the clamped model."""
+    y = np.array(x0, float)
+    out = []
+    for k in range(steps):
+        inp = inputs(k * dt)
+        g = inj(k) if inj else (0.0,) * 4
+        f = reference_rhs(p, J, kT, g)
+        u_in = min(max(inp["u"], -p.u_max), p.u_max)
+        sol = solve_ivp(f, (0.0, dt), y, method="DOP853", rtol=1e-12,
+                        atol=[1e-13, 1e-13, 1e-11, 1e-10, 1e-12], args=(u_in, inp["T"]))
+        y = sol.y[:, -1]
+        out.append(y)
+    return np.array(out)
+
+
+#: stated accuracy of the exact step at the default grid (max_substep / 2), relative to
+#: each state's range, against the fine reference (measured: datasheet <= 1e-6 in the
+#: integrator, 4e-8 in the current; identified ~1e-8); RK4 at max_substep for comparison
+#: (measured 5e-3 and 0.15 in the datasheet's integrator and current)
+EXACT_TOL = 3e-6
 
 
 @pytest.mark.parametrize("ps", SETS)
-def test_unsaturated_winch_is_exact_and_closer_to_the_reference(ps, monkeypatch):
-    count = _Count(monkeypatch)
-    exact = _winch_run({"parameter_set": ps}, smooth_inputs)
-    # the first steps are limited for real: the winch starts at standstill with u != 0
-    assert count.refused <= 3 and count.taken + count.refused == 1500
-    rk4 = _winch_run({"parameter_set": ps, "integrator": "rk4"}, smooth_inputs)
-    fine = _winch_run({"parameter_set": ps, "integrator": "rk4", "max_substep": FINE[ps]},
-                      smooth_inputs)
-    # after the start-up steps (RK4 on both, as coarse as before)
-    exact, rk4, fine = exact[10:], rk4[10:], fine[10:]
-    scale = np.abs(fine).max(axis=0) + 1e-12
-    err_exact = np.abs(exact - fine).max(axis=0) / scale
-    err_rk4 = np.abs(rk4 - fine).max(axis=0) / scale
-    # the fine reference itself carries RK4 error ~ (FINE / max_substep)^4 of the coarse one
-    assert err_exact.max() < 1e-6, dict(zip(WATCH, err_exact))
-    assert err_exact.max() <= err_rk4.max(), (dict(zip(WATCH, err_exact)),
-                                             dict(zip(WATCH, err_rk4)))
-    assert np.abs(exact - rk4).max(axis=0)[WATCH.index("l_w")] < 1e-6   # m
+def test_exact_winch_matches_the_fine_reference_through_the_limits(ps):
+    steps, dt = 100, 1e-3
+    runs = {}
+    for integ in ("exact", "rk4"):
+        c = started("motor_winch", inputs=saturating_inputs(0.0), parameter_set=ps,
+                    integrator=integ)
+        x0 = c.get(STATES)
+        rows = []
+        for k in range(steps):
+            c.set(saturating_inputs(k * dt))
+            c.do_step(k * dt, dt)
+            rows.append(c.get(STATES))
+        runs[integ] = np.array(rows)
+        if integ == "exact":
+            d = c._k.ptr.d
+            events, fallback = d.n_events, d.n_fallback
+    p = params(ps)
+    ref = _reference_run(p, p.J_m, 0.0, x0, saturating_inputs, steps, dt)
+    scale = np.abs(ref).max(axis=0)
+    err = {k: np.abs(v - ref).max(axis=0) / scale for k, v in runs.items()}
+    assert err["exact"].max() < EXACT_TOL, dict(zip(STATES, err["exact"]))
+    assert err["exact"].max() < 0.01 * err["rk4"].max(), (err["exact"], err["rk4"])
+    # the limits were really crossed, and located, with no chattering fallback
+    assert events > (300 if ps == "datasheet" else 5) and fallback == 0
+    i_max = PARAMETER_SETS[ps]["i_max"]
+    if ps == "datasheet":
+        assert np.abs(ref[:, 4]).max() > 0.9 * i_max
 
 
 @pytest.mark.parametrize("ps", SETS)
-def test_saturated_winch_falls_back_and_saturates_like_rk4(ps, monkeypatch):
-    count = _Count(monkeypatch)
-    exact = _winch_run({"parameter_set": ps}, saturating_inputs)
-    assert count.refused > 0 and count.taken > 0 or ps == "datasheet" and count.refused > 0
-    rk4 = _winch_run({"parameter_set": ps, "integrator": "rk4"}, saturating_inputs)
-    fine = _winch_run({"parameter_set": ps, "integrator": "rk4", "max_substep": FINE[ps]},
-                      saturating_inputs)
-    scale = np.abs(fine).max(axis=0) + 1e-12
-    err_exact = np.abs(exact - fine).max(axis=0) / scale
-    err_rk4 = np.abs(rk4 - fine).max(axis=0) / scale
-    # limited steps are RK4 steps, so the exact integrator is no worse than RK4 anywhere
-    assert np.all(err_exact <= 1.05 * err_rk4 + 1e-9), (dict(zip(WATCH, err_exact)),
-                                                        dict(zip(WATCH, err_rk4)))
-    # saturation behaviour: the same speed plateau in the 12 V pulse (u_in clamped to 10 V)
-    # and the same current limit
-    k = slice(850, 900)
-    w0 = WATCH.index("w0")
-    assert np.allclose(exact[k, w0], rk4[k, w0], rtol=1e-6)
-    i_max = drive.PARAMETER_SETS[ps]["i_max"]
-    assert np.abs(exact[:, WATCH.index("i")]).max() <= i_max * 1.001
+def test_exact_drive_with_spring_and_injection_matches_the_fine_reference(ps):
+    """The observer's form: tension T0 + kT theta and a held injection per step."""
+    ffi, lib = kernels.load()
+    kT = 50.0 * 0.04 * PARAMETER_SETS[ps]["shaft_ratio"] / 43.0
+    J = PARAMETER_SETS[ps]["J_m"] * 1.2
+    d, p = drive(ps, J=J, kT=kT)
+    rng = random.Random(11)
+    inj_seq = [(0.0, rng.gauss(0.0, 0.02), 0.0, 0.0) for _ in range(60)]
+    x0 = [0.0, p.R_a * 1.0 / p.drive_ki, 0.1 / (0.04 * p.shaft_ratio / 43.0), 0.0, 1.0]
+    d.x = x0
+    rows = []
+    for k in range(60):
+        inp = saturating_inputs(k * 1e-3)
+        u_in = lib.cosim_drive_clamp_input(d, inp["u"])
+        lib.cosim_drive_step(d, u_in, inp["T"] - 10.0, list(inj_seq[k]), 1e-3)
+        rows.append(list(d.x))
+    ref = _reference_run(p, J, kT, x0, lambda t: {**saturating_inputs(t),
+                                                  "T": saturating_inputs(t)["T"] - 10.0},
+                         60, 1e-3, inj=lambda k: inj_seq[k])
+    err = np.abs(np.array(rows) - ref).max(axis=0) / np.abs(ref).max(axis=0)
+    assert err.max() < EXACT_TOL, err
+    assert d.n_events > 0
 
 
 def test_integrator_parameter_is_checked():
@@ -209,9 +224,35 @@ def test_integrator_parameter_is_checked():
         started("motor_winch", integrator="euler")
 
 
-# -- the rig against the monolithic oracle, identified set (exact step every step) -----
+def test_kernel_state_is_part_of_the_component_snapshot():
+    c = started("motor_winch", inputs=saturating_inputs(0.0))
+    for k in range(20):
+        c.set(saturating_inputs(k * 1e-3))
+        c.do_step(k * 1e-3, 1e-3)
+    snap = c.get_state()
+    trail = []
+    for rep in range(2):
+        c.set_state(snap)
+        rows = []
+        for k in range(20, 40):
+            c.set(saturating_inputs(k * 1e-3))
+            c.do_step(k * 1e-3, 1e-3)
+            rows.append(c.get(WATCH))
+        trail.append(rows)
+    assert trail[0] == trail[1]
+    assert trail[0][0] != trail[0][-1]
 
-IDENT = drive.PARAMETER_SETS["identified"]
+
+def test_missing_compiler_is_a_clear_error(monkeypatch, tmp_path):
+    monkeypatch.setenv("CC", "no-such-cc")
+    monkeypatch.setenv("PATH", str(tmp_path))
+    with pytest.raises(UserError, match="no C compiler found"):
+        kernels.compiler()
+
+
+# -- the rig against the monolithic oracle, identified set -----------------------------
+
+IDENT = PARAMETER_SETS["identified"]
 
 
 def _rig(h, integrator, l0, stop=1.0):
@@ -231,7 +272,7 @@ def _rig(h, integrator, l0, stop=1.0):
     return rec.frame()
 
 
-def test_identified_rig_matches_monolithic_oracle_with_both_integrators(monkeypatch):
+def test_identified_rig_matches_monolithic_oracle_with_both_integrators():
     l0 = 5.0 / 50.0
     t = np.arange(0.0, 1.0 + 1e-9, 0.004)
     p = RigParameters(R=IDENT["R_a"], KE=IDENT["K_E"], Kf=IDENT["K_f"], L=IDENT["L_a"],
@@ -242,21 +283,19 @@ def test_identified_rig_matches_monolithic_oracle_with_both_integrators(monkeypa
                       lambda s: 0.5 + 0.057 * math.sin(2 * math.pi * s / 1.55), t, l0,
                       rtol=1e-7, atol=1e-9)
     assert np.ptp(oracle["T"]) > 1.0
-    count = _Count(monkeypatch)
     err = {}
     for integ in ("exact", "rk4"):
         df = _rig(1e-3, integ, l0)
         T = df["vessel.T"].to_numpy()[::4]
         err[integ] = float(np.max(np.abs(T - oracle["T"])))
         if integ == "exact":
-            assert count.refused == 0 and count.taken == 1000
             T_exact = df["vessel.T"].to_numpy()
         else:
             assert np.max(np.abs(df["vessel.T"].to_numpy() - T_exact)) < 1e-3   # N
     assert err["exact"] < 0.02 and err["rk4"] < 0.02
 
 
-# -- the C twin on the exact path ------------------------------------------------------
+# -- native and FMU: one source ---------------------------------------------------------
 
 @pytest.fixture(scope="module")
 def winch_fmu(tmp_path_factory):
@@ -269,23 +308,21 @@ def winch_fmu(tmp_path_factory):
 
 
 @pytest.mark.parametrize("ps", SETS)
-@pytest.mark.parametrize("inputs", [smooth_inputs, saturating_inputs], ids=["smooth", "saturating"])
-def test_c_twin_takes_the_same_exact_steps_bit_for_bit(winch_fmu, ps, inputs, monkeypatch):
+def test_native_and_fmu_take_the_same_exact_steps_bit_for_bit(winch_fmu, ps):
     from cosim.fmi import FmuComponent
-    count = _Count(monkeypatch)
-    native = started("motor_winch", inputs=inputs(0.0), parameter_set=ps)
+    native = started("motor_winch", inputs=saturating_inputs(0.0), parameter_set=ps)
     fmu = FmuComponent(winch_fmu, "fmu", {"parameter_set": ps})
     fmu.setup_experiment(0.0)
     fmu.enter_initialization_mode()
-    fmu.set(inputs(0.0))
+    fmu.set(saturating_inputs(0.0))
     fmu.exit_initialization_mode()
     worst = 0.0
-    for k in range(1000):
+    for k in range(300):
         for comp in (native, fmu):
-            comp.set(inputs(k * 1e-3))
+            comp.set(saturating_inputs(k * 1e-3))
             comp.do_step(k * 1e-3, 1e-3)
         a, b = np.array(native.get(WATCH)), np.array(fmu.get(WATCH))
         worst = max(worst, float(np.max(np.abs(a - b))))
     fmu.free()
-    assert worst <= 1e-9                       # in practice 0: the same operations
-    assert count.taken > (990 if inputs is smooth_inputs else 0)
+    assert worst == 0.0                        # the same code, the same flags
+    assert native._k.ptr.d.n_events > 0

@@ -84,10 +84,9 @@ def test_the_studys_friction_sign_slip_would_make_the_copy_drift():
 
         def initialize(self, _orig=original, _slip=slip):
             _orig(self)
-            if _slip:                      # constants tuple: index 13 is K_f
-                c = list(self._c)
+            if _slip:                      # kernel constants: index 13 is K_f
+                c = self._k.ptr.d.c
                 c[13] = -c[13]
-                self._c = tuple(c)
 
         obs_mod.ForceObserver.initialize = initialize
         try:

@@ -1,8 +1,10 @@
-/* Matrix exponential and the exact (zero-order-hold) step tables of the drive, a C port of
- * cosim/models/drive.py (balance, expm, _gamma, exact_tables, drive_exact), with the same
- * floating-point operations in the same order so that the twins agree bit for bit.
- * expm: scaling and squaring with a Pade (6, 6) approximant (Moler & Van Loan), on
- * square matrices of order <= EXPM_NMAX stored row-major. */
+/* Matrix exponential for the drive kernel (drive.c): scaling and squaring with a
+ * Pade (6, 6) approximant (Moler & Van Loan's "method 3"; the approximant's error is
+ * < 4e-16 for a scaled norm <= 1/2), on square matrices of order <= EXPM_NMAX, and
+ * expm_gamma: e^{A tau} and int_0^tau e^{As} ds of a 5 x 5 matrix from the exponential
+ * of [[A, I], [0, 0]] tau, A balanced first by an exact power-of-two similarity (the
+ * drive's matrix mixes volts, amperes and rad/s; its norm is ~500 times its spectral
+ * radius). */
 #ifndef COSIM_EXPM_H
 #define COSIM_EXPM_H
 
@@ -10,9 +12,6 @@
 #include <string.h>
 
 #define EXPM_NMAX 10
-#define EXACT_GRID 32
-#define EXACT_MARGIN 0.02
-#define EXACT_TAB 45          /* Gamma (25, row-major), Gmax1, Gmin1, Gmax2, Gmin2 (5 each) */
 
 typedef double expm_mat[EXPM_NMAX][EXPM_NMAX];
 
@@ -131,46 +130,6 @@ static void expm_gamma(expm_mat A, double tau, expm_mat P, expm_mat G) {
             P[r][c] = e[r][c] * d[r] / d[c];
             G[r][c] = e[r][5 + c] * d[r] / d[c];
         }
-}
-
-static double expm_dot_col(const double *row, expm_mat m, int col) {
-    double s = 0.0;
-    int k;
-    for (k = 0; k < 5; k++) s += row[k] * m[k][col];
-    return s;
-}
-
-/* tab = Gamma(dt) (25, row-major), then for rows[0] and rows[1] in turn Gmax (5), Gmin (5):
- * the extremes of rows[f] Gamma(tau) over 0 <= tau <= dt on EXACT_GRID n intervals,
- * widened by EXACT_MARGIN of their range (drive.py: exact_tables). */
-static void exact_tables(expm_mat A, const double rows[2][5], double dt, int n, double *tab) {
-    expm_mat Pd, Gd, P, G;
-    int N = EXACT_GRID * n, r, c, k, f_;
-    expm_gamma(A, dt, P, G);
-    for (r = 0; r < 5; r++)
-        for (c = 0; c < 5; c++) tab[5 * r + c] = G[r][c];
-    expm_gamma(A, dt / N, Pd, Gd);
-    for (f_ = 0; f_ < 2; f_++) {
-        double rp[5], rg[5], ng[5], nf[5];
-        double gmax[5] = {0.0, 0.0, 0.0, 0.0, 0.0}, gmin[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
-        for (c = 0; c < 5; c++) { rp[c] = rows[f_][c]; rg[c] = 0.0; }
-        for (k = 0; k < N; k++) {
-            for (c = 0; c < 5; c++) {
-                ng[c] = rg[c] + expm_dot_col(rp, Gd, c);
-                nf[c] = expm_dot_col(rp, Pd, c);
-            }
-            memcpy(rg, ng, sizeof rg);
-            memcpy(rp, nf, sizeof rp);
-            for (c = 0; c < 5; c++) {
-                if (rg[c] > gmax[c]) gmax[c] = rg[c];
-                else if (rg[c] < gmin[c]) gmin[c] = rg[c];
-            }
-        }
-        for (c = 0; c < 5; c++) {
-            tab[25 + 10 * f_ + c] = gmax[c] + EXACT_MARGIN * (gmax[c] - gmin[c]);
-            tab[30 + 10 * f_ + c] = gmin[c] - EXACT_MARGIN * (gmax[c] - gmin[c]);
-        }
-    }
 }
 
 #endif

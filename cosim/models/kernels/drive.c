@@ -1,0 +1,364 @@
+/* Motor-winch drive kernel (see drive.h): the drive's target-speed filter, PI speed loop
+ * with supply-voltage and current limits and conditional anti-windup, the DC motor,
+ * gearhead and pulley (equations: cosim/models/drive.py, MODELS.md section 4).
+ *
+ * Integration.  Between limit switches the drive is linear with the inputs held over the
+ * step (u_in, the tension T0 + kT theta, the observer's injection): in each *mode* -
+ * which clamp holds the armature voltage (none, supply +-, current +-), whether the PI
+ * integrator is frozen by the anti-windup, whether the target speed is at +-w_max -
+ *     dX/dt = A_m X + b_m,   X(tau) = X0 + Gamma_m(tau) f_m(X0),  Gamma(tau) = int_0^tau e^{As} ds
+ * exactly.  The exact step (exact = 1) walks a grid of n = ceil(dt / max_substep)
+ * intervals with that formula and Gamma_m(dt / n) from the matrix exponential; when the
+ * mode at the end of a piece differs from the piece's mode, the piece is halved (dyadic
+ * pieces grid / 2^j, j <= 20, with their own Gamma tables) until the switching instant is
+ * located to grid / 2^20 (< 4e-11 s for the datasheet motor), and the walk continues
+ * from there in the new mode.  Limitation (stated in docs/design.md, measured in
+ * tests/models/test_models_exact.py): a limit that is crossed and left again inside one
+ * grid interval, with the same mode at both ends, is not seen.  More than
+ * COSIM_DRIVE_MAX_EVENTS switching instants in one step (chattering) finish the step with
+ * RK4 substeps (counted in n_fallback).  exact = 0: classical RK4 with n equal substeps
+ * on the clamped right-hand side (the integrator before the exact one).
+ * Compiled with -ffp-contract=off everywhere (cosim.models.kernels.CFLAGS), so the
+ * native components and the FMU give the same bits. */
+#include <math.h>
+#include <string.h>
+#include "cosim_expm.h"
+#include "drive.h"
+
+#define RPM (2.0 * 3.14159265358979323846 / 60.0)
+#define J_LEV 20
+
+void cosim_drive_setup(cosim_drive *d, const cosim_motor_params *p, double J, double kT,
+                       int exact) {
+    double n_s = p->shaft_ratio, N = p->gear_ratio, *c = d->c;
+    memset(d, 0, sizeof *d);
+    c[0] = p->u_max; c[1] = p->Tp1; c[2] = p->Tz / p->Tp1; c[3] = p->Kp_target;
+    c[4] = p->w_max; c[5] = RPM / n_s; c[6] = p->drive_kp; c[7] = p->drive_ki;
+    c[8] = p->u_supply; c[9] = p->R_a * p->i_max; c[10] = p->R_a; c[11] = p->K_E;
+    c[12] = p->L_a; c[13] = p->K_f; c[14] = p->K_T;
+    c[15] = p->r * n_s / (N * p->gear_efficiency);
+    c[16] = p->r * n_s / N;
+    d->n_s = n_s;
+    d->J = J;
+    d->kT = kT;
+    d->max_substep = p->max_substep;
+    d->exact = exact;
+    d->grid_dt = 0.0;
+    memset(d->slot_mode, 0xff, sizeof d->slot_mode);
+}
+
+double cosim_drive_clamp_input(const cosim_drive *d, double u) {
+    double u_max = d->c[0];
+    return u > u_max ? u_max : (u < -u_max ? -u_max : u);
+}
+
+double cosim_drive_target_speed(const cosim_drive *d, double q, double u_in) {
+    const double *c = d->c;
+    double w0 = c[3] * (q + c[2] * (u_in - q));
+    return w0 > c[4] ? c[4] : (w0 < -c[4] ? -c[4] : w0);
+}
+
+/* mode = uk + 5 fz + 10 wm: uk armature voltage (0 PI output, 1 +u_supply, 2 -u_supply,
+ * 3 K_E w + R_a i_max, 4 K_E w - R_a i_max), fz 1 if the integrator is frozen,
+ * wm target speed (0 free, 1 +w_max, 2 -w_max); the clamps of drive.py in their order */
+int cosim_drive_mode(const cosim_drive *d, const double *x, double u_in) {
+    const double *c = d->c;
+    double q = x[0], xi = x[1], w = x[3], w0, e, ua_pi, ua, emf;
+    int uk = 0, fz, wm = 0;
+    w0 = c[3] * (q + c[2] * (u_in - q));
+    if (w0 > c[4]) { w0 = c[4]; wm = 1; }
+    else if (w0 < -c[4]) { w0 = -c[4]; wm = 2; }
+    e = w0 * c[5] - w;
+    ua_pi = c[6] * e + c[7] * xi;
+    ua = ua_pi;
+    if (ua > c[8]) { ua = c[8]; uk = 1; }
+    else if (ua < -c[8]) { ua = -c[8]; uk = 2; }
+    emf = c[11] * w;
+    if (ua > emf + c[9]) { ua = emf + c[9]; uk = 3; }
+    else if (ua < emf - c[9]) { ua = emf - c[9]; uk = 4; }
+    fz = ua != ua_pi && e * (ua_pi - ua) > 0.0;
+    return uk + 5 * fz + 10 * wm;
+}
+
+/* right-hand side of mode `mode` (affine in x); returns the armature voltage */
+static double mode_rhs(const cosim_drive *d, int mode, const double *x, double u_in,
+                       double T0, const double *g, double *dx) {
+    const double *c = d->c;
+    double q = x[0], xi = x[1], th = x[2], w = x[3], i = x[4];
+    double du = u_in - q, w0, e, ua, emf;
+    int uk = mode % 5, fz = (mode / 5) % 2, wm = mode / 10;
+    w0 = wm == 0 ? c[3] * (q + c[2] * du) : (wm == 1 ? c[4] : -c[4]);
+    e = w0 * c[5] - w;
+    emf = c[11] * w;
+    switch (uk) {
+    case 0: ua = c[6] * e + c[7] * xi; break;
+    case 1: ua = c[8]; break;
+    case 2: ua = -c[8]; break;
+    case 3: ua = emf + c[9]; break;
+    default: ua = emf - c[9]; break;
+    }
+    dx[0] = du / c[1];
+    dx[1] = fz ? 0.0 : e;
+    dx[2] = w;
+    dx[3] = (-c[13] * w + c[14] * i - c[15] * (T0 + d->kT * th)) / d->J;
+    dx[4] = (ua - c[10] * i - emf) / c[12];
+    if (g) { dx[1] += g[0]; dx[2] += g[1]; dx[3] += g[2]; dx[4] += g[3]; }
+    return ua;
+}
+
+double cosim_drive_rhs(const cosim_drive *d, const double *x, double u_in, double T0,
+                       const double *inj, double *dx) {
+    return mode_rhs(d, cosim_drive_mode(d, x, u_in), x, u_in, T0, inj, dx);
+}
+
+/* the matrix A of mode `mode` (the linear part of mode_rhs) */
+static void mode_matrix(const cosim_drive *d, int mode, expm_mat A) {
+    const double *c = d->c;
+    int uk = mode % 5, fz = (mode / 5) % 2, wm = mode / 10;
+    double a = wm == 0 ? c[3] * (1.0 - c[2]) * c[5] : 0.0;   /* d(w0 in rad/s)/dq */
+    memset(A, 0, sizeof(expm_mat));
+    A[0][0] = -1.0 / c[1];
+    if (!fz) { A[1][0] = a; A[1][3] = -1.0; }
+    A[2][3] = 1.0;
+    A[3][2] = -(c[15] * d->kT) / d->J; A[3][3] = -c[13] / d->J; A[3][4] = c[14] / d->J;
+    if (uk == 0) {
+        A[4][0] = c[6] * a / c[12]; A[4][1] = c[7] / c[12]; A[4][3] = (-c[6] - c[11]) / c[12];
+    } else if (uk <= 2) {
+        A[4][3] = -c[11] / c[12];
+    }
+    A[4][4] = -c[10] / c[12];
+}
+
+void cosim_drive_matrix(const cosim_drive *d, int mode, double *A) {
+    expm_mat a;
+    int r, col;
+    mode_matrix(d, mode, a);
+    for (r = 0; r < 5; r++)
+        for (col = 0; col < 5; col++) A[5 * r + col] = a[r][col];
+}
+
+void cosim_drive_gamma(const cosim_drive *d, int mode, double tau, double *G) {
+    expm_mat a, P, g;
+    int r, col;
+    mode_matrix(d, mode, a);
+    expm_gamma(a, tau, P, g);
+    for (r = 0; r < 5; r++)
+        for (col = 0; col < 5; col++) G[5 * r + col] = g[r][col];
+}
+
+/* Gamma tables of `mode` for the current grid (computed on first use, kept in a slot) */
+static const double (*tables(cosim_drive *d, int mode))[25] {
+    int s, j, r, col;
+    expm_mat A, P, G;
+    double tau = d->grid_dt / d->grid_n;
+    for (s = 0; s < COSIM_DRIVE_SLOTS; s++)
+        if (d->slot_mode[s] == mode) return (const double (*)[25])d->gam[s];
+    s = d->slot_next;
+    d->slot_next = (s + 1) % COSIM_DRIVE_SLOTS;
+    mode_matrix(d, mode, A);
+    for (j = 0; j <= J_LEV; j++) {
+        expm_gamma(A, ldexp(tau, -j), P, G);
+        for (r = 0; r < 5; r++)
+            for (col = 0; col < 5; col++) d->gam[s][j][5 * r + col] = G[r][col];
+    }
+    d->slot_mode[s] = mode;
+    return (const double (*)[25])d->gam[s];
+}
+
+/* x <- x + G f */
+static void advance(const double *G, const double *x, const double *f, double *out) {
+    int r;
+    for (r = 0; r < 5; r++) {
+        const double *g = G + 5 * r;
+        out[r] = x[r] + (g[0] * f[0] + g[1] * f[1] + g[2] * f[2] + g[3] * f[3] + g[4] * f[4]);
+    }
+}
+
+/* one RK4 substep of h on the clamped right-hand side */
+static void rk4_substep(const cosim_drive *d, double *x, double u_in, double T0,
+                        const double *g, double h) {
+    double h2 = 0.5 * h, h6 = h / 6.0, k[4][5], xs[5];
+    int s, r;
+    for (s = 0; s < 4; s++) {
+        if (s == 0) memcpy(xs, x, sizeof xs);
+        else {
+            double a = s < 3 ? h2 : h;
+            for (r = 0; r < 5; r++) xs[r] = x[r] + a * k[s - 1][r];
+        }
+        cosim_drive_rhs(d, xs, u_in, T0, g, k[s]);
+    }
+    for (r = 0; r < 5; r++) x[r] += h6 * (k[0][r] + 2.0 * (k[1][r] + k[2][r]) + k[3][r]);
+}
+
+void cosim_drive_step(cosim_drive *d, double u_in, double T0, const double *g, double dt) {
+    int n = (int)ceil(dt / d->max_substep - 1e-9), j, lvl = 0, bisect = 0, mode, m2;
+    int events = 0, fresh = 0;
+    long long p = 0, P, piece;
+    double f[5], xn[5];
+    const double (*G)[25];
+    if (n < 1) n = 1;
+    d->n_steps += 1.0;
+    if (!d->exact) {
+        for (j = 0; j < n; j++) rk4_substep(d, d->x, u_in, T0, g, dt / n);
+        return;
+    }
+    n *= COSIM_DRIVE_GRID_DIV;
+    if (d->grid_dt != dt || d->grid_n != n) {
+        d->grid_dt = dt;
+        d->grid_n = n;
+        memset(d->slot_mode, 0xff, sizeof d->slot_mode);
+    }
+    /* time in units of grid / 2^J_LEV; a piece of level j is grid / 2^j */
+    P = (long long)n << J_LEV;
+    mode = cosim_drive_mode(d, d->x, u_in);
+    G = tables(d, mode);
+    while (p < P) {
+        j = bisect ? lvl : 0;
+        while ((piece = 1LL << (J_LEV - j)) > P - p) j++;   /* the step's last piece(s) */
+        if (!fresh) {
+            mode_rhs(d, mode, d->x, u_in, T0, g, f);
+            fresh = 1;
+        }
+        advance(G[j], d->x, f, xn);
+        m2 = cosim_drive_mode(d, xn, u_in);
+        if (m2 == mode) {                     /* no switch in this piece: take it */
+            memcpy(d->x, xn, sizeof xn);
+            p += piece;
+            fresh = 0;
+            if (bisect) lvl = j < J_LEV ? j + 1 : J_LEV;
+        } else if (j < J_LEV) {               /* a switch inside: halve the piece */
+            bisect = 1;
+            lvl = j + 1;
+        } else {                              /* located to one unit: continue in m2 */
+            memcpy(d->x, xn, sizeof xn);
+            p += piece;
+            fresh = 0;
+            bisect = 0;
+            mode = m2;
+            G = tables(d, mode);
+            d->n_events += 1.0;
+            if (++events > COSIM_DRIVE_MAX_EVENTS && p < P) {
+                /* chattering: the rest of the step with RK4 substeps of <= max_substep */
+                double rest = ldexp((double)(P - p), -J_LEV) * (dt / n);
+                int m = (int)ceil(rest / d->max_substep - 1e-9);
+                if (m < 1) m = 1;
+                for (j = 0; j < m; j++) rk4_substep(d, d->x, u_in, T0, g, rest / m);
+                d->n_fallback += 1.0;
+                return;
+            }
+        }
+    }
+}
+
+/* -- motor_winch: the drive with the line tension T [N] as a held input ---------------- */
+static void winch_outputs(cosim_winch *k, double u_in) {
+    const cosim_drive *d = &k->d;
+    double beta = d->c[16], *o = k->out;
+    o[0] = beta * d->x[2];
+    o[1] = beta * d->x[3];
+    o[2] = d->x[2];
+    o[3] = d->x[3];
+    o[4] = d->x[3] * d->n_s / RPM;
+    o[5] = cosim_drive_target_speed(d, d->x[0], u_in);
+    o[6] = d->x[4];
+    o[8] = d->x[1];
+    o[9] = d->x[0];
+}
+
+void cosim_winch_setup(cosim_winch *k, const cosim_motor_params *p, int exact) {
+    memset(k, 0, sizeof *k);
+    cosim_drive_setup(&k->d, p, p->J_m, 0.0, exact);
+}
+
+/* at rest: filter settled on the command, standstill, the holding current for the
+ * tension T and the PI integrator that supplies it */
+void cosim_winch_init(cosim_winch *k, double u, double T, double l_start) {
+    cosim_drive *d = &k->d;
+    double u_in = cosim_drive_clamp_input(d, u);
+    d->x[0] = u_in;
+    d->x[2] = l_start / d->c[16];
+    d->x[3] = 0.0;
+    d->x[4] = d->c[15] * T / d->c[14];
+    d->x[1] = d->c[7] > 0 ? d->c[10] * d->x[4] / d->c[7] : 0.0;
+    k->out[7] = d->c[10] * d->x[4];
+    winch_outputs(k, u_in);
+}
+
+void cosim_winch_step(cosim_winch *k, double u, double T, double dt) {
+    cosim_drive *d = &k->d;
+    double u_in = cosim_drive_clamp_input(d, u), dx[5];
+    cosim_drive_step(d, u_in, T, 0, dt);
+    k->out[7] = cosim_drive_rhs(d, d->x, u_in, T, 0, dx);
+    winch_outputs(k, u_in);
+}
+
+/* -- force_observer: the drive on the stiff-line rig with output injection --------------
+ * T_s = k1 (x0 + l - z - y0) - m g = F0 - k1 z + kT theta; the residual
+ * f_meas - (T_s + m beta dw/dt) is sampled at the start of the step and held
+ * (cosim/models/observer.py). */
+static double observer_tension(const cosim_observer *k, double z_meas, double th) {
+    return k->F0 - k->k1 * z_meas + k->d.kT * th;
+}
+
+static double observer_dw(const cosim_observer *k, double T) {
+    const cosim_drive *d = &k->d;
+    return (-d->c[13] * d->x[3] + d->c[14] * d->x[4] - d->c[15] * T) / d->J;
+}
+
+static void observer_outputs(cosim_observer *k, double f_meas, double z_meas) {
+    const cosim_drive *d = &k->d;
+    double T = observer_tension(k, z_meas, d->x[2]), *o = k->out;
+    o[0] = T;
+    o[1] = T + k->mb * observer_dw(k, T);
+    o[2] = f_meas - o[1];
+    o[3] = d->c[16] * d->x[2];
+    o[4] = d->x[3];
+    o[5] = d->x[4];
+    o[6] = d->x[2];
+    o[7] = d->x[1];
+    o[8] = d->x[0];
+}
+
+void cosim_observer_setup(cosim_observer *k, const cosim_motor_params *p, int exact,
+                          double m, double k1, double y0, double x0, double g,
+                          const double *K, double omega_o) {
+    double kT, dflt[4];
+    int j;
+    memset(k, 0, sizeof *k);
+    cosim_drive_setup(&k->d, p, p->J_m, 0.0, exact);
+    /* the reflected mass on the shaft; kT: N per shaft radian */
+    k->d.J = p->J_m + k->d.c[15] * m * k->d.c[16];
+    k->d.kT = kT = k1 * k->d.c[16];
+    k->k1 = k1;
+    k->F0 = k1 * (x0 - y0) - m * g;
+    k->mb = m * k->d.c[16];
+    dflt[0] = 0.0; dflt[1] = omega_o / kT; dflt[2] = 0.0; dflt[3] = 0.0;
+    for (j = 0; j < 4; j++) k->K[j] = isnan(K[j]) ? dflt[j] : K[j];
+}
+
+void cosim_observer_init(cosim_observer *k, double u, double f_meas, double z_meas,
+                         int from_measurement, double l_start) {
+    cosim_drive *d = &k->d;
+    double u_in = cosim_drive_clamp_input(d, u), t_s;
+    d->x[0] = u_in;
+    d->x[3] = 0.0;
+    /* at rest f_hat = kT theta + F0 - k1 z: solve for theta (bumpless start) */
+    d->x[2] = from_measurement ? (f_meas - k->F0 + k->k1 * z_meas) / d->kT
+                               : l_start / d->c[16];
+    t_s = observer_tension(k, z_meas, d->x[2]);
+    d->x[4] = d->c[15] * t_s / d->c[14];
+    d->x[1] = d->c[7] > 0 ? d->c[10] * d->x[4] / d->c[7] : 0.0;
+    observer_outputs(k, f_meas, z_meas);
+}
+
+void cosim_observer_step(cosim_observer *k, double u, double f_meas, double z_meas,
+                         double dt) {
+    cosim_drive *d = &k->d;
+    double u_in = cosim_drive_clamp_input(d, u), T0 = k->F0 - k->k1 * z_meas, T, r, g[4];
+    int j;
+    T = T0 + d->kT * d->x[2];
+    r = f_meas - (T + k->mb * observer_dw(k, T));
+    for (j = 0; j < 4; j++) g[j] = k->K[j] * r;
+    cosim_drive_step(d, u_in, T0, g, dt);
+    observer_outputs(k, f_meas, z_meas);
+}
