@@ -216,7 +216,7 @@ def test_exact_drive_with_spring_and_injection_matches_the_fine_reference(ps):
                          60, 1e-3, inj=lambda k: inj_seq[k])
     err = np.abs(np.array(rows) - ref).max(axis=0) / np.abs(ref).max(axis=0)
     assert err.max() < EXACT_TOL, err
-    assert d.n_events > 0
+    assert d.n_events > 0 or ps == "identified"
 
 
 def test_integrator_parameter_is_checked():

@@ -26,7 +26,7 @@
 #include "drive.h"
 
 #define RPM (2.0 * 3.14159265358979323846 / 60.0)
-#define J_LEV 20
+#define J_LEV 16
 
 void cosim_drive_setup(cosim_drive *d, const cosim_motor_params *p, double J, double kT,
                        int exact) {
@@ -146,23 +146,110 @@ void cosim_drive_gamma(const cosim_drive *d, int mode, double tau, double *G) {
         for (col = 0; col < 5; col++) G[5 * r + col] = g[r][col];
 }
 
-/* Gamma tables of `mode` for the current grid (computed on first use, kept in a slot) */
-static const double (*tables(cosim_drive *d, int mode))[25] {
-    int s, j, r, col;
-    expm_mat A, P, G;
-    double tau = d->grid_dt / d->grid_n;
+/* the switch functions of `mode` as rows over x: ua_pi, ua_pi - K_E w, K_E w, e */
+static void switch_rows(const cosim_drive *d, int mode, double rows[4][5]) {
+    const double *c = d->c;
+    double a = mode / 10 == 0 ? c[3] * (1.0 - c[2]) * c[5] : 0.0;
+    memset(rows, 0, sizeof(double) * 20);
+    rows[0][0] = c[6] * a; rows[0][1] = c[7]; rows[0][3] = -c[6];
+    rows[1][0] = c[6] * a; rows[1][1] = c[7]; rows[1][3] = -c[6] - c[11];
+    rows[2][3] = c[11];
+    rows[3][0] = a; rows[3][3] = -1.0;
+}
+
+/* Gamma tables and switch-function extremes of `mode` for the current grid (computed on
+ * first use, kept in a slot); returns the slot */
+static int tables(cosim_drive *d, int mode) {
+    int s, j, r, col, k, q;
+    expm_mat A, P, G, Pd, Gd;
+    double tau = d->grid_dt / d->grid_n, rows[4][5];
     for (s = 0; s < COSIM_DRIVE_SLOTS; s++)
-        if (d->slot_mode[s] == mode) return (const double (*)[25])d->gam[s];
+        if (d->slot_mode[s] == mode) return s;
     s = d->slot_next;
     d->slot_next = (s + 1) % COSIM_DRIVE_SLOTS;
     mode_matrix(d, mode, A);
+    switch_rows(d, mode, rows);
     for (j = 0; j <= J_LEV; j++) {
-        expm_gamma(A, ldexp(tau, -j), P, G);
+        double len = ldexp(tau, -j);
+        expm_gamma(A, len, P, G);
         for (r = 0; r < 5; r++)
             for (col = 0; col < 5; col++) d->gam[s][j][5 * r + col] = G[r][col];
+        if (j > COSIM_DRIVE_CERT) continue;
+        /* extremes of rows[k] Gamma(t) on COSIM_DRIVE_SAMPLES points of [0, len], by
+         * rg(t + h) = rg(t) + rp(t) Gamma(h), rp(t + h) = rp(t) e^{Ah}; widened by 2 % of
+         * their range (covers the samples' miss of a peak: < 0.05 % of an oscillation
+         * of < 0.06 rad per sample, the fastest mode at the coarsest level) */
+        expm_gamma(A, len / COSIM_DRIVE_SAMPLES, Pd, Gd);
+        for (k = 0; k < 4; k++) {
+            double rp[5], rg[5] = {0, 0, 0, 0, 0}, nf[5], mx[5] = {0, 0, 0, 0, 0},
+                   mn[5] = {0, 0, 0, 0, 0};
+            memcpy(rp, rows[k], sizeof rp);
+            for (q = 0; q < COSIM_DRIVE_SAMPLES; q++) {
+                for (col = 0; col < 5; col++) {
+                    double sg = 0.0, sp = 0.0;
+                    for (r = 0; r < 5; r++) { sg += rp[r] * Gd[r][col]; sp += rp[r] * Pd[r][col]; }
+                    rg[col] += sg;
+                    nf[col] = sp;
+                }
+                memcpy(rp, nf, sizeof rp);
+                for (col = 0; col < 5; col++) {
+                    if (rg[col] > mx[col]) mx[col] = rg[col];
+                    if (rg[col] < mn[col]) mn[col] = rg[col];
+                }
+            }
+            for (col = 0; col < 5; col++) {
+                double w = 0.02 * (mx[col] - mn[col]);
+                d->ext[s][j][k][0][col] = mx[col] + w;
+                d->ext[s][j][k][1][col] = mn[col] - w;
+            }
+        }
     }
     d->slot_mode[s] = mode;
-    return (const double (*)[25])d->gam[s];
+    return s;
+}
+
+/* values of the switch functions at x (in the mode's target-speed branch) */
+static void switch_values(const cosim_drive *d, int mode, const double *x, double u_in,
+                          double *y) {
+    const double *c = d->c;
+    int wm = mode / 10;
+    double w0 = wm == 0 ? c[3] * (x[0] + c[2] * (u_in - x[0])) : (wm == 1 ? c[4] : -c[4]);
+    double e = w0 * c[5] - x[3];
+    y[0] = c[6] * e + c[7] * x[1];
+    y[2] = c[11] * x[3];
+    y[1] = y[0] - y[2];
+    y[3] = e;
+}
+
+static int outside(double lo, double hi, double threshold) {
+    return lo > threshold || hi < threshold;
+}
+
+/* 1 if no switch function of `mode` can reach a threshold over the piece of level j
+ * from x (values y, slope f): the range of y_k(t) - y_k(0) is bounded by the sum of the
+ * signed extremes of the table.  (The target-speed switch needs no bound: w0 is affine in
+ * q, which relaxes monotonically to the held u_in, so the piece's end shows it.) */
+static int certified(const cosim_drive *d, int slot, int j, int mode, const double *y,
+                     const double *f) {
+    const double *c = d->c;
+    double us = c[8], ri = c[9], lo[4], hi[4];
+    int k, col, limited = mode % 5 != 0 || (mode / 5) % 2;
+    for (k = 0; k < (limited ? 4 : 2); k++) {
+        const double *mx = d->ext[slot][j][k][0], *mn = d->ext[slot][j][k][1];
+        double a = 0.0, b = 0.0;
+        for (col = 0; col < 5; col++) {
+            if (f[col] > 0.0) { a += f[col] * mx[col]; b += f[col] * mn[col]; }
+            else { a += f[col] * mn[col]; b += f[col] * mx[col]; }
+        }
+        hi[k] = y[k] + a;
+        lo[k] = y[k] + b;
+    }
+    if (!outside(lo[0], hi[0], us) || !outside(lo[0], hi[0], -us)) return 0;
+    if (!outside(lo[1], hi[1], ri) || !outside(lo[1], hi[1], -ri)) return 0;
+    if (!limited) return 1;
+    return outside(lo[2], hi[2], us - ri) && outside(lo[2], hi[2], us + ri)
+        && outside(lo[2], hi[2], -us - ri) && outside(lo[2], hi[2], -us + ri)
+        && outside(lo[3], hi[3], 0.0);
 }
 
 /* x <- x + G f */
@@ -191,18 +278,16 @@ static void rk4_substep(const cosim_drive *d, double *x, double u_in, double T0,
 }
 
 void cosim_drive_step(cosim_drive *d, double u_in, double T0, const double *g, double dt) {
-    int n = (int)ceil(dt / d->max_substep - 1e-9), j, lvl = 0, bisect = 0, mode, m2;
-    int events = 0, fresh = 0;
+    int n = (int)ceil(dt / d->max_substep - 1e-9), j, lvl = 0, mode, m2, slot, events = 0;
+    int fresh = 0, locating = 0;
     long long p = 0, P, piece;
-    double f[5], xn[5];
-    const double (*G)[25];
+    double f[5], y[4], xn[5];
     if (n < 1) n = 1;
     d->n_steps += 1.0;
     if (!d->exact) {
         for (j = 0; j < n; j++) rk4_substep(d, d->x, u_in, T0, g, dt / n);
         return;
     }
-    n *= COSIM_DRIVE_GRID_DIV;
     if (d->grid_dt != dt || d->grid_n != n) {
         d->grid_dt = dt;
         d->grid_n = n;
@@ -211,41 +296,59 @@ void cosim_drive_step(cosim_drive *d, double u_in, double T0, const double *g, d
     /* time in units of grid / 2^J_LEV; a piece of level j is grid / 2^j */
     P = (long long)n << J_LEV;
     mode = cosim_drive_mode(d, d->x, u_in);
-    G = tables(d, mode);
+    slot = tables(d, mode);
     while (p < P) {
-        j = bisect ? lvl : 0;
-        while ((piece = 1LL << (J_LEV - j)) > P - p) j++;   /* the step's last piece(s) */
+        int ok;
+        j = lvl;
+        while ((piece = 1LL << (J_LEV - j)) > P - p) j++;   /* the step's last pieces */
         if (!fresh) {
             mode_rhs(d, mode, d->x, u_in, T0, g, f);
+            switch_values(d, mode, d->x, u_in, y);
             fresh = 1;
         }
-        advance(G[j], d->x, f, xn);
-        m2 = cosim_drive_mode(d, xn, u_in);
-        if (m2 == mode) {                     /* no switch in this piece: take it */
-            memcpy(d->x, xn, sizeof xn);
-            p += piece;
-            fresh = 0;
-            if (bisect) lvl = j < J_LEV ? j + 1 : J_LEV;
-        } else if (j < J_LEV) {               /* a switch inside: halve the piece */
-            bisect = 1;
-            lvl = j + 1;
-        } else {                              /* located to one unit: continue in m2 */
-            memcpy(d->x, xn, sizeof xn);
-            p += piece;
-            fresh = 0;
-            bisect = 0;
-            mode = m2;
-            G = tables(d, mode);
-            d->n_events += 1.0;
-            if (++events > COSIM_DRIVE_MAX_EVENTS && p < P) {
-                /* chattering: the rest of the step with RK4 substeps of <= max_substep */
-                double rest = ldexp((double)(P - p), -J_LEV) * (dt / n);
-                int m = (int)ceil(rest / d->max_substep - 1e-9);
-                if (m < 1) m = 1;
-                for (j = 0; j < m; j++) rk4_substep(d, d->x, u_in, T0, g, rest / m);
-                d->n_fallback += 1.0;
-                return;
+        d->n_pieces += 1.0;
+        /* certified, or short: a piece below grid / 2^COSIM_DRIVE_CERT, or one inside a
+         * bracket known to end in another mode, is judged by its end alone */
+        ok = locating || j > COSIM_DRIVE_CERT || certified(d, slot, j, mode, y, f);
+        if (ok) {
+            advance(d->gam[slot][j], d->x, f, xn);
+            m2 = cosim_drive_mode(d, xn, u_in);
+            if (m2 == mode) {                 /* no switch in this piece: take it */
+                memcpy(d->x, xn, sizeof xn);
+                p += piece;
+                fresh = 0;
+                /* locating: the switch is in the next half; otherwise grow the pieces */
+                lvl = locating ? (j < J_LEV ? j + 1 : J_LEV) : (j > 2 ? j - 2 : 0);
+                continue;
             }
+        }
+        if (j < J_LEV) {                      /* a switch may lie inside: halve the piece */
+            if (ok) locating = 1;             /* the end is in another mode */
+            lvl = j + 1;
+            continue;
+        }
+        /* a piece of grid / 2^J_LEV: take it, in the mode its end shows */
+        if (!ok) {
+            advance(d->gam[slot][j], d->x, f, xn);
+            m2 = cosim_drive_mode(d, xn, u_in);
+        }
+        memcpy(d->x, xn, sizeof xn);
+        p += piece;
+        fresh = 0;
+        lvl = COSIM_DRIVE_CERT + 1;           /* the shortest piece judged by its end */
+        locating = 0;
+        if (m2 == mode) continue;
+        mode = m2;
+        slot = tables(d, mode);
+        d->n_events += 1.0;
+        if (++events > COSIM_DRIVE_MAX_EVENTS && p < P) {
+            /* chattering: the rest of the step with RK4 substeps of <= max_substep */
+            double rest = ldexp((double)(P - p), -J_LEV) * (dt / n);
+            int m = (int)ceil(rest / d->max_substep - 1e-9);
+            if (m < 1) m = 1;
+            for (j = 0; j < m; j++) rk4_substep(d, d->x, u_in, T0, g, rest / m);
+            d->n_fallback += 1.0;
+            return;
         }
     }
 }

@@ -7,9 +7,10 @@
 #ifndef COSIM_DRIVE_H
 #define COSIM_DRIVE_H
 
-#define COSIM_DRIVE_LEVELS 21   /* dyadic levels of the event search: grid / 2^20 */
+#define COSIM_DRIVE_LEVELS 17   /* dyadic levels of the event search: grid / 2^16 */
 #define COSIM_DRIVE_SLOTS 12    /* modes whose step tables are cached */
-#define COSIM_DRIVE_GRID_DIV 2    /* grid intervals per RK4 substep length */
+#define COSIM_DRIVE_CERT 3        /* pieces down to grid / 2^3 are certified free of switches */
+#define COSIM_DRIVE_SAMPLES 32    /* samples per piece for the extremes of the switch functions */
 #define COSIM_DRIVE_MAX_EVENTS 64  /* switching instants per step before the RK4 fallback */
 
 typedef struct {
@@ -27,12 +28,15 @@ typedef struct {
     double max_substep;       /* RK4 substep / event-search grid interval [s] */
     int exact;                /* 1: exact piecewise-linear step, 0: RK4 substeps */
     double x[5];              /* q, xi, theta, w, i */
-    double n_steps, n_events, n_fallback;   /* statistics */
+    double n_steps, n_events, n_fallback, n_pieces;   /* statistics */
     double grid_dt;           /* step size the tables are for (0: none) */
     int grid_n;               /* grid intervals per step */
     int slot_mode[12];        /* mode of each cached table (-1: empty) */
     int slot_next;
-    double gam[12][21][25];   /* Gamma(grid / 2^j) of each cached mode, row-major */
+    double gam[12][17][25];   /* Gamma(grid / 2^j) of each cached mode, row-major */
+    /* extremes over 0 <= tau <= grid / 2^j of c_k^T Gamma(tau) for the switch functions
+     * c_k (ua_pi, ua_pi - K_E w, K_E w, e): [slot][j][k][max, min][5] */
+    double ext[12][4][4][2][5];
 } cosim_drive;
 
 typedef struct {
