@@ -11,10 +11,15 @@ force ring, observer, controller), run two ways:
   the master's bookkeeping - with the time spent in each component's ``do_step``.
 
 Each run is repeated for every drive integrator (``--integrator rk4,exact``: the winch's and
-the observer's ``integrator`` parameter) and every motor parameter set (``--parameter-set
-datasheet,identified``; ``scenario`` keeps the scenario's), so before/after are measured
-side by side in one process.  ``exact_step_fraction``: share of the winch/observer steps
-that took the exact (matrix-exponential) step (from a separate, untimed run).
+the observer's ``integrator`` parameter, both in the C drive kernel; ``rk4`` reproduces the
+former Python RK4 path bit for bit, ``exact`` is the piecewise-exact step) and every motor
+parameter set (``--parameter-set datasheet,identified``; ``scenario`` keeps the
+scenario's), so they are measured side by side in one process.  ``drive_kernel``: the
+winch's kernel statistics of the master run - limit switches located per step, pieces
+(exact propagations tried) per step, steps finished by the RK4 fallback.
+``master_us_per_step`` / ``direct_us_per_step``: wall time per macro step of the two loops;
+their difference is the master's bookkeeping, the direct loop's rest (beyond the
+components' do_step) the wiring.
 
 Usage: python tools/bench/rig_loop.py [--seconds 5] [--scenario PATH]
        [--parameter-set datasheet,identified] [--integrator rk4,exact]
@@ -54,31 +59,16 @@ def build(path, seconds, parameter_set, integrator=None):
 def run_master(path, seconds, parameter_set, integrator=None):
     ex = build(path, seconds, parameter_set, integrator)
     res = ex.run()
-    return seconds / res.wall_time, res.steps
-
-
-def exact_fraction(path, seconds, parameter_set, integrator):
-    """Share of the drive steps (winch and observer) that took the exact step."""
-    import cosim.models.drive as drive
-    import cosim.models.observer as observer
-    import cosim.models.winch as winch
-    count = [0, 0]
-    orig = drive.drive_exact
-
-    def counted(*args):
-        x = orig(*args)
-        count[x is None] += 1
-        return x
-    for mod in (winch, observer):
-        mod.drive_exact = counted
-    try:
-        ex = build(path, seconds, parameter_set, integrator)
-        ex.run()
-    finally:
-        for mod in (winch, observer):
-            mod.drive_exact = orig
-    total = count[0] + count[1]
-    return round(count[0] / total, 4) if total else 0.0
+    stats = {}
+    for entry in ex.system.entries.values():
+        k = getattr(entry.component, "_k", None)
+        if entry.component.description.type_name == "motor_winch" and k is not None:
+            d = k.ptr.d
+            n = max(d.n_steps, 1.0)
+            stats = {"switches_per_step": round(d.n_events / n, 2),
+                     "pieces_per_step": round(d.n_pieces / n, 1),
+                     "rk4_fallback_steps": int(d.n_fallback)}
+    return seconds / res.wall_time, res.steps, stats
 
 
 def run_direct(path, seconds, parameter_set, integrator=None):
@@ -122,17 +112,18 @@ def main(argv=None):
     runs = []
     for ps in args.parameter_set.split(","):
         for integ in args.integrator.split(","):
-            rtf_master, steps = run_master(args.scenario, args.seconds, ps, integ)
+            rtf_master, steps, stats = run_master(args.scenario, args.seconds, ps, integ)
             rtf_direct, per_comp = run_direct(args.scenario, args.seconds, ps, integ)
-            frac = (exact_fraction(args.scenario, min(args.seconds, 2.0), ps, integ)
-                    if integ == "exact" else 0.0)
+            h = 1e-3
             runs.append({
                 "parameter_set": ps, "integrator": integ, "steps": steps,
                 "real_time_factor": round(rtf_master, 2),
                 "real_time_factor_direct_loop": round(rtf_direct, 2),
                 "goal_met": rtf_master >= 200.0,
-                "exact_step_fraction": frac,
+                "master_us_per_step": round(1e6 * h / rtf_master, 2),
+                "direct_us_per_step": round(1e6 * h / rtf_direct, 2),
                 "do_step_us_per_step": per_comp,
+                "drive_kernel": stats,
             })
     out = {
         "benchmark": "rig_loop", "scenario": os.path.relpath(args.scenario, ROOT),

@@ -2,22 +2,33 @@
  * with supply-voltage and current limits and conditional anti-windup, the DC motor,
  * gearhead and pulley (equations: cosim/models/drive.py, MODELS.md section 4).
  *
- * Integration.  Between limit switches the drive is linear with the inputs held over the
- * step (u_in, the tension T0 + kT theta, the observer's injection): in each *mode* -
- * which clamp holds the armature voltage (none, supply +-, current +-), whether the PI
- * integrator is frozen by the anti-windup, whether the target speed is at +-w_max -
- *     dX/dt = A_m X + b_m,   X(tau) = X0 + Gamma_m(tau) f_m(X0),  Gamma(tau) = int_0^tau e^{As} ds
- * exactly.  The exact step (exact = 1) walks a grid of n = ceil(dt / max_substep)
- * intervals with that formula and Gamma_m(dt / n) from the matrix exponential; when the
- * mode at the end of a piece differs from the piece's mode, the piece is halved (dyadic
- * pieces grid / 2^j, j <= 20, with their own Gamma tables) until the switching instant is
- * located to grid / 2^20 (< 4e-11 s for the datasheet motor), and the walk continues
- * from there in the new mode.  Limitation (stated in docs/design.md, measured in
- * tests/models/test_models_exact.py): a limit that is crossed and left again inside one
- * grid interval, with the same mode at both ends, is not seen.  More than
- * COSIM_DRIVE_MAX_EVENTS switching instants in one step (chattering) finish the step with
- * RK4 substeps (counted in n_fallback).  exact = 0: classical RK4 with n equal substeps
- * on the clamped right-hand side (the integrator before the exact one).
+ * Exact step (exact = 1).  Between limit switches the drive is linear with the inputs
+ * held over the step (u_in, the tension T0 + kT theta, the observer's injection): in each
+ * *mode* - which clamp sets the armature voltage (none, supply +-, current +-), whether
+ * the anti-windup freezes the PI integrator, whether the target speed is at +-w_max -
+ *     dX/dt = A_m X + b_m,   X(t) = X0 + Gamma_m(t) f_m(X0),   Gamma(t) = int_0^t e^{As} ds
+ * exactly (f_m the mode's right-hand side at X0; Gamma from the matrix exponential,
+ * cosim_expm.h).  The step is walked in dyadic pieces grid / 2^j (grid = max_substep,
+ * 0 <= j <= 16, tables per mode computed once per step size):
+ * - a piece of level j <= COSIM_DRIVE_CERT (>= grid / 8) is taken only if it is
+ *   *certified*: the switch functions (ua_pi against +-u_supply, ua_pi - K_E w against
+ *   +-R_a i_max, and in a limited mode K_E w against +-u_supply +- R_a i_max and the sign
+ *   of e) cannot reach a threshold within it - bounded by the sum of the signed extremes
+ *   of c_k^T Gamma(t) over the piece, tabulated on 32 samples and widened by 2 %;
+ * - a shorter piece is judged by its end: the mode there must be the piece's mode
+ *   (a switch that is crossed and crossed back inside one piece of <= grid / 16, 2.5 us
+ *   for the datasheet motor, i.e. < 0.12 rad of its fastest 46 000 rad/s mode, is not
+ *   seen);
+ * - a piece that ends in another mode is halved until the switching instant is bracketed
+ *   to grid / 2^16 (< 1 ns for the datasheet motor); the walk continues from the end of
+ *   that last piece in the mode found there.
+ * The target-speed switch needs no bound (w0 is affine in q, which relaxes
+ * monotonically to the held u_in).  Accuracy against a DOP853 reference at rtol 1e-12:
+ * tests/models/test_models_exact.py.  More than COSIM_DRIVE_MAX_EVENTS switches in one
+ * step (chattering) finish the step with RK4 substeps (counted in n_fallback).
+ *
+ * RK4 (exact = 0): classical RK4 with ceil(dt / max_substep) equal substeps on the
+ * clamped right-hand side - the integrator of the former Python model, same operations.
  * Compiled with -ffp-contract=off everywhere (cosim.models.kernels.CFLAGS), so the
  * native components and the FMU give the same bits. */
 #include <math.h>
@@ -279,7 +290,7 @@ static void rk4_substep(const cosim_drive *d, double *x, double u_in, double T0,
 
 void cosim_drive_step(cosim_drive *d, double u_in, double T0, const double *g, double dt) {
     int n = (int)ceil(dt / d->max_substep - 1e-9), j, lvl = 0, mode, m2, slot, events = 0;
-    int fresh = 0, locating = 0;
+    int fresh = 0, locating = 0, streak = 0;
     long long p = 0, P, piece;
     double f[5], y[4], xn[5];
     if (n < 1) n = 1;
@@ -318,10 +329,13 @@ void cosim_drive_step(cosim_drive *d, double u_in, double T0, const double *g, d
                 p += piece;
                 fresh = 0;
                 /* locating: the switch is in the next half; otherwise grow the pieces */
-                lvl = locating ? (j < J_LEV ? j + 1 : J_LEV) : (j > 2 ? j - 2 : 0);
+                if (locating) lvl = j < J_LEV ? j + 1 : J_LEV;
+                else if (++streak >= 2) { lvl = j > 0 ? j - 1 : 0; streak = 0; }
+                else lvl = j;
                 continue;
             }
         }
+        streak = 0;
         if (j < J_LEV) {                      /* a switch may lie inside: halve the piece */
             if (ok) locating = 1;             /* the end is in another mode */
             lvl = j + 1;
