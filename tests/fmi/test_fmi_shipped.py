@@ -1,8 +1,11 @@
-"""The shipped C FMUs: valid, generated from the Python twins, and equal to them to 1e-9.
+"""The shipped C FMUs: valid, generated from the Python variable lists, and equal to the
+native components bit for bit.
 
 The FMUs are built from source by the session fixture (the same build function as
-``python tools/build_fmus.py``). The twin test drives the native Python component and
-the FMU with the same inputs and steps and compares every output and local at every step.
+``python tools/build_fmus.py``). Native component and FMU run the same physics kernel
+(cosim/models/kernels/) with the same compiler flags; the equality test drives both with
+the same inputs and steps and compares every output and local at every step - it fails
+if the build diverges (other flags, another source).
 """
 import math
 
@@ -97,7 +100,7 @@ def winch_inputs(t):
 def test_vessel_fmu_equals_python_twin(fmu_dir, suffix, params):
     err, final = _twin_run(fmu_dir / f"heave_vessel{suffix}.fmu", "heave_vessel", params,
                            vessel_inputs, 2000, 1e-3)
-    assert err <= 1e-9
+    assert err == 0.0
     assert final["x"] != 0.0
 
 
@@ -118,7 +121,7 @@ def test_vessel_twin_covers_slack(fmu_dir):
     assert seen == {0.0, 1.0}
     err, _ = _twin_run(fmu_dir / "heave_vessel.fmu", "heave_vessel", {"m": 0.64}, inputs,
                        1500, 1e-3)
-    assert err <= 1e-9
+    assert err == 0.0
 
 
 @pytest.mark.parametrize("suffix", ["", "_fmi3"])
@@ -128,7 +131,7 @@ def test_vessel_twin_covers_slack(fmu_dir):
 def test_winch_fmu_equals_python_twin(fmu_dir, suffix, params):
     err, final = _twin_run(fmu_dir / f"motor_winch{suffix}.fmu", "motor_winch", params,
                            winch_inputs, 1000, 1e-3)
-    assert err <= 1e-9
+    assert err == 0.0
     assert abs(final["w"]) > 0.0
 
 
