@@ -157,11 +157,11 @@ def _reference_run(p, J, kT, x0, inputs, steps, dt, inj=None):
     return np.array(out)
 
 
-#: stated accuracy of the exact step at the default grid (max_substep / 2), relative to
-#: each state's range, against the fine reference (measured: datasheet <= 1e-6 in the
-#: integrator, 4e-8 in the current; identified ~1e-8); RK4 at max_substep for comparison
-#: (measured 5e-3 and 0.15 in the datasheet's integrator and current)
-EXACT_TOL = 3e-6
+#: stated accuracy of the exact step, relative to each state's range, against the fine
+#: reference (measured: winch datasheet 7e-9 in the integrator, 9e-9 in the current,
+#: identified 2e-9; with spring and injection 3e-8 in the datasheet's current); RK4 at
+#: max_substep for comparison: 5e-3 and 0.15 in the datasheet's integrator and current
+EXACT_TOL = 3e-7
 
 
 @pytest.mark.parametrize("ps", SETS)

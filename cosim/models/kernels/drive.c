@@ -9,7 +9,7 @@
  *     dX/dt = A_m X + b_m,   X(t) = X0 + Gamma_m(t) f_m(X0),   Gamma(t) = int_0^t e^{As} ds
  * exactly (f_m the mode's right-hand side at X0; Gamma from the matrix exponential,
  * cosim_expm.h).  The step is walked in dyadic pieces grid / 2^j (grid = max_substep,
- * 0 <= j <= 16, tables per mode computed once per step size):
+ * 0 <= j <= 14, tables per mode computed once per step size):
  * - a piece of level j <= COSIM_DRIVE_CERT (>= grid / 8) is taken only if it is
  *   *certified*: the switch functions (ua_pi against +-u_supply, ua_pi - K_E w against
  *   +-R_a i_max, and in a limited mode K_E w against +-u_supply +- R_a i_max and the sign
@@ -20,8 +20,9 @@
  *   for the datasheet motor, i.e. < 0.12 rad of its fastest 46 000 rad/s mode, is not
  *   seen);
  * - a piece that ends in another mode is halved until the switching instant is bracketed
- *   to grid / 2^16 (< 1 ns for the datasheet motor); the walk continues from the end of
- *   that last piece in the mode found there.
+ *   to grid / 2^14 (2.4 ns for the datasheet motor); the walk continues from the end of
+ *   that last piece in the mode found there, with a first-order correction for the part
+ *   of it after the switch (located by linear interpolation of the switch function).
  * The target-speed switch needs no bound (w0 is affine in q, which relaxes
  * monotonically to the held u_in).  Accuracy against a DOP853 reference at rtol 1e-12:
  * tests/models/test_models_exact.py.  More than COSIM_DRIVE_MAX_EVENTS switches in one
@@ -37,7 +38,7 @@
 #include "drive.h"
 
 #define RPM (2.0 * 3.14159265358979323846 / 60.0)
-#define J_LEV 16
+#define J_LEV 14
 
 void cosim_drive_setup(cosim_drive *d, const cosim_motor_params *p, double J, double kT,
                        int exact) {
@@ -288,6 +289,27 @@ static void rk4_substep(const cosim_drive *d, double *x, double u_in, double T0,
     for (r = 0; r < 5; r++) x[r] += h6 * (k[0][r] + 2.0 * (k[1][r] + k[2][r]) + k[3][r]);
 }
 
+/* where in [0, 1] along a short piece a switch function of `mode` crossed its threshold
+ * (values yl at the start, x at the end); 0.5 if none did (the target-speed switch) */
+static double crossing_fraction(const cosim_drive *d, int mode, const double *yl,
+                                const double *x, double u_in) {
+    const double *c = d->c;
+    double yr[4], us = c[8], ri = c[9], phi = 2.0;
+    double th[4][4] = {{us, -us, 0, 0}, {ri, -ri, 0, 0},
+                       {us - ri, us + ri, -us - ri, -us + ri}, {0.0, 0, 0, 0}};
+    int nth[4] = {2, 2, 4, 1}, k, t, limited = mode % 5 != 0 || (mode / 5) % 2;
+    switch_values(d, mode, x, u_in, yr);
+    for (k = 0; k < (limited ? 4 : 2); k++)
+        for (t = 0; t < nth[k]; t++) {
+            double a = yl[k] - th[k][t], b = yr[k] - th[k][t];
+            if (a * b <= 0.0 && a != b) {
+                double f = a / (a - b);
+                if (f < phi) phi = f;
+            }
+        }
+    return phi <= 1.0 ? phi : 0.5;
+}
+
 void cosim_drive_step(cosim_drive *d, double u_in, double T0, const double *g, double dt) {
     int n = (int)ceil(dt / d->max_substep - 1e-9), j, lvl = 0, mode, m2, slot, events = 0;
     int fresh = 0, locating = 0, streak = 0;
@@ -352,6 +374,16 @@ void cosim_drive_step(cosim_drive *d, double u_in, double T0, const double *g, d
         lvl = COSIM_DRIVE_CERT + 1;           /* the shortest piece judged by its end */
         locating = 0;
         if (m2 == mode) continue;
+        /* the switch lies inside this last piece, at the fraction phi where the switch
+         * function crossed (linear interpolation between the piece's ends); the part
+         * after it was advanced with the old mode's slope: correct to first order */
+        {
+            double phi = crossing_fraction(d, mode, y, xn, u_in), fo[5], fn[5];
+            double len = ldexp(dt / n, -J_LEV) * (1.0 - phi);
+            mode_rhs(d, mode, d->x, u_in, T0, g, fo);
+            mode_rhs(d, m2, d->x, u_in, T0, g, fn);
+            for (j = 0; j < 5; j++) d->x[j] += len * (fn[j] - fo[j]);
+        }
         mode = m2;
         slot = tables(d, mode);
         d->n_events += 1.0;
