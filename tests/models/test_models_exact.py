@@ -250,6 +250,22 @@ def test_missing_compiler_is_a_clear_error(monkeypatch, tmp_path):
         kernels.compiler()
 
 
+def test_failing_compiler_is_a_clear_error_and_leaves_no_library(monkeypatch, tmp_path):
+    monkeypatch.setenv("COSIM_KERNEL_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("CC", "false")             # a "compiler" that always fails
+    with pytest.raises(UserError, match="compiling the physics kernels failed"):
+        kernels.library_path()
+    assert not list((tmp_path / "cache").glob("*.so*"))
+
+
+def test_kernel_library_is_built_once_per_source_hash(monkeypatch, tmp_path):
+    monkeypatch.setenv("COSIM_KERNEL_CACHE", str(tmp_path))
+    first = kernels.library_path()
+    mtime = first.stat().st_mtime_ns
+    assert kernels.library_path() == first and first.stat().st_mtime_ns == mtime
+    assert first.parent == tmp_path and first.name.startswith("cosim_kernels_")
+
+
 # -- the rig against the monolithic oracle, identified set -----------------------------
 
 IDENT = PARAMETER_SETS["identified"]
