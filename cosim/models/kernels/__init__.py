@@ -36,7 +36,7 @@ SOURCES = ("drive.c", "vessel.c")
 HEADERS = ("cosim_expm.h", "drive.h", "vessel.h")
 #: compiler flags of the kernels and the FMUs: no fused multiply-add, so the same source
 #: gives the same bits in both forms
-CFLAGS = ("-O2", "-std=c99", "-ffp-contract=off", "-fPIC", "-Wall", "-Wno-unused-parameter",
+CFLAGS = ("-O3", "-std=c99", "-ffp-contract=off", "-fPIC", "-Wall", "-Wno-unused-parameter",
           "-Wno-unused-variable", "-Wno-unused-function")
 
 _ffi = None
