@@ -9,9 +9,9 @@ Integration (``integrator``), in the C kernel ``cosim/models/kernels/drive.c`` (
 source of the drive physics, shared with the ``motor_winch`` FMU): ``exact`` (default)
 takes the step exactly - between limit switches the drive is linear, each phase is
 advanced with its matrix exponential, and the switching instants (supply and current
-limit, anti-windup, target-speed limit) are located inside the step to 2^-14 of the grid
-interval ``max_substep``; ``rk4`` takes classical RK4 with ``ceil(dt / max_substep)``
-equal substeps (the closed speed loop of the datasheet motor has a lightly damped mode
+limit, anti-windup, target-speed limit) are located inside the step (to 2^-10 of the
+grid interval ``max_substep``, then interpolated); ``rk4`` takes classical RK4 with
+``ceil(dt / max_substep)`` equal substeps (the closed speed loop of the datasheet motor has a lightly damped mode
 near 46 000 rad/s, so ``max_substep`` defaults to 40 us for it and 250 us for the
 identified set).  Inputs are held over the step (zero-order hold) either way.  Note: the
 datasheet drive's PI passes a command step through with ~3 300 V/V (kp Kp Tz/Tp1), so a

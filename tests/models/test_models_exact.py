@@ -158,8 +158,8 @@ def _reference_run(p, J, kT, x0, inputs, steps, dt, inj=None):
 
 
 #: stated accuracy of the exact step, relative to each state's range, against the fine
-#: reference (measured: winch datasheet 7e-9 in the integrator, 9e-9 in the current,
-#: identified 2e-9; with spring and injection 3e-8 in the datasheet's current); RK4 at
+#: reference (measured: winch datasheet 6e-9 in the integrator, 5e-9 in the current,
+#: identified 2e-9; with spring and injection 8e-9 in the datasheet's current); RK4 at
 #: max_substep for comparison: 5e-3 and 0.15 in the datasheet's integrator and current
 EXACT_TOL = 3e-7
 

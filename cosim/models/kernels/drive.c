@@ -9,7 +9,7 @@
  *     dX/dt = A_m X + b_m,   X(t) = X0 + Gamma_m(t) f_m(X0),   Gamma(t) = int_0^t e^{As} ds
  * exactly (f_m the mode's right-hand side at X0; Gamma from the matrix exponential,
  * cosim_expm.h).  The step is walked in dyadic pieces grid / 2^j (grid = max_substep,
- * 0 <= j <= 14, tables per mode computed once per step size):
+ * 0 <= j <= 10, tables per mode computed once per step size):
  * - a piece of level j <= COSIM_DRIVE_CERT (>= grid / 8) is taken only if it is
  *   *certified*: the switch functions (ua_pi against +-u_supply, ua_pi - K_E w against
  *   +-R_a i_max, and in a limited mode K_E w against +-u_supply +- R_a i_max and the sign
@@ -20,9 +20,10 @@
  *   for the datasheet motor, i.e. < 0.12 rad of its fastest 46 000 rad/s mode, is not
  *   seen);
  * - a piece that ends in another mode is halved until the switching instant is bracketed
- *   to grid / 2^14 (2.4 ns for the datasheet motor); the walk continues from the end of
- *   that last piece in the mode found there, with a first-order correction for the part
- *   of it after the switch (located by linear interpolation of the switch function).
+ *   to grid / 2^10 (39 ns for the datasheet motor); the walk continues from the end of
+ *   that last piece in the mode found there, corrected for the part of it after the
+ *   switch (the switch located by linear interpolation of the switch function, the
+ *   slopes' difference integrated by the trapezoidal rule: second order in the piece).
  * The target-speed switch needs no bound (w0 is affine in q, which relaxes
  * monotonically to the held u_in).  Accuracy against a DOP853 reference at rtol 1e-12:
  * tests/models/test_models_exact.py.  More than COSIM_DRIVE_MAX_EVENTS switches in one
@@ -38,7 +39,7 @@
 #include "drive.h"
 
 #define RPM (2.0 * 3.14159265358979323846 / 60.0)
-#define J_LEV 14
+#define J_LEV 10
 
 void cosim_drive_setup(cosim_drive *d, const cosim_motor_params *p, double J, double kT,
                        int exact) {
@@ -314,7 +315,7 @@ void cosim_drive_step(cosim_drive *d, double u_in, double T0, const double *g, d
     int n = (int)ceil(dt / d->max_substep - 1e-9), j, lvl = 0, mode, m2, slot, events = 0;
     int fresh = 0, locating = 0, streak = 0;
     long long p = 0, P, piece;
-    double f[5], y[4], xn[5];
+    double f[5], y[4], xn[5], xl[5];
     if (n < 1) n = 1;
     d->n_steps += 1.0;
     if (!d->exact) {
@@ -368,6 +369,7 @@ void cosim_drive_step(cosim_drive *d, double u_in, double T0, const double *g, d
             advance(d->gam[slot][j], d->x, f, xn);
             m2 = cosim_drive_mode(d, xn, u_in);
         }
+        memcpy(xl, d->x, sizeof xl);
         memcpy(d->x, xn, sizeof xn);
         p += piece;
         fresh = 0;
@@ -378,11 +380,17 @@ void cosim_drive_step(cosim_drive *d, double u_in, double T0, const double *g, d
          * function crossed (linear interpolation between the piece's ends); the part
          * after it was advanced with the old mode's slope: correct to first order */
         {
-            double phi = crossing_fraction(d, mode, y, xn, u_in), fo[5], fn[5];
-            double len = ldexp(dt / n, -J_LEV) * (1.0 - phi);
+            double phi = crossing_fraction(d, mode, y, xn, u_in), xs[5], fo[5], fn[5], so[5],
+                   sn[5], len = ldexp(dt / n, -J_LEV) * (1.0 - phi);
+            /* the slopes' difference at the switch (state interpolated there) and at the
+             * end, integrated by the trapezoidal rule over the part after the switch */
+            for (j = 0; j < 5; j++) xs[j] = xl[j] + phi * (xn[j] - xl[j]);
+            mode_rhs(d, mode, xs, u_in, T0, g, so);
+            mode_rhs(d, m2, xs, u_in, T0, g, sn);
             mode_rhs(d, mode, d->x, u_in, T0, g, fo);
             mode_rhs(d, m2, d->x, u_in, T0, g, fn);
-            for (j = 0; j < 5; j++) d->x[j] += len * (fn[j] - fo[j]);
+            for (j = 0; j < 5; j++)
+                d->x[j] += 0.5 * len * ((fn[j] - fo[j]) + (sn[j] - so[j]));
         }
         mode = m2;
         slot = tables(d, mode);

@@ -7,7 +7,7 @@
 #ifndef COSIM_DRIVE_H
 #define COSIM_DRIVE_H
 
-#define COSIM_DRIVE_LEVELS 15   /* dyadic levels of the event search: grid / 2^14 */
+#define COSIM_DRIVE_LEVELS 11   /* dyadic levels of the event search: grid / 2^10 */
 #define COSIM_DRIVE_SLOTS 12    /* modes whose step tables are cached */
 #define COSIM_DRIVE_CERT 3        /* pieces down to grid / 2^3 are certified free of switches */
 #define COSIM_DRIVE_SAMPLES 32    /* samples per piece for the extremes of the switch functions */
@@ -33,7 +33,7 @@ typedef struct {
     int grid_n;               /* grid intervals per step */
     int slot_mode[12];        /* mode of each cached table (-1: empty) */
     int slot_next;
-    double gam[12][15][25];   /* Gamma(grid / 2^j) of each cached mode, row-major */
+    double gam[12][11][25];   /* Gamma(grid / 2^j) of each cached mode, row-major */
     /* extremes over 0 <= tau <= grid / 2^j of c_k^T Gamma(tau) for the switch functions
      * c_k (ua_pi, ua_pi - K_E w, K_E w, e): [slot][j][k][max, min][5] */
     double ext[12][4][4][2][5];
