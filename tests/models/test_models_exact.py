@@ -342,3 +342,23 @@ def test_native_and_fmu_take_the_same_exact_steps_bit_for_bit(winch_fmu, ps):
     fmu.free()
     assert worst == 0.0                        # the same code, the same flags
     assert native._k.ptr.d.n_events > 0
+
+
+def test_step_tables_survive_rounding_jitter_of_dt():
+    """A master that computes dt = t(n+1) - t(n) passes dt off by a few ulps; the kernel
+    keeps its tables (rebuilding them every step would cost ~0.5 ms) and the results
+    stay those of the nominal dt."""
+    runs = []
+    for jitter in (0.0, 3e-12):
+        c = started("motor_winch", inputs=saturating_inputs(0.0))
+        rows = []
+        for k in range(50):
+            c.set(saturating_inputs(k * 1e-3))
+            c.do_step(k * 1e-3, 1e-3 * (1.0 + (jitter if k % 2 else -jitter)))
+            rows.append(c.get(STATES))
+        d = c._k.ptr.d
+        assert d.grid_dt == 1e-3 * (1.0 - jitter)          # the first step's, kept
+        assert list(d.slot_mode).count(-1) < 12
+        runs.append(np.array(rows))
+    err = np.abs(runs[1] - runs[0]).max(axis=0) / np.abs(runs[0]).max(axis=0)
+    assert err.max() < 1e-7

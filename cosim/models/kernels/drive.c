@@ -322,7 +322,10 @@ void cosim_drive_step(cosim_drive *d, double u_in, double T0, const double *g, d
         for (j = 0; j < n; j++) rk4_substep(d, d->x, u_in, T0, g, dt / n);
         return;
     }
-    if (d->grid_dt != dt || d->grid_n != n) {
+    /* the tables are for one step size; a dt that differs by rounding only (a master
+     * computing dt = t(n+1) - t(n), ~1e-12 relative at t = 20 s) keeps them: the step
+     * is then longer or shorter by < 1e-10 dt */
+    if (!(fabs(dt - d->grid_dt) <= 1e-10 * dt) || d->grid_n != n) {
         d->grid_dt = dt;
         d->grid_n = n;
         memset(d->slot_mode, 0xff, sizeof d->slot_mode);
