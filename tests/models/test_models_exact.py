@@ -358,7 +358,7 @@ def test_step_tables_survive_rounding_jitter_of_dt():
             rows.append(c.get(STATES))
         d = c._k.ptr.d
         assert d.grid_dt == 1e-3 * (1.0 - jitter)          # the first step's, kept
-        assert list(d.slot_mode).count(-1) < 12
+        assert d.n_tables <= 8                  # once per mode visited, not per step
         runs.append(np.array(rows))
     err = np.abs(runs[1] - runs[0]).max(axis=0) / np.abs(runs[0]).max(axis=0)
     assert err.max() < 1e-7

@@ -180,6 +180,7 @@ static int tables(cosim_drive *d, int mode) {
         if (d->slot_mode[s] == mode) return s;
     s = d->slot_next;
     d->slot_next = (s + 1) % COSIM_DRIVE_SLOTS;
+    d->n_tables += 1.0;
     mode_matrix(d, mode, A);
     switch_rows(d, mode, rows);
     for (j = 0; j <= J_LEV; j++) {

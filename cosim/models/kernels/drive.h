@@ -28,7 +28,7 @@ typedef struct {
     double max_substep;       /* RK4 substep / event-search grid interval [s] */
     int exact;                /* 1: exact piecewise-linear step, 0: RK4 substeps */
     double x[5];              /* q, xi, theta, w, i */
-    double n_steps, n_events, n_fallback, n_pieces;   /* statistics */
+    double n_steps, n_events, n_fallback, n_pieces, n_tables;   /* statistics */
     double grid_dt;           /* step size the tables are for (0: none) */
     int grid_n;               /* grid intervals per step */
     int slot_mode[12];        /* mode of each cached table (-1: empty) */
