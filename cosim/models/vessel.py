@@ -130,11 +130,13 @@ class HeaveVessel(NativeComponent):
 
     def tension(self, x, v, l_w, v_w):
         """Line tension [N] for mass state (x, v) and drum (l_w, v_w); tension only."""
-        return _lib.cosim_vessel_tension(self._kernel().ptr, x, v, l_w, v_w)
+        k = self._kernel()
+        return _lib.cosim_vessel_tension(k.ptr, x, v, l_w, v_w)
 
     def static_position(self, z, l_w):
         """Equilibrium x at rest (v = v_w = 0) for oscillator z and drum l_w."""
-        return _lib.cosim_vessel_static_position(self._kernel().ptr, z, l_w)
+        k = self._kernel()
+        return _lib.cosim_vessel_static_position(k.ptr, z, l_w)
 
     def initialize(self):
         k = self._k = self._kernel()
