@@ -28,7 +28,8 @@ def register(subparsers) -> None:
     i.add_argument("path")
     i.set_defaults(func=_info)
 
-    v = sub.add_parser("validate", help="check FMUs with fmpy's validation")
+    v = sub.add_parser("validate", help="check FMUs with fmpy's validation and that they "
+                                        "can run here (co-simulation, binary, instantiation)")
     v.add_argument("paths", nargs="+")
     v.set_defaults(func=_validate)
 
@@ -84,6 +85,7 @@ def _info(args) -> int:
 
 def _validate(args) -> int:
     from fmpy.validation import validate_fmu
+    from .importer import runnable_problems
     bad = 0
     import zipfile
     for path in args.paths:
@@ -91,7 +93,7 @@ def _validate(args) -> int:
             raise UserError("FMU file not found", path)
         if not zipfile.is_zipfile(path):
             raise UserError("not an FMU: the file is not a zip archive", path)
-        problems = validate_fmu(path)
+        problems = validate_fmu(path) or runnable_problems(path)
         if problems:
             bad += 1
             print(f"{path}: {len(problems)} problem(s)")

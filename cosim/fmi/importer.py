@@ -49,6 +49,13 @@ _FMI2_TYPES = {"Real": (VarType.REAL, "Real"), "Integer": (VarType.INTEGER, "Int
                "Boolean": (VarType.BOOLEAN, "Boolean"), "String": (VarType.STRING, "String")}
 _CAUSALITY = {"structuralParameter": Causality.PARAMETER}
 
+# FMI integer type -> (min, max) of its C type; FMI 2 Integer is a C int
+_INT_RANGE = {"Int8": (-2**7, 2**7 - 1), "UInt8": (0, 2**8 - 1),
+              "Int16": (-2**15, 2**15 - 1), "UInt16": (0, 2**16 - 1),
+              "Int32": (-2**31, 2**31 - 1), "UInt32": (0, 2**32 - 1),
+              "Int64": (-2**63, 2**63 - 1), "UInt64": (0, 2**64 - 1),
+              "Integer": (-2**31, 2**31 - 1)}
+
 
 def _fmi3_ctype(suffix: str):
     from fmpy import fmi3
@@ -120,8 +127,8 @@ def read_description(path: str | os.PathLike, fmpy_md=None) -> tuple[ModelDescri
             raise UserError(f"cannot read modelDescription.xml: {e}", path) from None
     md = fmpy_md
     if md.coSimulation is None:
-        raise UserError(f"FMU '{md.modelName}' has no CoSimulation interface "
-                        "(model exchange only FMUs are not supported)", path)
+        raise UserError(f"FMU '{md.modelName}' has no CoSimulation interface: it is "
+                        f"{_interfaces(md)}; cosim imports co-simulation FMUs only", path)
     fmi3 = md.fmiVersion.startswith("3")
     types = _FMI3_TYPES if fmi3 else _FMI2_TYPES
 
@@ -130,17 +137,22 @@ def read_description(path: str | os.PathLike, fmpy_md=None) -> tuple[ModelDescri
     for u in md.outputs:
         if u.dependencies is None:
             deps[u.variable.name] = None
-        else:
-            deps[u.variable.name] = tuple(d.name for d in u.dependencies if d.name in inputs)
+        else:   # an FMI 3 alias of an input is the input itself (same value reference)
+            deps[u.variable.name] = tuple(dict.fromkeys(
+                _base(d).name for d in u.dependencies if _base(d).name in inputs))
 
     variables = []
+    arrays = []
     for v in md.modelVariables:
         if v.type not in types:
             log.warning("%s: variable '%s' of type %s is not supported; skipped",
                         path, v.name, v.type)
             continue
         if getattr(v, "dimensions", None):
-            log.warning("%s: array variable '%s' is not supported; skipped", path, v.name)
+            if v.causality in ("input", "output", "parameter", "structuralParameter"):
+                arrays.append(v.name)
+            else:
+                log.warning("%s: array variable '%s' is not supported; skipped", path, v.name)
             continue
         vtype = types[v.type][0]
         unit = v.unit or (v.declaredType.unit if v.declaredType is not None else None) or ""
@@ -155,13 +167,79 @@ def read_description(path: str | os.PathLike, fmpy_md=None) -> tuple[ModelDescri
             min=float(v.min) if v.min not in (None, "") and vtype == VarType.REAL else None,
             max=float(v.max) if v.max not in (None, "") and vtype == VarType.REAL else None,
             vr=v.valueReference,
-            depends_on=deps.get(v.name, None) if causality == Causality.OUTPUT else ()))
+            depends_on=deps.get(_base(v).name, None) if causality == Causality.OUTPUT else ()))
+    if arrays:
+        raise UserError("array variables (FMI 3 dimensions) are not supported: "
+                        + ", ".join(arrays), path)
     de = md.defaultExperiment
     step = float(de.stepSize) if de is not None and de.stepSize else None
     return ModelDescription(type_name=md.modelName, variables=variables,
                             description=md.description or "",
                             can_get_and_set_state=bool(md.coSimulation.canGetAndSetFMUstate),
                             default_step=step), fmpy_md
+
+
+def _base(v):
+    """The variable an FMI 3 alias stands for (fmpy lists aliases as copies), else ``v``."""
+    return getattr(v, "alias", None) or v
+
+
+def _interfaces(md) -> str:
+    """What a non-co-simulation FMU is, for messages."""
+    kinds = [k for k, attr in (("model exchange", "modelExchange"),
+                               ("scheduled execution", "scheduledExecution"))
+             if getattr(md, attr, None) is not None]
+    return " and ".join(kinds) + " only" if kinds else "without any interface"
+
+
+def integer_range(fmpy_var) -> tuple[int, int, str]:
+    """(lo, hi, what) an FMI integer variable can hold: its C type's range narrowed by
+    its declared min/max (``what`` names the bound, e.g. ``Int8`` or ``min/max``)."""
+    vtype = fmpy_var.type if fmpy_var.type != "Enumeration" else "Int64"
+    lo, hi = _INT_RANGE.get(vtype, _INT_RANGE["Int64"])
+    what = f"{fmpy_var.type} range"
+    dt = getattr(fmpy_var, "declaredType", None)
+    for bound in ("min", "max"):
+        text = getattr(fmpy_var, bound, None) or (getattr(dt, bound, None) if dt else None)
+        if text not in (None, ""):
+            try:
+                x = int(text)
+            except ValueError:
+                continue
+            if bound == "min" and x > lo:
+                lo, what = x, "declared min/max"
+            if bound == "max" and x < hi:
+                hi, what = x, "declared min/max"
+    return lo, hi, what
+
+
+def runnable_problems(path: str | os.PathLike) -> list[str]:
+    """Why the FMU at ``path`` cannot run here (empty if it can): no co-simulation
+    interface, no binary for this platform, or it does not instantiate (e.g. a GUID /
+    instantiation token its binary does not know). Instantiating runs the FMU's code."""
+    import fmpy
+    path = os.fspath(path)
+    try:
+        md = fmpy.read_model_description(path, validate=False)
+    except Exception as e:  # noqa: BLE001 - fmpy's validation reports the details
+        return [f"cannot read modelDescription.xml: {e}"]
+    if md.coSimulation is None:
+        return [f"no CoSimulation interface: it is {_interfaces(md)}; cosim imports "
+                "co-simulation FMUs only"]
+    fmi3 = md.fmiVersion.startswith("3")
+    platform = fmpy.platform_tuple if fmi3 else fmpy.platform
+    binary = f"binaries/{platform}/{md.coSimulation.modelIdentifier}{fmpy.sharedLibraryExtension}"
+    with zipfile.ZipFile(path) as zf:
+        if binary not in zf.namelist():
+            have = sorted({n.split("/")[1] for n in zf.namelist()
+                           if n.startswith("binaries/") and n.count("/") >= 2})
+            return [f"no binary for this platform ({platform}): {binary} is missing "
+                    f"(has: {', '.join(have) or 'none'})"]
+    try:
+        FmuComponent(path, "validate").free()
+    except (UserError, ComponentError) as e:
+        return [getattr(e, "message", str(e))]
+    return []
 
 
 class FmuState:
@@ -210,6 +288,7 @@ class FmuComponent(Component):
         self.fmi3 = md.fmiVersion.startswith("3")
         self._types = _FMI3_TYPES if self.fmi3 else _FMI2_TYPES
         self._fmi_type_of = {v.valueReference: v.type for v in md.modelVariables}
+        self._fmpy_var = {v.name: v for v in md.modelVariables}
         self._last_error = ""
         self._freed = False
         self._failed = False
@@ -261,9 +340,10 @@ class FmuComponent(Component):
         no_prior = not self.description.can_get_and_set_state
         if self.fmi3:
             self._terminate_c = ctypes.c_bool()
+            self._last_c = c_double()
             self._step_args = (self._cv, self._t_c, self._dt_c, ctypes.c_bool(no_prior),
                                byref(ctypes.c_bool()), byref(self._terminate_c),
-                               byref(ctypes.c_bool()), byref(c_double()))
+                               byref(ctypes.c_bool()), byref(self._last_c))
         else:
             self._step_args = (self._cv, self._t_c, self._dt_c, c_int(no_prior))
         self._do_step = self.do_step = self._make_do_step()
@@ -301,18 +381,38 @@ class FmuComponent(Component):
         self._callbacks = cb
         try:
             self._fmu.instantiate(callbacks=cb, loggingOn=logging_on)
-        except Exception as e:
-            raise self._error(f"fmi2Instantiate failed ({e})") from None
+        except Exception:
+            raise self._instantiate_failed("fmi2Instantiate") from None
 
     def _instantiate3(self, logging_on: bool) -> None:
         def logger(env, status, category, message):
             self._log_message(status, category, message)
         try:
             self._fmu.instantiate(loggingOn=logging_on, logMessage=logger)
-        except Exception as e:
-            raise self._error(f"fmi3InstantiateCoSimulation failed ({e})") from None
+        except Exception:
+            raise self._instantiate_failed("fmi3InstantiateCoSimulation") from None
+
+    def _instantiate_failed(self, fname: str) -> UserError:
+        """The FMU gave no instance: bad input (its file), not a failure at run time."""
+        token = "instantiation token" if self.fmi3 else "GUID"
+        msg = (f"{fname} returned no instance (the FMU refused to start: e.g. its {token} "
+               f"does not match its binary, resources are missing or it needs a licence)")
+        if self._last_error:
+            msg += f"; the FMU logged: {self._last_error}"
+        return UserError(msg, self.path)
 
     def _apply_parameters(self, parameters: Mapping[str, Any]) -> None:
+        """Set start values; FMI 3 structural parameters first, in configuration mode."""
+        structural = {v.name for v in self.fmpy_md.modelVariables
+                      if v.causality == "structuralParameter"}
+        first = {k: v for k, v in parameters.items() if k in structural}
+        if first:
+            self._call("fmi3EnterConfigurationMode")
+            self._set_parameters(first)
+            self._call("fmi3ExitConfigurationMode")
+        self._set_parameters({k: v for k, v in parameters.items() if k not in structural})
+
+    def _set_parameters(self, parameters: Mapping[str, Any]) -> None:
         for key, value in parameters.items():
             try:
                 var = self.description.variable(key)
@@ -326,9 +426,14 @@ class FmuComponent(Component):
             where = f"{self.path}: parameters.{key}"
             try:
                 value = _coerce(var.type, value)
-            except (TypeError, ValueError):
+            except (TypeError, ValueError, OverflowError):
                 raise UserError(f"expected a {var.type.value} for '{key}', got {value!r}",
                                 where) from None
+            if var.type == VarType.INTEGER:
+                lo, hi, what = integer_range(self._fmpy_var[key])
+                if not lo <= value <= hi:
+                    raise UserError(f"{value} is out of range for '{key}': {what} is "
+                                    f"{lo} .. {hi}", where)
             try:
                 self._setter(var.type)([var.vr], [value])
             except ComponentError as e:
@@ -401,14 +506,47 @@ class FmuComponent(Component):
             t_c.value = t
             dt_c.value = dt
             status = fn(*args)
-            if status > 1:
-                comp.time = t
-                check(status, name)
-            if terminate is not None and terminate.value:
-                comp.time = t
-                raise comp._error("the FMU requested to terminate the simulation")
+            if status > 1 or (terminate is not None and terminate.value):
+                return comp._step_problem(status, t, dt)
             comp.time = t + dt
         return do_step
+
+    def _step_problem(self, status: int, t: float, dt: float) -> None:
+        """A step that failed, or one after which the FMU asks to end the simulation
+        (FMI 3 ``terminateSimulation``; FMI 2 ``fmi2Discard`` with ``fmi2Terminated``).
+
+        The latter is a normal end of this component's run: its end time (s, the last
+        successful time) goes to :attr:`end_requests` if the execution gave one;
+        otherwise it is a :class:`ComponentError` as before.
+        """
+        self.time = t
+        end = None
+        if self.fmi3 and self._terminate_c.value and status <= 2:
+            end = t + dt if status <= 1 else self._last_c.value
+        elif not self.fmi3 and status == 2 and self._fmi2_terminated():
+            end = self._fmi2_last_successful_time(t)
+        if end is None:
+            self._check(status, self._step_name)
+            return
+        self.time = min(max(end, t), t + dt)
+        if self.end_requests is None:
+            raise self._error("the FMU requested to terminate the simulation")
+        log.info("%s: the FMU ends the simulation at t = %.9g s", self.name, self.time)
+        self.end_requests.append((self.name, self.time))
+
+    end_requests: list | None = None  # set by the execution: (name, t_end s) ends the run
+
+    def _fmi2_terminated(self) -> bool:
+        from fmpy.fmi2 import fmi2Boolean, fmi2Terminated
+        value = fmi2Boolean()
+        st = self._f["fmi2GetBooleanStatus"](self._c, fmi2Terminated, byref(value))
+        return st <= 1 and bool(value.value)
+
+    def _fmi2_last_successful_time(self, t: float) -> float:
+        from fmpy.fmi2 import fmi2LastSuccessfulTime, fmi2Real
+        value = fmi2Real()
+        st = self._f["fmi2GetRealStatus"](self._c, fmi2LastSuccessfulTime, byref(value))
+        return value.value if st <= 1 else t
 
     def terminate(self):
         if not self._freed and not self._failed:

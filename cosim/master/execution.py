@@ -100,6 +100,9 @@ class Execution:
         self.time_ns = self.start_ns
         self.steps = 0
         self.warnings: list[str] = []
+        # (component, t_end s) appended by a component that ends the run itself (an FMU's
+        # terminateSimulation): the run stops after that macro step, "completed"
+        self.end_requests: list[tuple[str, float]] = []
         loops = system.algebraic_loops()
         if loops and self.init_iterations < 2:
             text = "; ".join(" -> ".join(loop + [loop[0]]) for loop in loops)
@@ -140,6 +143,9 @@ class Execution:
         """Set up, propagate connections through feed-through chains, exit initialization."""
         t0, t1 = self.start_ns / 1e9, self.stop_ns / 1e9
         comps = [e.component for e in self.system.entries.values()]
+        for c in comps:
+            if hasattr(type(c), "end_requests"):
+                c.end_requests = self.end_requests
         for c in comps:
             c.setup_experiment(t0, t1)
         for c in comps:
@@ -190,7 +196,8 @@ class Execution:
                     obs.observe(self.time_ns)
             else:
                 started = True
-            self._loop(stop_ns, progress, wall0)
+            if not self.end_requests:
+                self._loop(stop_ns, progress, wall0)
         except ComponentError as e:
             status, error, code = "failed", str(e), getattr(e, "exit_code", 3)
             log.error("%s", e)
@@ -205,7 +212,9 @@ class Execution:
             result = RunResult(status, self.steps, self.time_ns / 1e9, wall, error, code,
                                list(self.warnings), self.clock.overruns,
                                sim_time=(self.time_ns - t_begin) / 1e9)
-            if status != "completed" or self.time_ns >= self.stop_ns:
+            if status == "completed" and self.end_requests:
+                result.warnings.append(self._ended_by())
+            if status != "completed" or self.time_ns >= self.stop_ns or self.end_requests:
                 self._finish(result, started)
         if unexpected is not None:
             raise unexpected
@@ -228,6 +237,8 @@ class Execution:
             n += 1
             self.time_ns = start + n * base
             self.steps += 1
+            if self.end_requests:
+                return self._end_early(t_ns)
             for obs in observers:
                 obs.observe(self.time_ns)
             if progress is not None and not n & 255:
@@ -235,6 +246,19 @@ class Execution:
                 if now >= next_report:
                     next_report = now + 0.2
                     progress((self.time_ns - start) / (self.stop_ns - start))
+
+    def _end_early(self, t_ns: int) -> None:
+        """A component ended the run in the macro step from ``t_ns``: the run ends at the
+        earliest requested time (clamped to that step), with a last sample there."""
+        t_end = min(round(t * 1e9) for _, t in self.end_requests)
+        self.time_ns = min(max(t_end, t_ns), self.time_ns)
+        if self.time_ns > t_ns:
+            for obs in self.observers:
+                obs.observe(self.time_ns)
+
+    def _ended_by(self) -> str:
+        return "; ".join(f"component '{n}' ended the simulation at t = {t:.9g} s "
+                         "(it asked to terminate)" for n, t in self.end_requests)
 
     def _apply_events(self, t_ns: int) -> None:
         for ev in self.events:

@@ -20,9 +20,15 @@ def fmu_dir(tmp_path_factory):
 @pytest.fixture(scope="session")
 def ticker(tmp_path_factory):
     """The hand-written third-party test FMU: {2: path, 3: path}."""
-    from cosim.fmi.build import COMMON, package_fmu
+    from fmi_test_fmus import build_test_fmu
     out = tmp_path_factory.mktemp("ticker")
-    src = HERE / "fmus_src" / "ticker"
-    return {v: package_fmu((src / f"modelDescription{v}.xml").read_text(), [src / f"fmi{v}.c"],
-                           [src, COMMON], out / f"ticker{v}.fmu")
-            for v in (2, 3)}
+    return {v: build_test_fmu("ticker", v, out) for v in (2, 3)}
+
+
+@pytest.fixture(scope="session")
+def stopper(tmp_path_factory):
+    """The hand-written edge-case test FMU (terminate request, aliases, Int8, structural
+    parameter): {2: path, 3: path}."""
+    from fmi_test_fmus import build_test_fmu
+    out = tmp_path_factory.mktemp("stopper")
+    return {v: build_test_fmu("stopper", v, out) for v in (2, 3)}

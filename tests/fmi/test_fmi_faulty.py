@@ -70,10 +70,9 @@ def test_missing_binary(tmp_path, ticker):
 def test_wrong_guid_names_the_fmu_and_quotes_its_log(tmp_path, fmu_dir):
     path = rewrite(fmu_dir / "lag.fmu", tmp_path / "guid.fmu",
                    edit=lambda s: re.sub(r'guid="[^"]+"', 'guid="{0000}"', s))
-    with pytest.raises(ComponentError) as e:
+    with pytest.raises(UserError) as e:   # bad input at the file, not a run-time failure
         FmuComponent(path, "lag1")
-    msg = str(e.value)
-    assert "component 'lag1'" in msg and "guid.fmu" in msg and "wrong GUID" in msg
+    assert e.value.where == str(path) and "wrong GUID" in e.value.message
 
 
 def test_unknown_parameter_is_located(ticker):

@@ -6,10 +6,8 @@
 #include "ticker.h"
 
 typedef struct { Ticker s; fmi3InstanceEnvironment env; fmi3LogMessageCallback log; double time; } Inst;
+#include "fmi3_no_state.inc"   /* also defines UNSUPPORTED for fmi3_stubs.inc */
 
-#define UNSUPPORTED(c, fn) do { Inst *i_ = (Inst *)(c); \
-    if (i_ && i_->log) i_->log(i_->env, fmi3Error, "logStatusError", fn " is not supported"); \
-    return fmi3Error; } while (0)
 #define HAVE_fmi3GetString
 #define HAVE_fmi3SetString
 #include "fmi3_stubs.inc"
@@ -79,12 +77,6 @@ fmi3Status fmi3SetString(fmi3Instance c_, const fmi3ValueReference vr[], size_t 
     for (i = 0; i < n; i++) { if (vr[i] != 9) return fmi3Error; snprintf(c->s.label, sizeof c->s.label, "%s", v[i]); }
     return fmi3OK;
 }
-fmi3Status fmi3GetFMUState(fmi3Instance c, fmi3FMUState *s) { UNSUPPORTED(c, "fmi3GetFMUState"); }
-fmi3Status fmi3SetFMUState(fmi3Instance c, fmi3FMUState s) { UNSUPPORTED(c, "fmi3SetFMUState"); }
-fmi3Status fmi3FreeFMUState(fmi3Instance c, fmi3FMUState *s) { UNSUPPORTED(c, "fmi3FreeFMUState"); }
-fmi3Status fmi3SerializedFMUStateSize(fmi3Instance c, fmi3FMUState s, size_t *n) { UNSUPPORTED(c, "fmi3SerializedFMUStateSize"); }
-fmi3Status fmi3SerializeFMUState(fmi3Instance c, fmi3FMUState s, fmi3Byte b[], size_t n) { UNSUPPORTED(c, "fmi3SerializeFMUState"); }
-fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte b[], size_t n, fmi3FMUState *s) { UNSUPPORTED(c, "fmi3DeserializeFMUState"); }
 
 fmi3Status fmi3DoStep(fmi3Instance c_, fmi3Float64 t, fmi3Float64 h, fmi3Boolean nsp, fmi3Boolean *ev,
                       fmi3Boolean *term, fmi3Boolean *early, fmi3Float64 *last) {
