@@ -1,13 +1,16 @@
 """Export a registered native component type as an FMI 2.0 co-simulation FMU (pythonfmu).
 
 The FMU runs the same Python class through pythonfmu's generic binary; it needs a
-Python 3 with numpy etc. in the host, but carries its own copy of the ``cosim``
-package (and of the module defining the class, if it is outside ``cosim``) in
-``resources/cosim_bundle``.
+Python 3 with numpy etc. in the host, but is self-contained for cosim: it carries
+its own copy of the ``cosim`` package (and of the module defining the class, if it
+is outside ``cosim``) in ``resources/cosim_bundle``, renamed to a package name of
+its own (``cosim_x<hash>``). So several exported FMUs in one host process never
+share, or outlive, each other's copy, and an installed cosim is not needed.
 
 pythonfmu imports the slave script by module name, so two FMUs whose scripts
-share a name would silently share code in one process. The generated module and
-class names therefore contain the type name and a hash of the class source.
+share a name would silently share code in one process. The generated module,
+class and bundle names therefore contain the type name and a hash of the class
+source and of a per-export random token.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ import hashlib
 import inspect
 import os
 import re
+import secrets
 import shutil
 import sys
 import tempfile
@@ -33,11 +37,26 @@ import sys
 from pythonfmu import Fmi2Slave, Fmi2Causality, Fmi2Variability, Fmi2Initial
 from pythonfmu import Real, Integer, Boolean, String
 
-try:
-    _cls = getattr(importlib.import_module({module!r}), {cls!r})
-except ImportError:  # not installed in the host: use the bundled copy
-    sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "cosim_bundle"))
-    _cls = getattr(importlib.import_module({module!r}), {cls!r})
+
+
+def _load_bundle(package):
+    """This FMU's own copy of cosim, as package ``package`` (no sys.path change)."""
+    import importlib.util
+    if package not in sys.modules:
+        root = os.path.join(os.path.dirname(os.path.abspath(__file__)), "cosim_bundle", package)
+        spec = importlib.util.spec_from_file_location(
+            package, os.path.join(root, "__init__.py"), submodule_search_locations=[root])
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[package] = module
+        try:
+            spec.loader.exec_module(module)
+        except BaseException:
+            del sys.modules[package]
+            raise
+
+
+_load_bundle({package!r})
+_cls = getattr(importlib.import_module({module!r}), {cls!r})
 
 _VARIABLES = {variables!r}  # (vr, name, type, causality, variability, initial or None)
 _KIND = {{"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}}
@@ -84,15 +103,17 @@ class {class_name}(Fmi2Slave):
 '''
 
 
-def _identifier(type_name: str, cls: type) -> tuple[str, str]:
-    """Unique module and class names for the pythonfmu slave of ``cls``."""
+def _identifier(type_name: str, cls: type) -> tuple[str, str, str]:
+    """Unique module, class and bundle package names for the pythonfmu slave of ``cls``
+    (unique per export: a random token is hashed in)."""
     try:
         src = inspect.getsource(sys.modules[cls.__module__])
     except (OSError, TypeError, KeyError):
         src = cls.__qualname__
-    digest = hashlib.sha1((type_name + "\0" + src).encode()).hexdigest()[:8]
+    digest = hashlib.sha1((type_name + "\0" + src + "\0" + secrets.token_hex(8)).encode()
+                          ).hexdigest()[:12]
     safe = re.sub(r"\W", "_", type_name)
-    return f"cosim_fmu_{safe}_{digest}", f"Cosim_{safe}_{digest}"
+    return f"cosim_fmu_{safe}_{digest}", f"Cosim_{safe}_{digest}", f"cosim_x{digest}"
 
 
 def _variables(cls: type[NativeComponent]) -> list[tuple]:
@@ -111,22 +132,42 @@ def _variables(cls: type[NativeComponent]) -> list[tuple]:
     return out
 
 
-def _bundle(dest: Path, cls: type) -> None:
-    """Copy the cosim package (and the class's module if outside it) into ``dest``."""
+_IMPORT = re.compile(r"^(\s*)(from|import)\s+cosim(?=[.\s])", re.M)
+_NAME = re.compile(r"""(["'])cosim\.(?=[A-Za-z_])""")
+
+
+def _rename(source: str, package: str) -> str:
+    """``source`` with its absolute references to the ``cosim`` package (imports and
+    dotted module names in strings) pointing at ``package`` instead."""
+    return _NAME.sub(lambda m: f"{m.group(1)}{package}.",
+                     _IMPORT.sub(lambda m: f"{m.group(1)}{m.group(2)} {package}", source))
+
+
+def _bundle(dest: Path, cls: type, package: str) -> str:
+    """Copy the cosim package into ``dest`` as ``package`` (and the class's module, if
+    outside cosim, as ``package._ext.<module>``); returns the class's module name there."""
     import cosim
     ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
-    shutil.copytree(Path(cosim.__file__).parent, dest / "cosim", ignore=ignore)
-    mod = sys.modules[cls.__module__]
-    if cls.__module__.split(".")[0] != "cosim":
-        path = Path(inspect.getfile(mod))
-        parts = cls.__module__.split(".")
-        target = dest.joinpath(*parts[:-1])
-        target.mkdir(parents=True, exist_ok=True)
+    root = dest / package
+    shutil.copytree(Path(cosim.__file__).parent, root, ignore=ignore)
+    if cls.__module__.split(".")[0] == "cosim":
+        module = package + cls.__module__[len("cosim"):]
+    else:
+        parts = ["_ext", *cls.__module__.split(".")]
         for i in range(1, len(parts)):
-            init = dest.joinpath(*parts[:i], "__init__.py")
+            init = root.joinpath(*parts[:i], "__init__.py")
+            init.parent.mkdir(parents=True, exist_ok=True)
             if not init.exists():
                 init.write_text("")
-        shutil.copy(path, target / (parts[-1] + ".py"))
+        shutil.copy(inspect.getfile(sys.modules[cls.__module__]),
+                    root.joinpath(*parts[:-1], parts[-1] + ".py"))
+        module = ".".join([package, *parts])
+    for py in root.rglob("*.py"):
+        text = py.read_text(encoding="utf-8")
+        renamed = _rename(text, package)
+        if renamed != text:
+            py.write_text(renamed, encoding="utf-8")
+    return module
 
 
 def export_fmu(type_name: str, output: str | os.PathLike) -> Path:
@@ -145,7 +186,7 @@ def export_fmu(type_name: str, output: str | os.PathLike) -> Path:
     for v in cls.model_description().variables:
         if v.type not in (VarType.REAL, VarType.INTEGER, VarType.BOOLEAN, VarType.STRING):
             raise UserError(f"variable '{v.name}' has unsupported type {v.type}", type_name)
-    module, class_name = _identifier(type_name, cls)
+    module, class_name, package = _identifier(type_name, cls)
     output = Path(output)
     if output.suffix != ".fmu":
         raise UserError(f"output must end in .fmu, got '{output}'", "-o")
@@ -153,13 +194,14 @@ def export_fmu(type_name: str, output: str | os.PathLike) -> Path:
     md = cls.model_description()
     with tempfile.TemporaryDirectory(prefix="cosim_export_") as tmp:
         tmp = Path(tmp)
-        script = tmp / f"{module}.py"
-        script.write_text(_TEMPLATE.format(
-            type_name=type_name, module=cls.__module__, cls=cls.__name__, class_name=class_name,
-            description=md.description or type_name, variables=_variables(cls)))
         bundle = tmp / "cosim_bundle"
         bundle.mkdir()
-        _bundle(bundle, cls)
+        bundled = _bundle(bundle, cls, package)
+        script = tmp / f"{module}.py"
+        script.write_text(_TEMPLATE.format(
+            type_name=type_name, module=bundled, package=package, cls=cls.__name__,
+            class_name=class_name, description=md.description or type_name,
+            variables=_variables(cls)))
         try:
             built = FmuBuilder.build_FMU(script, dest=output, project_files=[bundle],
                                          canGetAndSetFMUstate=True)

@@ -126,3 +126,51 @@ def test_exported_outputs_follow_inputs_in_initialization_mode(exported):
         c.set({"e": 2.0})
     assert fmu.get("u") == native.get("u") == 6.0
     fmu.free()
+
+
+_HOST_WITHOUT_COSIM = r'''
+import sys
+sys.meta_path[:] = [f for f in sys.meta_path if "__editable__" not in repr(f)]
+sys.path_hooks[:] = [h for h in sys.path_hooks if "__editable__" not in repr(h)]
+sys.path_importer_cache.clear()
+sys.path[:] = [p for p in sys.path if not p.startswith(("/work/main", sys.argv[1]))]
+try:
+    import cosim
+except ImportError:
+    pass
+else:
+    raise SystemExit(f"the host can import cosim from {cosim.__file__}")
+from fmpy import simulate_fmu
+# fmpy unpacks each FMU into a temporary folder and removes it after the run
+a = simulate_fmu(sys.argv[2], stop_time=0.05, output_interval=0.01,
+                 start_values={"k": 3.0, "u": 1.5}, output=["y"])
+b = simulate_fmu(sys.argv[3], stop_time=0.05, output_interval=0.01,
+                 start_values={"f_ref": 2.0}, output=["u"])
+c = simulate_fmu(sys.argv[2], stop_time=0.05, output_interval=0.01,
+                 start_values={"k": -1.0, "u": 2.0}, output=["y"])
+print(len(a), len(b), len(c), repr(float(a["y"][-1])), repr(float(b["u"][-1])),
+      repr(float(c["y"][-1])))
+'''
+
+
+def test_each_exported_fmu_is_self_contained_in_a_host_without_cosim(tmp_path):
+    """Two exported FMUs, one after the other in one host process that cannot import
+    cosim: the second must not depend on the first one's (removed) unpacked folder."""
+    import subprocess
+    import sys
+    from pathlib import Path
+    gain = export_fmu("gain", tmp_path / "gain.fmu")
+    ctrl = export_fmu("force_controller", tmp_path / "ctrl.fmu")
+    here = str(Path(__file__).resolve().parents[2])
+    res = subprocess.run([sys.executable, "-c", _HOST_WITHOUT_COSIM, here, str(gain), str(ctrl)],
+                         capture_output=True, text=True, timeout=120, cwd=tmp_path,
+                         env={k: v for k, v in __import__("os").environ.items()
+                              if k != "PYTHONPATH"})
+    assert res.returncode == 0, res.stderr[-3000:]
+    n_a, n_b, n_c, y_a, u_b, y_c = res.stdout.split()
+    assert (n_a, n_b, n_c) == ("6", "6", "6")
+    assert (float(y_a), float(y_c)) == (4.5, -2.0)       # y = k u
+    # the controller in the host without cosim equals the same FMU run here
+    ref = simulate_fmu(str(ctrl), stop_time=0.05, output_interval=0.01,
+                       start_values={"f_ref": 2.0}, output=["u"])
+    assert float(u_b) == float(ref["u"][-1]) != 0.0
