@@ -397,6 +397,27 @@ def model_dirs(root: str | os.PathLike = FMU_SRC) -> list[Path]:
     return sorted(p.parent for p in Path(root).glob("*/fmu.json"))
 
 
+def unbuilt_hint(path: str | os.PathLike) -> str | None:
+    """For a missing ``.../fmus/build/<identifier>[_fmi3].fmu`` of a source checkout:
+    the exact command that builds it; otherwise None."""
+    path = Path(path)
+    src = path.parent.parent
+    if path.suffix != ".fmu" or path.parent.name != "build" or \
+            not (src / "common" / "cosim_model.h").exists():
+        return None
+    stem = path.stem[:-len("_fmi3")] if path.stem.endswith("_fmi3") else path.stem
+    for d in sorted(p.parent for p in src.glob("*/fmu.json")):
+        try:
+            ident = load_spec(d).model_identifier
+        except UserError:
+            continue
+        if ident == stem:
+            out = "" if path.parent.resolve() == BUILD_DIR.resolve() else f" -o {path.parent}"
+            return (f"it is the shipped FMU of {d}, not built yet: build it with "
+                    f"`cosim fmu build {d.name}{out}` (all of them: `cosim fmu build{out}`)")
+    return None
+
+
 def build_all(out_dir: str | os.PathLike | None = None, fmi3: bool = True,
               names: Iterable[str] | None = None, regenerate: bool = True) -> list[Path]:
     """Regenerate the checked-in generated files and build every shipped FMU."""

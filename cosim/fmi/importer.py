@@ -114,7 +114,9 @@ def read_description(path: str | os.PathLike, fmpy_md=None) -> tuple[ModelDescri
         if os.path.isdir(path):
             raise UserError("is a directory, expected an FMU file (.fmu)", path)
         if not os.path.isfile(path):
-            raise UserError("FMU file not found", path)
+            from .build import unbuilt_hint
+            hint = unbuilt_hint(path)
+            raise UserError("FMU file not found" + (f": {hint}" if hint else ""), path)
         if not zipfile.is_zipfile(path):
             raise UserError("not an FMU: the file is not a zip archive", path)
         try:
