@@ -29,6 +29,7 @@ from .codec import CTL, ERROR, MAGIC, OUTPUTS, REPLY, STEP, VERSION, WAKE
 from .protocol import description_from_json, from_wire, wire_schema, wire_variables
 
 _LOST = object()
+HELLO_TIMEOUT = 5.0   # s: an idle server that is up answers hello in milliseconds
 _masters = itertools.count(1)
 
 
@@ -94,8 +95,10 @@ class RemoteComponent(Component):
 
     def __init__(self, name: str, session: zenoh.Session, run: str,
                  server_name: str | None = None, timeout: float = 10.0,
-                 connect_timeout: float = 10.0, on_free=None, alive_check=None):
+                 connect_timeout: float = 10.0, on_free=None, alive_check=None,
+                 identity: str | None = None):
         self.name = name
+        self.identity = identity   # the Zenoh user this master authenticated as, if any
         self.server_name = server = server_name or name
         self.run = run
         self.timeout = timeout
@@ -149,10 +152,21 @@ class RemoteComponent(Component):
                                  f"{connect_timeout:g} s (start one with `cosim serve "
                                  f"--name {self.server_name} --run {self.run} ...`)", self.name)
         master = f"{os.getpid()}.{next(_masters)}"
+        hello_timeout = min(self.timeout, HELLO_TIMEOUT)
         try:
-            reply = self._ctl("hello", {"master": master}).json()
-        except RemoteLost:
+            reply = self._ctl("hello", {"master": master}, timeout=hello_timeout).json()
+        except RemoteNotFound:
             raise
+        except RemoteLost as e:
+            if self._lost is None or not self._lost.startswith("no reply"):
+                raise
+            who = f"identity '{self.identity}'" if self.identity else "this session"
+            raise RemoteNotFound(
+                f"server {self._where} is on the bus but did not answer hello within "
+                f"{hello_timeout:g} s: the bus's access control probably denies {who} puts "
+                f"on {keys.component_key(self.run, self.server_name, 'ctl')} (only the "
+                "master identity may steer, see examples/zenoh/README.md), or the server "
+                "is stuck", self.name) from e
         except ComponentError as e:   # e.g. busy with another master: not usable at start
             raise RemoteNotFound(e.message, self.name) from None
         self.description = description_from_json(reply["description"])
@@ -190,10 +204,12 @@ class RemoteComponent(Component):
 
     # exchanges ---------------------------------------------------------
     def _wait(self, seq: int, what: str, time_s: float | None = None,
-              first: Any = False) -> codec.Message:
-        """The reply to request ``seq``; ``first``: an item already taken off the queue
-        (None: the queue was found empty after the timeout)."""
-        deadline = time.monotonic() + self.timeout
+              first: Any = False, timeout: float | None = None) -> codec.Message:
+        """The reply to request ``seq`` within ``timeout`` s (default :attr:`timeout`);
+        ``first``: an item already taken off the queue (None: the queue was found empty
+        after the timeout)."""
+        timeout = self.timeout if timeout is None else timeout
+        deadline = time.monotonic() + timeout
         while True:
             try:
                 if first is False:
@@ -203,9 +219,9 @@ class RemoteComponent(Component):
                     if item is None:
                         raise queue.Empty
             except queue.Empty:
-                self._lost = f"no reply within {self.timeout:g} s"
+                self._lost = f"no reply within {timeout:g} s"
                 raise RemoteLost(f"no reply from server {self._where} to {what} within "
-                                 f"{self.timeout:g} s", self.name, time_s) from None
+                                 f"{timeout:g} s", self.name, time_s) from None
             if item is _LOST:
                 # liveliness and replies come on different threads: a reply sent just
                 # before the server went away (e.g. to free) may still be on its way
@@ -237,7 +253,8 @@ class RemoteComponent(Component):
         if self._lost is not None:
             raise RemoteLost(f"server {self._where}: {self._lost}", self.name, time_s)
 
-    def _ctl(self, op: str, body: dict | None = None, values: Sequence[float] = ()) -> codec.Message:
+    def _ctl(self, op: str, body: dict | None = None, values: Sequence[float] = (),
+             timeout: float | None = None) -> codec.Message:
         self._check_alive()
         if self._pending is not None:  # a Jacobi step abandoned after another one failed
             try:
@@ -249,7 +266,7 @@ class RemoteComponent(Component):
         self._seq += 1
         self._pub_ctl.put(codec.encode(CTL, self._seq, values, schema=self._id,
                                        body={"op": op, **(body or {})}))
-        msg = self._wait(self._seq, op)
+        msg = self._wait(self._seq, op, timeout=timeout)
         if msg.kind != REPLY:
             raise ComponentError(f"{op}: expected REPLY, got {codec.KIND_NAMES[msg.kind]}", self.name)
         return msg

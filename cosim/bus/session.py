@@ -17,6 +17,7 @@ import os
 import re
 import socket
 import threading
+import time
 from typing import Sequence
 
 import zenoh
@@ -108,6 +109,49 @@ def _warn_if_exposed(cfg: zenoh.Config, config_file: str) -> None:
     if json.loads(cfg.get_json("scouting/multicast/enabled") or "null") is not False:
         log.warning("%s: multicast scouting is not switched off "
                     "(scouting.multicast.enabled: false)", config_file)
+
+
+REFUSAL_TIMEOUT = 5.0   # s: a listening Zenoh endpoint answers a session in far less
+
+
+def config_endpoints(cfg: zenoh.Config, what: str = "connect") -> list[str]:
+    """The ``connect`` (or ``listen``) endpoints of ``cfg`` (a per-mode mapping flattened)."""
+    value = json.loads(cfg.get_json(f"{what}/endpoints") or "null")
+    if isinstance(value, dict):
+        return [e for v in value.values() for e in (v if isinstance(v, list) else [v])]
+    return list(value or [])
+
+
+_SOCKET_ENDPOINT = re.compile(r"^(?:tcp|tls)/(?:\[([^\]]+)\]|([^:/\[\]]+)):(\d+)")
+
+
+def listening(endpoint: str, timeout: float = 0.5) -> bool | None:
+    """Whether something accepts TCP connections at a ``tcp/``/``tls/`` endpoint (None: not
+    a socket endpoint this can probe, e.g. udp or unixsock)."""
+    m = _SOCKET_ENDPOINT.match(endpoint)
+    if not m:
+        return None
+    host, port = m.group(1) or m.group(2), int(m.group(3))
+    try:
+        with socket.create_connection((host, port), timeout=timeout):
+            return True
+    except OSError:
+        return False
+
+
+def wait_listening(endpoints: Sequence[str], timeout: float) -> bool | None:
+    """Poll ``endpoints`` until one accepts a connection (True), ``timeout`` s pass
+    (False) or one cannot be probed (None)."""
+    deadline = time.monotonic() + timeout
+    while True:
+        states = [listening(e, 0.5) for e in endpoints]
+        if not states or None in states:
+            return None
+        if any(states):
+            return True
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(0.1)
 
 
 _RUST_LOCATION = re.compile(r"\s+at /\S+\.rs:\d+\.?")

@@ -39,22 +39,36 @@ def test_wrong_password_is_refused(tmp_path, serve):
         assert r.get_real([3]) == [3.0]
     finally:
         r.free()
-    # the server is up and listening (above); now the wrong credentials
-    with pytest.raises(RemoteNotFound, match="cannot reach the bus"):
-        connect_remote("g", "auth", ep, user="master", password="wrong", connect_timeout=1.5)
-    with pytest.raises(RemoteNotFound, match="cannot reach the bus"):
+    # the server is up and listening (above); now the wrong credentials: refused, said so,
+    # and well before the (default, 20 s) connect timeout
+    refused = "accepts connections but refused the Zenoh session: wrong user/password"
+    t0 = time.monotonic()
+    with pytest.raises(RemoteNotFound, match=f"cannot reach the bus at {ep}: .*{refused} "
+                                             "for 'master'"):
+        connect_remote("g", "auth", ep, user="master", password="wrong")
+    assert time.monotonic() - t0 < 15.0
+    with pytest.raises(RemoteNotFound, match=f"{refused} or none given"):
         connect_remote("g", "auth", ep, connect_timeout=1.5)   # no credentials at all
+
+
+def test_an_absent_server_is_told_apart_from_a_refusal():
+    ep = loopback_endpoint()   # nothing listens there
+    with pytest.raises(RemoteNotFound, match=f"nothing listens at {ep} within 1.5 s") as e:
+        connect_remote("g", "auth", ep, user="master", password="x", connect_timeout=1.5)
+    assert "refused" not in e.value.message
 
 
 def test_acl_lets_only_the_master_put_on_command_keys(tmp_path, serve):
     cfg, ep = _example(tmp_path, "server_acl.json5")
     serve("g", "acl", "gain", {"k": 2.0}, "--zenoh-config", str(cfg))
-    # the viewer is authenticated and sees the server, but its hello on .../ctl is dropped
+    # the viewer is authenticated and sees the server, but its hello on .../ctl is dropped:
+    # said so, within the hello timeout (not the 10 s exchange timeout)
     t0 = time.monotonic()
-    with pytest.raises(RemoteLost, match="no reply from server 'g' in run 'acl' to hello"):
-        connect_remote("g", "acl", ep, user="viewer", password=CREDENTIALS["viewer"],
-                       timeout=1.0)
-    assert time.monotonic() - t0 < 5.0
+    with pytest.raises(RemoteNotFound, match="server 'g' in run 'acl' is on the bus but did "
+                       "not answer hello within 5 s: the bus's access control probably "
+                       "denies identity 'viewer' puts on cosim/v1/acl/g/ctl"):
+        connect_remote("g", "acl", ep, user="viewer", password=CREDENTIALS["viewer"])
+    assert time.monotonic() - t0 < 9.0
     r = connect_remote("g", "acl", ep, user="master", password=CREDENTIALS["master"])
     try:
         r.setup_experiment(0.0)
@@ -113,3 +127,19 @@ def test_mutual_tls_with_the_shipped_configs(tmp_path, serve):
                      .replace("connect_private_key", "//").replace("connect_certificate", "//"))
     with pytest.raises(RemoteNotFound, match="cannot reach the bus"):
         connect_remote("g", "tls", config_file=str(plain), connect_timeout=2.0)
+
+
+def test_an_acl_denied_identity_in_a_scenario_is_a_located_error(tmp_path, serve, capsys,
+                                                                monkeypatch):
+    from cosim.cli import main
+    cfg, ep = _example(tmp_path, "server_acl.json5")
+    serve("g", "acl2", "gain", {"k": 2.0}, "--zenoh-config", str(cfg))
+    monkeypatch.setenv("VIEWER_PW", CREDENTIALS["viewer"])
+    p = tmp_path / "s.yaml"
+    p.write_text("stop: 0.1\nbase_step: 0.01\ncomponents:\n  g:\n    type: gain\n"
+                 f"    remote: {{name: g, run: acl2, endpoint: '{ep}', user: viewer, "
+                 "password_env: VIEWER_PW}\n")
+    assert main(["run", str(p), "-o", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "s.yaml:" in err and "components.g.remote" in err
+    assert "access control probably denies identity 'viewer'" in err
