@@ -98,6 +98,7 @@ def spawn_server(name: str, run: str, connect: str, type_name: str | None = None
            "--params-json", json.dumps(dict(parameters or {}))]
     cmd += ["--type", type_name] if type_name else ["--fmu", fmu]
     log = tempfile.NamedTemporaryFile(prefix=f"cosim-serve-{name}-", suffix=".log", delete=False)
+    cmd += ["--log-file", log.name]   # the server removes it if this master vanishes
     try:
         proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log, stderr=log,
                                 env={**os.environ, "PYTHONUNBUFFERED": "1"})

@@ -79,6 +79,7 @@ class Server:
         self.session, self.run, self.name = session, run, name
         self.factory, self.once = factory, once
         self.stopped = threading.Event()
+        self.master_lost = False   # the attached master (or the spawning parent) vanished
         self._lock = threading.Lock()
         self._new_component()
         key = lambda ch: keys.component_key(run, name, ch)  # noqa: E731
@@ -322,6 +323,7 @@ class Server:
                 if self._attached and str(sample.key_expr).endswith(f"/{self._master_id:016x}"):
                     print(f"cosim serve {self.name}: master {self._master} disappeared; "
                           "safe state", file=sys.stderr, flush=True)
+                    self.master_lost = True
                     try:
                         self.component.enter_safe_state()
                     except Exception as e:  # noqa: BLE001 - still free it
@@ -376,19 +378,20 @@ def _describe(e: BaseException) -> str:
     return "".join(traceback.format_exception_only(type(e), e)).strip()
 
 
-def _watch_parent(stop: threading.Event, interval: float = 0.5) -> None:
+def _watch_parent(server: "Server", interval: float = 0.5) -> None:
     parent = os.getppid()
 
     def loop():
-        while not stop.wait(interval):
+        while not server.stopped.wait(interval):
             if os.getppid() != parent:
-                stop.set()
+                server.master_lost = True
+                server.stopped.set()
     threading.Thread(target=loop, daemon=True, name="cosim-parent-watch").start()
 
 
 def serve(args) -> int:
     """Handler of ``cosim serve``."""
-    from .session import config_from_args, open_session
+    from .session import config_endpoints, config_from_args, config_mode, open_session
     for value, what, opt in ((args.name, "component name", "--name"),
                              (args.run, "run id", "--run")):
         try:
@@ -402,14 +405,14 @@ def serve(args) -> int:
     factory().free()  # fail early (exit 2) on a bad type, FMU or parameter
     if args.listen is None and not args.connect and not args.zenoh_config:
         args.listen = [DEFAULT_LISTEN]
-    session = open_session(config_from_args(args))
+    cfg = config_from_args(args)
+    session = open_session(cfg)
     try:
         server = Server(session, args.run, args.name, factory, once=args.once)
         if args.exit_with_parent:
-            _watch_parent(server.stopped)
-        where = ", ".join(args.listen or []) or "no listener"
-        if args.connect:
-            where += "; connected to " + ", ".join(args.connect)
+            _watch_parent(server)
+        where = _locators(config_mode(cfg), config_endpoints(cfg, "listen"),
+                          config_endpoints(cfg, "connect"))
         print(f"cosim serve: '{args.name}' in run '{args.run}' ready on {where} "
               f"({keys.component_key(args.run, args.name, 'in')}), pid {os.getpid()}",
               file=sys.stderr, flush=True)
@@ -419,9 +422,31 @@ def serve(args) -> int:
         except KeyboardInterrupt:
             pass
         server.close()
+        if args.log_file and server.master_lost:
+            _remove(args.log_file)   # nobody is left to read it (or to remove it)
     finally:
         session.close()
     return 0
+
+
+def _remove(path: str) -> None:
+    try:
+        os.unlink(path)
+    except OSError:
+        pass
+
+
+def _locators(mode: str, listen: list[str], connect: list[str]) -> str:
+    """Where a server is reachable, for its ready line (the effective Zenoh config)."""
+    if mode == "client":
+        where = "no listener (Zenoh client)"
+    elif listen:
+        where = ", ".join(listen)
+    else:
+        where = "Zenoh's default listener (all interfaces, a free port)"
+    if connect:
+        where += "; connected to " + ", ".join(connect)
+    return where
 
 
 def _parse_params(args) -> dict:
@@ -461,6 +486,7 @@ def add_parser(subparsers):
     p.add_argument("--once", action="store_true",
                    help="exit when the master frees the component or disappears")
     p.add_argument("--exit-with-parent", action="store_true", help=argparse.SUPPRESS)
+    p.add_argument("--log-file", help=argparse.SUPPRESS)   # removed if the master vanishes
     add_arguments(p)
     p.set_defaults(func=serve)
     return p

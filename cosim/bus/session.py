@@ -61,7 +61,7 @@ def make_config(mode: str = "peer", listen: Sequence[str] | None = None,
             raise UserError(f"invalid Zenoh config: {zenoh_message(e)}", config_file) from None
         explicit_mode = mode != "peer"
         if listen is None:
-            _warn_if_exposed(cfg, config_file)
+            _warn_if_exposed(cfg, config_file, mode if explicit_mode else config_mode(cfg))
     else:
         cfg = zenoh.Config()
         explicit_mode = True
@@ -94,15 +94,18 @@ def make_config(mode: str = "peer", listen: Sequence[str] | None = None,
     return cfg
 
 
-def _warn_if_exposed(cfg: zenoh.Config, config_file: str) -> None:
-    """A config file used as is may leave Zenoh's defaults (all interfaces, multicast on): say so."""
-    import json
+def config_mode(cfg: zenoh.Config) -> str:
+    """The Zenoh mode of ``cfg`` (Zenoh's default: peer)."""
+    return json.loads(cfg.get_json("mode") or "null") or "peer"
+
+
+def _warn_if_exposed(cfg: zenoh.Config, config_file: str, mode: str) -> None:
+    """A config file used as is may leave Zenoh's defaults (all interfaces, multicast on): say
+    so. A client listens on nothing, whatever its listen endpoints say."""
     import logging
     log = logging.getLogger("cosim.bus")
-    endpoints = json.loads(cfg.get_json("listen/endpoints") or "null")
-    flat = endpoints if isinstance(endpoints, list) else [
-        e for v in (endpoints or {}).values() for e in (v if isinstance(v, list) else [v])]
-    if not flat or any("[::]" in e or "0.0.0.0" in e for e in flat):
+    flat = config_endpoints(cfg, "listen")
+    if mode != "client" and (not flat or any("[::]" in e or "0.0.0.0" in e for e in flat)):
         log.warning("%s: listen endpoints not restricted (%s): Zenoh listens on all "
                     "interfaces; set listen.endpoints to tcp/127.0.0.1:PORT to stay on loopback",
                     config_file, flat or "default")

@@ -14,3 +14,27 @@ def wait_for(cond, timeout=5.0, interval=0.02):
             return True
         time.sleep(interval)
     return cond()
+
+
+def read_line_with(proc, text, timeout=10.0):
+    """The first line of ``proc.stdout`` containing ``text`` (read on a thread, so a silent
+    process fails the test after ``timeout`` s instead of hanging it); '' if none."""
+    import queue
+    import threading
+    lines: queue.Queue = queue.Queue()
+
+    def pump():
+        for line in proc.stdout:
+            lines.put(line)
+        lines.put(None)
+    threading.Thread(target=pump, daemon=True).start()
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            line = lines.get(timeout=max(0.0, deadline - time.monotonic()))
+        except queue.Empty:
+            return ""
+        if line is None:
+            return ""
+        if text in line:
+            return line

@@ -12,7 +12,7 @@ MASTER = textwrap.dedent("""
     import sys, time
     from cosim.bus import spawn_remote
     r = spawn_remote("g", "orphan1", "gain")
-    print(r.process.pid, flush=True)
+    print(r.process.pid, r.process.log_path, flush=True)
     time.sleep(60)
 """)
 
@@ -26,22 +26,26 @@ def _alive(pid):
         return f.read().split(") ")[1][0] != "Z"
 
 
-def test_spawned_server_exits_when_its_master_is_killed():
+def test_spawned_server_exits_when_its_master_is_killed(tmp_path):
+    """... and removes its log (in the master's temp folder): nobody else is left to."""
     master = subprocess.Popen([sys.executable, "-c", MASTER], cwd=ROOT, stdout=subprocess.PIPE,
-                              text=True)
+                              text=True, env={**os.environ, "TMPDIR": str(tmp_path)})
     try:
-        server_pid = int(master.stdout.readline())
-        assert _alive(server_pid)
+        pid, log = master.stdout.readline().split()
+        server_pid = int(pid)
+        assert _alive(server_pid) and os.path.dirname(log) == str(tmp_path)
+        assert list(tmp_path.glob("cosim-serve-*.log"))
         master.send_signal(signal.SIGKILL)
         master.wait(5)
         assert wait_for(lambda: not _alive(server_pid), timeout=5.0)
+        assert list(tmp_path.glob("cosim-serve-*.log")) == []
     finally:
         if master.poll() is None:
             master.kill()
         master.stdout.close()
 
 
-def test_a_master_that_never_frees_still_exits_and_its_server_too():
+def test_a_master_that_never_frees_still_exits_and_its_server_too(tmp_path):
     code = textwrap.dedent("""
         from cosim.bus import spawn_remote
         r = spawn_remote("g", "nofree", "gain")
@@ -50,7 +54,8 @@ def test_a_master_that_never_frees_still_exits_and_its_server_too():
         print(r.process.pid, flush=True)
     """)
     p = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
-                       timeout=15)
+                       timeout=15, env={**os.environ, "TMPDIR": str(tmp_path)})
     assert p.returncode == 0, p.stderr
     server_pid = int(p.stdout.split()[-1])
     assert wait_for(lambda: not _alive(server_pid), timeout=5.0)
+    assert wait_for(lambda: not list(tmp_path.glob("cosim-serve-*.log")), timeout=2.0)
