@@ -37,26 +37,29 @@ import sys
 from pythonfmu import Fmi2Slave, Fmi2Causality, Fmi2Variability, Fmi2Initial
 from pythonfmu import Real, Integer, Boolean, String
 
+_PACKAGE, _MODULE, _CLASS = {package!r}, {module!r}, {cls!r}
 
 
-def _load_bundle(package):
-    """This FMU's own copy of cosim, as package ``package`` (no sys.path change)."""
+def _component_class(resources):
+    """The component class from this FMU's own copy of cosim (in ``resources``); loaded
+    again (no sys.path change) when the copy loaded before is another unpacked folder's."""
     import importlib.util
-    if package not in sys.modules:
-        root = os.path.join(os.path.dirname(os.path.abspath(__file__)), "cosim_bundle", package)
+    root = os.path.join(resources, "cosim_bundle", _PACKAGE)
+    loaded = sys.modules.get(_PACKAGE)
+    if loaded is None or list(getattr(loaded, "__path__", ())) != [root]:
+        for name in [m for m in sys.modules if m == _PACKAGE or m.startswith(_PACKAGE + ".")]:
+            del sys.modules[name]
         spec = importlib.util.spec_from_file_location(
-            package, os.path.join(root, "__init__.py"), submodule_search_locations=[root])
+            _PACKAGE, os.path.join(root, "__init__.py"), submodule_search_locations=[root])
         module = importlib.util.module_from_spec(spec)
-        sys.modules[package] = module
+        sys.modules[_PACKAGE] = module
         try:
             spec.loader.exec_module(module)
         except BaseException:
-            del sys.modules[package]
+            del sys.modules[_PACKAGE]
             raise
+    return getattr(importlib.import_module(_MODULE), _CLASS)
 
-
-_load_bundle({package!r})
-_cls = getattr(importlib.import_module({module!r}), {cls!r})
 
 _VARIABLES = {variables!r}  # (vr, name, type, causality, variability, initial or None)
 _KIND = {{"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}}
@@ -68,7 +71,7 @@ class {class_name}(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.component = _cls(self.instance_name, {{}})
+        self.component = _component_class(self.resources)(self.instance_name, {{}})
         c = self.component
         for vr, name, kind, causality, variability, initial in _VARIABLES:
             # through the component's batched get/set, so that in initialization mode
@@ -207,8 +210,10 @@ def export_fmu(type_name: str, output: str | os.PathLike) -> Path:
                                          canGetAndSetFMUstate=True)
         except Exception as e:
             raise UserError(f"pythonfmu could not build the FMU: {e}", type_name) from None
-        finally:
-            sys.modules.pop(module, None)
+        finally:   # the builder imported the script (and the bundle) from tmp: forget them
+            for name in [m for m in sys.modules
+                         if m == module or m == package or m.startswith(package + ".")]:
+                del sys.modules[name]
             if str(tmp) in sys.path:
                 sys.path.remove(str(tmp))
     _patch_model_description(Path(built), md)

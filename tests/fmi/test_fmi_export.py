@@ -174,3 +174,24 @@ def test_each_exported_fmu_is_self_contained_in_a_host_without_cosim(tmp_path):
     ref = simulate_fmu(str(ctrl), stop_time=0.05, output_interval=0.01,
                        start_values={"f_ref": 2.0}, output=["u"])
     assert float(u_b) == float(ref["u"][-1]) != 0.0
+
+
+def test_the_same_exported_fmu_again_after_its_first_folder_is_gone(tmp_path):
+    """lookup_mooring finds its bundled table through its module path: a second instance,
+    unpacked elsewhere after the first was freed, must use its own copy."""
+    fmu = export_fmu("lookup_mooring", tmp_path / "m.fmu")
+    native = registry.create("lookup_mooring", "n", {})
+    values = []
+    for _ in range(2):
+        c = FmuComponent(fmu, "m")
+        c.setup_experiment(0.0)
+        c.enter_initialization_mode()
+        c.set({"heave": 0.01, "heave_rate": 0.1})
+        c.exit_initialization_mode()
+        values.append(c.get("f_ref"))
+        c.free()                          # removes this instance's unpacked folder
+    native.setup_experiment(0.0)
+    native.enter_initialization_mode()
+    native.set({"heave": 0.01, "heave_rate": 0.1})
+    native.exit_initialization_mode()
+    assert values == [native.get("f_ref")] * 2

@@ -7,7 +7,7 @@
 #include "stopper.h"
 
 typedef struct { Stopper s; fmi3InstanceEnvironment env; fmi3LogMessageCallback log; } Inst;
-#include "fmi3_no_state.inc"   /* also defines UNSUPPORTED for fmi3_stubs.inc */
+#include "fmi3_common.inc"   /* also defines UNSUPPORTED for fmi3_stubs.inc */
 
 #define HAVE_fmi3GetInt8
 #define HAVE_fmi3SetInt8
@@ -17,8 +17,6 @@ typedef struct { Stopper s; fmi3InstanceEnvironment env; fmi3LogMessageCallback 
 #define HAVE_fmi3ExitConfigurationMode
 #include "fmi3_stubs.inc"
 
-const char *fmi3GetVersion(void) { return fmi3Version; }
-fmi3Status fmi3SetDebugLogging(fmi3Instance c, fmi3Boolean on, size_t n, const fmi3String cat[]) { return fmi3OK; }
 
 fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3String res,
         fmi3Boolean vis, fmi3Boolean logOn, fmi3Boolean eventMode, fmi3Boolean early,
@@ -34,15 +32,10 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3
     stopper_reset(&c->s);
     return c;
 }
-void fmi3FreeInstance(fmi3Instance c) { free(c); }
 fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean a, fmi3Float64 b, fmi3Float64 start,
                                        fmi3Boolean d, fmi3Float64 e) { ((Inst *)c)->s.time = start; return fmi3OK; }
-fmi3Status fmi3ExitInitializationMode(fmi3Instance c) { return fmi3OK; }
 fmi3Status fmi3EnterConfigurationMode(fmi3Instance c) { ((Inst *)c)->s.config = 1; return fmi3OK; }
 fmi3Status fmi3ExitConfigurationMode(fmi3Instance c) { ((Inst *)c)->s.config = 0; return fmi3OK; }
-fmi3Status fmi3EnterEventMode(fmi3Instance c) { return fmi3OK; }
-fmi3Status fmi3EnterStepMode(fmi3Instance c) { return fmi3OK; }
-fmi3Status fmi3Terminate(fmi3Instance c) { return fmi3OK; }
 fmi3Status fmi3Reset(fmi3Instance c) { stopper_reset(&((Inst *)c)->s); return fmi3OK; }
 
 fmi3Status fmi3GetFloat64(fmi3Instance c_, const fmi3ValueReference vr[], size_t n, fmi3Float64 v[], size_t nv) {

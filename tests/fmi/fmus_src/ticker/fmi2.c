@@ -9,9 +9,6 @@ typedef struct { Ticker s; fmi2CallbackFunctions cb; char name[64]; fmi2Real tim
 
 #define LOG(c, st, ...) (c)->cb.logger((c)->cb.componentEnvironment, (c)->name, st, "logStatusError", __VA_ARGS__)
 
-const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
-const char *fmi2GetVersion(void) { return fmi2Version; }
-fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[]) { return fmi2OK; }
 
 fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String res,
                               const fmi2CallbackFunctions *cb, fmi2Boolean vis, fmi2Boolean log) {
@@ -24,13 +21,9 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     if (log) LOG(c, fmi2OK, "instantiated %s", name);
     return c;
 }
-void fmi2FreeInstance(fmi2Component c) { free(c); }
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean a, fmi2Real b, fmi2Real start, fmi2Boolean d, fmi2Real e) {
     ((Inst *)c)->time = start; return fmi2OK;
 }
-fmi2Status fmi2EnterInitializationMode(fmi2Component c) { return fmi2OK; }
-fmi2Status fmi2ExitInitializationMode(fmi2Component c) { return fmi2OK; }
-fmi2Status fmi2Terminate(fmi2Component c) { return fmi2OK; }
 fmi2Status fmi2Reset(fmi2Component c) { ticker_reset(&((Inst *)c)->s); return fmi2OK; }
 
 static double *real_ref(Inst *c, fmi2ValueReference vr) {
@@ -78,7 +71,7 @@ fmi2Status fmi2SetString(fmi2Component c_, const fmi2ValueReference vr[], size_t
     for (i = 0; i < n; i++) { if (vr[i] != 0) return fmi2Error; snprintf(c->s.label, sizeof c->s.label, "%s", v[i]); }
     return fmi2OK;
 }
-#include "fmi2_no_state.inc"
+#include "fmi2_common.inc"
 fmi2Status fmi2DoStep(fmi2Component c_, fmi2Real t, fmi2Real h, fmi2Boolean nsp) {
     Inst *c = c_;
     if (ticker_step(&c->s, t, h)) {
@@ -88,9 +81,5 @@ fmi2Status fmi2DoStep(fmi2Component c_, fmi2Real t, fmi2Real h, fmi2Boolean nsp)
     c->time = t + h;
     return fmi2OK;
 }
-fmi2Status fmi2CancelStep(fmi2Component c) { return fmi2Error; }
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *v) { return fmi2Discard; }
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *v) { return fmi2Discard; }
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *v) { return fmi2Discard; }
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *v) { return fmi2Discard; }
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *v) { return fmi2Discard; }
