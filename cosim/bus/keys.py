@@ -12,8 +12,11 @@ on one bus never mix::
     cosim/v1/<run>/telemetry/<component>   decimated outputs of a running master
 
 ``<run>`` and ``<component>`` are single key chunks (``[A-Za-z0-9_.-]+``);
-``telemetry`` is reserved as a component name. ``in`` and ``ctl`` are the
-command keys an ACL restricts to the master (see ``examples/zenoh/``).
+``telemetry`` is reserved as a component name. Every key has one writer, which is
+what an ACL enforces (``examples/zenoh/server_acl.json5``): the master writes
+``in``, ``ctl``, ``master/<id>`` and telemetry; the server writes ``out``,
+``state`` and ``alive`` (its own, never through a node's ingress); anyone
+authenticated may read. A new key family names its writer the same way.
 """
 
 from __future__ import annotations
