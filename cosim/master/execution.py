@@ -222,6 +222,7 @@ class Execution:
 
     def _loop(self, stop_ns: int, progress, wall0: float) -> None:
         step, observers, events = self._step, self.observers, self.events
+        ends = self.end_requests
         base, start = self.base_ns, self.start_ns
         clock = self.clock
         n = (self.time_ns - start) // base
@@ -237,7 +238,7 @@ class Execution:
             n += 1
             self.time_ns = start + n * base
             self.steps += 1
-            if self.end_requests:
+            if ends:
                 return self._end_early(t_ns)
             for obs in observers:
                 obs.observe(self.time_ns)
