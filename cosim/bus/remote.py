@@ -311,6 +311,8 @@ class RemoteComponent(Component):
                         and f[8] == self._out_schema):
                     self._deadline = None
                     self._outputs = f[9:]
+                    if f[3] & codec.END:
+                        self._ended(f[6])
                     return
             if data != WAKE:
                 break
@@ -331,6 +333,17 @@ class RemoteComponent(Component):
                                  f"({codec.KIND_NAMES[msg.kind]}, {len(msg.values)} values)",
                                  self.name, self._t)
         self._outputs = list(msg.values)
+        if msg.flags & codec.END:
+            self._ended(msg.t_ns)
+
+    end_requests: list | None = None  # set by the execution: (name, t_end s) ends the run
+
+    def _ended(self, t_ns: int) -> None:
+        """The served component asked to end the run at ``t_ns`` (an FMU's terminate)."""
+        if self.end_requests is None:
+            raise ComponentError(f"server {self._where}: the component requested to "
+                                 "terminate the simulation", self.name, t_ns / 1e9)
+        self.end_requests.append((self.name, t_ns / 1e9))
 
     def enter_safe_state(self):
         if self._lost is None:

@@ -113,6 +113,9 @@ class Server:
         self._step_struct = codec.message_struct(2 + len(self._in_vrs))
         self._out_struct = codec.message_struct(len(self._out_vrs))
         self._fast = None   # prepared (writer, reader) once the component is initialized
+        self._ends: list = []   # the component's requests to end the run (FMU terminate)
+        if hasattr(type(self.component), "end_requests"):
+            self.component.end_requests = self._ends
         self._attached = False
         self._expected = 0
 
@@ -180,8 +183,9 @@ class Server:
                         out = fast[1]()
                     except Exception as e:
                         return self._error(self._pub_out, f[5], _describe(e))
+                    flags, t_end = self._end(f[6] + f[7]) if self._ends else (0, f[6] + f[7])
                     self._pub_out.put(self._out_struct.pack(
-                        codec.MAGIC, codec.VERSION, OUTPUTS, 0, len(out), f[5], f[6] + f[7],
+                        codec.MAGIC, codec.VERSION, OUTPUTS, flags, len(out), f[5], t_end,
                         f[7], self._out_schema, *out))
                     return
             self._slow_step(data)
@@ -219,8 +223,16 @@ class Server:
             out = self._outputs()
         except Exception as e:  # the component failed; tell the master
             return self._error(self._pub_out, msg.seq, _describe(e))
-        self._pub_out.put(codec.encode(OUTPUTS, msg.seq, out, msg.t_ns + msg.dt_ns,
-                                       msg.dt_ns, self._out_schema))
+        flags, t_end = self._end(msg.t_ns + msg.dt_ns)
+        self._pub_out.put(codec.encode(OUTPUTS, msg.seq, out, t_end, msg.dt_ns,
+                                       self._out_schema, flags=flags))
+
+    def _end(self, t_ns: int) -> tuple[int, int]:
+        """(flags, time ns) of an OUTPUTS: END and the end time once the component asked to
+        end the run (the master ends it after this step), else (0, ``t_ns``)."""
+        if not self._ends:
+            return 0, t_ns
+        return codec.END, min(t_ns, round(self._ends[0][1] * 1e9))
 
     def _set_numeric(self, variables, vrs, values) -> None:
         c = self.component

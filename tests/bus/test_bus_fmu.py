@@ -41,3 +41,28 @@ def test_remote_fmu_matches_in_process(winch_fmu):
     finally:
         remote.free()
         local.free()
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_a_served_fmu_that_asks_to_terminate_ends_the_run_like_in_process(tmp_path, version):
+    """The END flag of OUTPUTS carries the FMU's request (and end time) to the master."""
+    import sys
+    import pandas as pd
+    from cosim.cli import main
+    sys.path.insert(0, str(__import__("bus_helpers").ROOT / "tests" / "fmi"))
+    from fmi_test_fmus import build_test_fmu
+    fmu = build_test_fmu("stopper", version, tmp_path)
+    frames = []
+    for remote in ("false", "true"):
+        p = tmp_path / f"s_{remote}.yaml"
+        p.write_text(f"stop: 1.0\nbase_step: 0.1\nrecord: {{variables: [s.x, s.n]}}\n"
+                     f"components:\n  s:\n    fmu: {fmu}\n    parameters: {{stop_at: 0.35}}\n"
+                     f"    remote: {remote}\n")
+        out = tmp_path / f"out_{remote}"
+        assert main(["run", str(p), "-o", str(out)]) == 0
+        summary = json.loads((out / "summary.json").read_text())
+        assert summary["status"] == "completed"
+        frames.append(pd.read_parquet(summary["recording"]))
+    local, served = frames
+    assert local["time"].iloc[-1] == pytest.approx(0.35 if version == 2 else 0.4, abs=1e-12)
+    pd.testing.assert_frame_equal(local, served)
