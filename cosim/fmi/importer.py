@@ -657,6 +657,25 @@ class FmuComponent(Component):
         return get_many
 
     def _make_setter(self, vrs: tuple, vtype: VarType) -> Callable[[Sequence], None]:
+        setter = self._make_raw_setter(vrs, vtype)
+        if vtype != VarType.INTEGER:
+            return setter
+        # ctypes would wrap an out-of-range integer silently (Int8 300 -> 44): refuse it
+        by_vr = {v.valueReference: v for v in self.fmpy_md.modelVariables
+                 if self._types.get(v.type, (None,))[0] == VarType.INTEGER}
+        bounds = [(by_vr[vr].name, *integer_range(by_vr[vr])) if vr in by_vr else None
+                  for vr in vrs]
+
+        def set_checked(values):
+            for b, x in zip(bounds, values):
+                if b is not None and not b[1] <= x <= b[2]:
+                    raise ComponentError(f"FMU '{os.path.basename(self.path)}': {x} is out of "
+                                         f"range for '{b[0]}': {b[3]} is {b[1]} .. {b[2]}",
+                                         self.name, self.time)
+            setter(values)
+        return set_checked
+
+    def _make_raw_setter(self, vrs: tuple, vtype: VarType) -> Callable[[Sequence], None]:
         parts = self._parts(vrs, vtype, "fmi3Set" if self.fmi3 else "fmi2Set")
         check, live, after_free = self._check, self._live, self._after_free
         if len(parts) == 1 and vtype in (VarType.REAL, VarType.INTEGER) and len(vrs) == 1:

@@ -67,6 +67,20 @@ def test_out_of_range_integer_parameters_are_refused(stopper, version, name, val
     assert e.value.where.endswith(f"parameters.{name}")
 
 
+@pytest.mark.parametrize("version, vr, bad", [(3, 6, 300), (2, 0, 101), (2, 0, -2**31 - 1)])
+def test_out_of_range_integers_are_refused_at_run_time_too(stopper, version, vr, bad):
+    """Events, connections and remote sets go through set_integer: no silent wrap there."""
+    from cosim.component import ComponentError
+    c = FmuComponent(stopper[version], "s")
+    try:
+        with pytest.raises(ComponentError, match=f"{bad} is out of range for 'offset'"):
+            c.set_integer([vr], [bad])
+        c.set_integer([vr], [-5])
+        assert c.get_integer([vr]) == [-5]
+    finally:
+        c.free()
+
+
 def test_in_range_integer_parameters_are_set_exactly(stopper):
     c = FmuComponent(stopper[3], "s", {"offset": -128})
     try:
