@@ -24,8 +24,7 @@ import zenoh
 from ..errors import UserError
 from . import keys
 from .remote import RemoteComponent, RemoteLost, RemoteNotFound
-from .session import (REFUSAL_TIMEOUT, config_endpoints, loopback_endpoint, make_config,
-                      open_session, wait_listening)
+from .session import loopback_endpoint, make_config, open_session
 
 DEFAULT_TIMEOUT = 10.0          # s, per exchange
 DEFAULT_CONNECT_TIMEOUT = 20.0  # s, until the server is up
@@ -195,32 +194,17 @@ def connect_remote(name: str, run: str, endpoint: str | None = None,
 
 def _open_client(name: str, endpoint: str | None, config_file: str | None, user: str | None,
                  password: str | None, connect_timeout: float):
-    """The master's session to a server or router, telling apart (where the endpoint is a
-    TCP/TLS socket) nothing listening there within ``connect_timeout`` from an endpoint
-    that answers but refuses the session (credentials, certificate), which fails within
-    :data:`REFUSAL_TIMEOUT`."""
+    """The master's session to a server or router (absent endpoint and refused session
+    told apart by :func:`cosim.bus.session.open_session`)."""
     cfg = make_config(mode="client" if endpoint else "peer",
                       connect=[endpoint] if endpoint else None, listen=[] if endpoint else None,
                       config_file=config_file, user=user, password=password,
                       connect_timeout=connect_timeout if endpoint or config_file else None)
-    where = endpoint or config_file
-    targets = config_endpoints(cfg)
-    up = wait_listening(targets, connect_timeout) if targets else None
-    if up is False:
-        raise RemoteNotFound(f"cannot reach the bus at {where}: nothing listens at "
-                             f"{', '.join(targets)} within {connect_timeout:g} s (is the server "
-                             "or router running, on that address?)", name)
-    if up:
-        cfg.insert_json5("connect/timeout_ms", str(int(min(connect_timeout,
-                                                           REFUSAL_TIMEOUT) * 1000)))
     try:
         return open_session(cfg), endpoint
     except UserError as e:
-        why = (f"{', '.join(targets)} accepts connections but refused the Zenoh session: "
-               f"wrong user/password{' for ' + repr(user) if user else ' or none given'}, a "
-               "TLS certificate it does not accept, or not a Zenoh endpoint" if up else
-               e.message)
-        raise RemoteNotFound(f"cannot reach the bus at {where}: {why}", name) from None
+        raise RemoteNotFound(f"cannot reach the bus at {endpoint or config_file}: "
+                             f"{e.message}", name) from None
 
 
 def remote_from_scenario(name: str, spec: Mapping[str, Any], run_id: str,

@@ -200,15 +200,45 @@ def _close_opened() -> None:
 getattr(threading, "_register_atexit", atexit.register)(_close_opened)
 
 
+def _probe(cfg: zenoh.Config) -> tuple[list[str], bool | None]:
+    """For a config that must connect within a timeout (``connect_timeout``): wait up to
+    that timeout for a ``tcp/``/``tls/`` connect endpoint to accept connections. None
+    listening is a UserError ("nothing listens"); one listening shortens the timeout to
+    :data:`REFUSAL_TIMEOUT`, since a session it refuses (credentials, certificate) would
+    only be retried until the timeout. Returns (endpoints, listening or None)."""
+    timeout_ms = json.loads(cfg.get_json("connect/timeout_ms") or "null")
+    if not (json.loads(cfg.get_json("connect/exit_on_failure") or "null") is True
+            and isinstance(timeout_ms, (int, float)) and timeout_ms > 0):
+        return [], None
+    targets = config_endpoints(cfg)
+    up = wait_listening(targets, timeout_ms / 1000) if targets else None
+    if up is False:
+        raise UserError(f"nothing listens at {', '.join(targets)} within {timeout_ms / 1000:g} "
+                        "s (is the server or router running, on that address?)")
+    if up:
+        cfg.insert_json5("connect/timeout_ms", str(int(min(timeout_ms,
+                                                           REFUSAL_TIMEOUT * 1000))))
+    return targets, up
+
+
 def open_session(config: zenoh.Config | None = None, **options) -> zenoh.Session:
     """Open a session from ``config`` or from :func:`make_config` ``options``.
 
-    Sessions still open at exit are closed (an open one would hang shutdown).
+    With a connect timeout (``make_config(connect_timeout=...)``) an absent endpoint and
+    a refused session are told apart (see :func:`_probe`). Sessions still open at exit are
+    closed (an open one would hang shutdown).
     """
     cfg = config if config is not None else make_config(**options)
+    targets, up = _probe(cfg)
     try:
         session = zenoh.open(cfg)
     except Exception as e:
+        if up:
+            user = json.loads(cfg.get_json("transport/auth/usrpwd/user") or "null")
+            raise UserError(f"{', '.join(targets)} accepts connections but refused the Zenoh "
+                            f"session: wrong user/password"
+                            f"{' for ' + repr(user) if user else ' or none given'}, a TLS "
+                            "certificate it does not accept, or not a Zenoh endpoint") from None
         ep = options.get("connect") or options.get("listen") or ""
         raise UserError(f"cannot open Zenoh session{' on ' + ', '.join(ep) if ep else ''}: "
                         f"{zenoh_message(e)}") from None
