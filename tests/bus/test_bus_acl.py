@@ -17,6 +17,7 @@ from cosim.bus.codec import CTL, ERROR, OUTPUTS, REPLY, STEP
 from cosim.bus.session import make_config, open_session
 from cosim.component import ComponentError
 
+from bus_helpers import wait_for
 from test_bus_security import CREDENTIALS, _example
 
 RUN, NAME, K = "acl", "g", 2.0
@@ -125,3 +126,34 @@ def test_a_forged_master_token_cannot_hide_the_masters_loss(tmp_path, serve, con
         hostile.close()
         if not master.is_closed():
             master.close()
+
+
+def test_the_acl_gives_each_key_family_its_one_writer(tmp_path, serve):
+    """What passes the server's ingress reaches a witness subscribed to everything: the
+    e-stop from any operator, a device's keys from its bridge identity only, command keys
+    from the master only."""
+    cfg, ep = _example(tmp_path, "server_acl.json5")
+    serve(NAME, RUN, "gain", {"k": K}, "--zenoh-config", str(cfg))
+    sessions = {}
+    seen = []
+    try:
+        for user in ("master", "viewer", "device-winch"):
+            sessions[user] = open_session(make_config(mode="client", connect=[ep], user=user,
+                                                      password=CREDENTIALS[user],
+                                                      connect_timeout=3))
+        sessions["master"].declare_subscriber(
+            f"cosim/v1/{RUN}/**", lambda s: seen.append(str(s.key_expr)))
+        time.sleep(0.5)
+        tries = {"viewer": ["estop", "device/winch/sample", f"{NAME}/in", f"{NAME}/out"],
+                 "device-winch": ["device/winch/sample", "device/crane/sample", f"{NAME}/ctl",
+                                  f"{NAME}/state", "estop"]}
+        for user, keys in tries.items():
+            for key in keys:
+                sessions[user].put(f"cosim/v1/{RUN}/{key}", user.encode())
+        assert wait_for(lambda: len(seen) >= 2, timeout=10.0)
+        time.sleep(0.5)      # anything let through would have come in the same order
+        assert sorted(seen) == sorted([f"cosim/v1/{RUN}/estop",                 # viewer
+                                       f"cosim/v1/{RUN}/device/winch/sample"])   # its bridge
+    finally:
+        for s in sessions.values():
+            s.close()
