@@ -97,6 +97,7 @@ def spawn_server(name: str, run: str, connect: str, type_name: str | None = None
            "--params-json", json.dumps(dict(parameters or {}))]
     cmd += ["--type", type_name] if type_name else ["--fmu", fmu]
     log = tempfile.NamedTemporaryFile(prefix=f"cosim-serve-{name}-", suffix=".log", delete=False)
+    cmd += ["--log-file", log.name]   # the server removes it if this master vanishes
     try:
         proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log, stderr=log,
                                 env={**os.environ, "PYTHONUNBUFFERED": "1"})
@@ -180,24 +181,30 @@ def connect_remote(name: str, run: str, endpoint: str | None = None,
     key = ("connect", endpoint, config_file, user)
 
     def make():
-        cfg = make_config(mode="client" if endpoint else "peer",
-                          connect=[endpoint] if endpoint else None,
-                          listen=[] if endpoint else None,
-                          config_file=config_file, user=user, password=password,
-                          connect_timeout=connect_timeout if endpoint or config_file else None)
-        try:
-            return open_session(cfg), endpoint
-        except UserError as e:
-            raise RemoteNotFound(f"cannot reach the bus at {endpoint or config_file}: "
-                                 f"{e.message}", name) from None
+        return _open_client(name, endpoint, config_file, user, password, connect_timeout)
     session, _ = acquire_session(key, make)
     try:
         return RemoteComponent(name, session, run, server_name=server_name, timeout=timeout,
-                               connect_timeout=connect_timeout,
+                               connect_timeout=connect_timeout, identity=user,
                                on_free=lambda: release_session(key))
     except BaseException:
         release_session(key)
         raise
+
+
+def _open_client(name: str, endpoint: str | None, config_file: str | None, user: str | None,
+                 password: str | None, connect_timeout: float):
+    """The master's session to a server or router (absent endpoint and refused session
+    told apart by :func:`cosim.bus.session.open_session`)."""
+    cfg = make_config(mode="client" if endpoint else "peer",
+                      connect=[endpoint] if endpoint else None, listen=[] if endpoint else None,
+                      config_file=config_file, user=user, password=password,
+                      connect_timeout=connect_timeout if endpoint or config_file else None)
+    try:
+        return open_session(cfg), endpoint
+    except UserError as e:
+        raise RemoteNotFound(f"cannot reach the bus at {endpoint or config_file}: "
+                             f"{e.message}", name) from None
 
 
 def remote_from_scenario(name: str, spec: Mapping[str, Any], run_id: str,

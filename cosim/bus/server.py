@@ -79,6 +79,7 @@ class Server:
         self.session, self.run, self.name = session, run, name
         self.factory, self.once = factory, once
         self.stopped = threading.Event()
+        self.master_lost = False   # the attached master (or the spawning parent) vanished
         self._lock = threading.Lock()
         self._new_component()
         key = lambda ch: keys.component_key(run, name, ch)  # noqa: E731
@@ -112,6 +113,9 @@ class Server:
         self._step_struct = codec.message_struct(2 + len(self._in_vrs))
         self._out_struct = codec.message_struct(len(self._out_vrs))
         self._fast = None   # prepared (writer, reader) once the component is initialized
+        self._ends: list = []   # the component's requests to end the run (FMU terminate)
+        if hasattr(type(self.component), "end_requests"):
+            self.component.end_requests = self._ends
         self._attached = False
         self._expected = 0
 
@@ -179,8 +183,9 @@ class Server:
                         out = fast[1]()
                     except Exception as e:
                         return self._error(self._pub_out, f[5], _describe(e))
+                    flags, t_end = self._end(f[6] + f[7]) if self._ends else (0, f[6] + f[7])
                     self._pub_out.put(self._out_struct.pack(
-                        codec.MAGIC, codec.VERSION, OUTPUTS, 0, len(out), f[5], f[6] + f[7],
+                        codec.MAGIC, codec.VERSION, OUTPUTS, flags, len(out), f[5], t_end,
                         f[7], self._out_schema, *out))
                     return
             self._slow_step(data)
@@ -218,8 +223,16 @@ class Server:
             out = self._outputs()
         except Exception as e:  # the component failed; tell the master
             return self._error(self._pub_out, msg.seq, _describe(e))
-        self._pub_out.put(codec.encode(OUTPUTS, msg.seq, out, msg.t_ns + msg.dt_ns,
-                                       msg.dt_ns, self._out_schema))
+        flags, t_end = self._end(msg.t_ns + msg.dt_ns)
+        self._pub_out.put(codec.encode(OUTPUTS, msg.seq, out, t_end, msg.dt_ns,
+                                       self._out_schema, flags=flags))
+
+    def _end(self, t_ns: int) -> tuple[int, int]:
+        """(flags, time ns) of an OUTPUTS: END and the end time once the component asked to
+        end the run (the master ends it after this step), else (0, ``t_ns``)."""
+        if not self._ends:
+            return 0, t_ns
+        return codec.END, min(t_ns, round(self._ends[0][1] * 1e9))
 
     def _set_numeric(self, variables, vrs, values) -> None:
         c = self.component
@@ -322,6 +335,7 @@ class Server:
                 if self._attached and str(sample.key_expr).endswith(f"/{self._master_id:016x}"):
                     print(f"cosim serve {self.name}: master {self._master} disappeared; "
                           "safe state", file=sys.stderr, flush=True)
+                    self.master_lost = True
                     try:
                         self.component.enter_safe_state()
                     except Exception as e:  # noqa: BLE001 - still free it
@@ -376,19 +390,20 @@ def _describe(e: BaseException) -> str:
     return "".join(traceback.format_exception_only(type(e), e)).strip()
 
 
-def _watch_parent(stop: threading.Event, interval: float = 0.5) -> None:
+def _watch_parent(server: "Server", interval: float = 0.5) -> None:
     parent = os.getppid()
 
     def loop():
-        while not stop.wait(interval):
+        while not server.stopped.wait(interval):
             if os.getppid() != parent:
-                stop.set()
+                server.master_lost = True
+                server.stopped.set()
     threading.Thread(target=loop, daemon=True, name="cosim-parent-watch").start()
 
 
 def serve(args) -> int:
     """Handler of ``cosim serve``."""
-    from .session import config_from_args, open_session
+    from .session import config_endpoints, config_from_args, config_mode, open_session
     for value, what, opt in ((args.name, "component name", "--name"),
                              (args.run, "run id", "--run")):
         try:
@@ -402,14 +417,14 @@ def serve(args) -> int:
     factory().free()  # fail early (exit 2) on a bad type, FMU or parameter
     if args.listen is None and not args.connect and not args.zenoh_config:
         args.listen = [DEFAULT_LISTEN]
-    session = open_session(config_from_args(args))
+    cfg = config_from_args(args)
+    session = open_session(cfg)
     try:
         server = Server(session, args.run, args.name, factory, once=args.once)
         if args.exit_with_parent:
-            _watch_parent(server.stopped)
-        where = ", ".join(args.listen or []) or "no listener"
-        if args.connect:
-            where += "; connected to " + ", ".join(args.connect)
+            _watch_parent(server)
+        where = _locators(config_mode(cfg), config_endpoints(cfg, "listen"),
+                          config_endpoints(cfg, "connect"))
         print(f"cosim serve: '{args.name}' in run '{args.run}' ready on {where} "
               f"({keys.component_key(args.run, args.name, 'in')}), pid {os.getpid()}",
               file=sys.stderr, flush=True)
@@ -419,9 +434,31 @@ def serve(args) -> int:
         except KeyboardInterrupt:
             pass
         server.close()
+        if args.log_file and server.master_lost:
+            _remove(args.log_file)   # nobody is left to read it (or to remove it)
     finally:
         session.close()
     return 0
+
+
+def _remove(path: str) -> None:
+    try:
+        os.unlink(path)
+    except OSError:
+        pass
+
+
+def _locators(mode: str, listen: list[str], connect: list[str]) -> str:
+    """Where a server is reachable, for its ready line (the effective Zenoh config)."""
+    if mode == "client":
+        where = "no listener (Zenoh client)"
+    elif listen:
+        where = ", ".join(listen)
+    else:
+        where = "Zenoh's default listener (all interfaces, a free port)"
+    if connect:
+        where += "; connected to " + ", ".join(connect)
+    return where
 
 
 def _parse_params(args) -> dict:
@@ -461,6 +498,7 @@ def add_parser(subparsers):
     p.add_argument("--once", action="store_true",
                    help="exit when the master frees the component or disappears")
     p.add_argument("--exit-with-parent", action="store_true", help=argparse.SUPPRESS)
+    p.add_argument("--log-file", help=argparse.SUPPRESS)   # removed if the master vanishes
     add_arguments(p)
     p.set_defaults(func=serve)
     return p

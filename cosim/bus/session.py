@@ -17,6 +17,7 @@ import os
 import re
 import socket
 import threading
+import time
 from typing import Sequence
 
 import zenoh
@@ -60,7 +61,7 @@ def make_config(mode: str = "peer", listen: Sequence[str] | None = None,
             raise UserError(f"invalid Zenoh config: {zenoh_message(e)}", config_file) from None
         explicit_mode = mode != "peer"
         if listen is None:
-            _warn_if_exposed(cfg, config_file)
+            _warn_if_exposed(cfg, config_file, mode if explicit_mode else config_mode(cfg))
     else:
         cfg = zenoh.Config()
         explicit_mode = True
@@ -93,21 +94,67 @@ def make_config(mode: str = "peer", listen: Sequence[str] | None = None,
     return cfg
 
 
-def _warn_if_exposed(cfg: zenoh.Config, config_file: str) -> None:
-    """A config file used as is may leave Zenoh's defaults (all interfaces, multicast on): say so."""
-    import json
+def config_mode(cfg: zenoh.Config) -> str:
+    """The Zenoh mode of ``cfg`` (Zenoh's default: peer)."""
+    return json.loads(cfg.get_json("mode") or "null") or "peer"
+
+
+def _warn_if_exposed(cfg: zenoh.Config, config_file: str, mode: str) -> None:
+    """A config file used as is may leave Zenoh's defaults (all interfaces, multicast on): say
+    so. A client listens on nothing, whatever its listen endpoints say."""
     import logging
     log = logging.getLogger("cosim.bus")
-    endpoints = json.loads(cfg.get_json("listen/endpoints") or "null")
-    flat = endpoints if isinstance(endpoints, list) else [
-        e for v in (endpoints or {}).values() for e in (v if isinstance(v, list) else [v])]
-    if not flat or any("[::]" in e or "0.0.0.0" in e for e in flat):
+    flat = config_endpoints(cfg, "listen")
+    if mode != "client" and (not flat or any("[::]" in e or "0.0.0.0" in e for e in flat)):
         log.warning("%s: listen endpoints not restricted (%s): Zenoh listens on all "
                     "interfaces; set listen.endpoints to tcp/127.0.0.1:PORT to stay on loopback",
                     config_file, flat or "default")
     if json.loads(cfg.get_json("scouting/multicast/enabled") or "null") is not False:
         log.warning("%s: multicast scouting is not switched off "
                     "(scouting.multicast.enabled: false)", config_file)
+
+
+REFUSAL_TIMEOUT = 5.0   # s: a listening Zenoh endpoint answers a session in far less
+
+
+def config_endpoints(cfg: zenoh.Config, what: str = "connect") -> list[str]:
+    """The ``connect`` (or ``listen``) endpoints of ``cfg`` (a per-mode mapping flattened)."""
+    value = json.loads(cfg.get_json(f"{what}/endpoints") or "null")
+    if isinstance(value, dict):
+        return [e for v in value.values() for e in (v if isinstance(v, list) else [v])]
+    return list(value or [])
+
+
+_SOCKET_ENDPOINT = re.compile(r"^(?:tcp|tls)/(?:\[([^\]]+)\]|([^:/\[\]]+)):(\d+)")
+
+
+def listening(endpoint: str, timeout: float = 0.5) -> bool | None:
+    """Whether something accepts TCP connections at a ``tcp/``/``tls/`` endpoint (None: not
+    a socket endpoint this can probe, e.g. udp or unixsock)."""
+    m = _SOCKET_ENDPOINT.match(endpoint)
+    if not m:
+        return None
+    host, port = m.group(1) or m.group(2), int(m.group(3))
+    try:
+        with socket.create_connection((host, port), timeout=timeout):
+            return True
+    except OSError:
+        return False
+
+
+def wait_listening(endpoints: Sequence[str], timeout: float) -> bool | None:
+    """Poll ``endpoints`` until one accepts a connection (True), ``timeout`` s pass
+    (False) or one cannot be probed (None)."""
+    deadline = time.monotonic() + timeout
+    while True:
+        states = [listening(e, 0.5) for e in endpoints]
+        if not states or None in states:
+            return None
+        if any(states):
+            return True
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(0.1)
 
 
 _RUST_LOCATION = re.compile(r"\s+at /\S+\.rs:\d+\.?")
@@ -153,15 +200,45 @@ def _close_opened() -> None:
 getattr(threading, "_register_atexit", atexit.register)(_close_opened)
 
 
+def _probe(cfg: zenoh.Config) -> tuple[list[str], bool | None]:
+    """For a config that must connect within a timeout (``connect_timeout``): wait up to
+    that timeout for a ``tcp/``/``tls/`` connect endpoint to accept connections. None
+    listening is a UserError ("nothing listens"); one listening shortens the timeout to
+    :data:`REFUSAL_TIMEOUT`, since a session it refuses (credentials, certificate) would
+    only be retried until the timeout. Returns (endpoints, listening or None)."""
+    timeout_ms = json.loads(cfg.get_json("connect/timeout_ms") or "null")
+    if not (json.loads(cfg.get_json("connect/exit_on_failure") or "null") is True
+            and isinstance(timeout_ms, (int, float)) and timeout_ms > 0):
+        return [], None
+    targets = config_endpoints(cfg)
+    up = wait_listening(targets, timeout_ms / 1000) if targets else None
+    if up is False:
+        raise UserError(f"nothing listens at {', '.join(targets)} within {timeout_ms / 1000:g} "
+                        "s (is the server or router running, on that address?)")
+    if up:
+        cfg.insert_json5("connect/timeout_ms", str(int(min(timeout_ms,
+                                                           REFUSAL_TIMEOUT * 1000))))
+    return targets, up
+
+
 def open_session(config: zenoh.Config | None = None, **options) -> zenoh.Session:
     """Open a session from ``config`` or from :func:`make_config` ``options``.
 
-    Sessions still open at exit are closed (an open one would hang shutdown).
+    With a connect timeout (``make_config(connect_timeout=...)``) an absent endpoint and
+    a refused session are told apart (see :func:`_probe`). Sessions still open at exit are
+    closed (an open one would hang shutdown).
     """
     cfg = config if config is not None else make_config(**options)
+    targets, up = _probe(cfg)
     try:
         session = zenoh.open(cfg)
     except Exception as e:
+        if up:
+            user = json.loads(cfg.get_json("transport/auth/usrpwd/user") or "null")
+            raise UserError(f"{', '.join(targets)} accepts connections but refused the Zenoh "
+                            f"session: wrong user/password"
+                            f"{' for ' + repr(user) if user else ' or none given'}, a TLS "
+                            "certificate it does not accept, or not a Zenoh endpoint") from None
         ep = options.get("connect") or options.get("listen") or ""
         raise UserError(f"cannot open Zenoh session{' on ' + ', '.join(ep) if ep else ''}: "
                         f"{zenoh_message(e)}") from None

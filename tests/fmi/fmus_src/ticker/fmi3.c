@@ -6,16 +6,12 @@
 #include "ticker.h"
 
 typedef struct { Ticker s; fmi3InstanceEnvironment env; fmi3LogMessageCallback log; double time; } Inst;
+#include "fmi3_common.inc"   /* also defines UNSUPPORTED for fmi3_stubs.inc */
 
-#define UNSUPPORTED(c, fn) do { Inst *i_ = (Inst *)(c); \
-    if (i_ && i_->log) i_->log(i_->env, fmi3Error, "logStatusError", fn " is not supported"); \
-    return fmi3Error; } while (0)
 #define HAVE_fmi3GetString
 #define HAVE_fmi3SetString
 #include "fmi3_stubs.inc"
 
-const char *fmi3GetVersion(void) { return fmi3Version; }
-fmi3Status fmi3SetDebugLogging(fmi3Instance c, fmi3Boolean on, size_t n, const fmi3String cat[]) { return fmi3OK; }
 
 fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3String res,
         fmi3Boolean vis, fmi3Boolean logOn, fmi3Boolean eventMode, fmi3Boolean early,
@@ -28,13 +24,8 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token, fmi3
     ticker_reset(&c->s);
     return c;
 }
-void fmi3FreeInstance(fmi3Instance c) { free(c); }
 fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean a, fmi3Float64 b, fmi3Float64 start,
                                        fmi3Boolean d, fmi3Float64 e) { ((Inst *)c)->time = start; return fmi3OK; }
-fmi3Status fmi3ExitInitializationMode(fmi3Instance c) { return fmi3OK; }
-fmi3Status fmi3EnterEventMode(fmi3Instance c) { return fmi3OK; }
-fmi3Status fmi3EnterStepMode(fmi3Instance c) { return fmi3OK; }
-fmi3Status fmi3Terminate(fmi3Instance c) { return fmi3OK; }
 fmi3Status fmi3Reset(fmi3Instance c) { ticker_reset(&((Inst *)c)->s); return fmi3OK; }
 
 fmi3Status fmi3GetFloat64(fmi3Instance c_, const fmi3ValueReference vr[], size_t n, fmi3Float64 v[], size_t nv) {
@@ -79,12 +70,6 @@ fmi3Status fmi3SetString(fmi3Instance c_, const fmi3ValueReference vr[], size_t 
     for (i = 0; i < n; i++) { if (vr[i] != 9) return fmi3Error; snprintf(c->s.label, sizeof c->s.label, "%s", v[i]); }
     return fmi3OK;
 }
-fmi3Status fmi3GetFMUState(fmi3Instance c, fmi3FMUState *s) { UNSUPPORTED(c, "fmi3GetFMUState"); }
-fmi3Status fmi3SetFMUState(fmi3Instance c, fmi3FMUState s) { UNSUPPORTED(c, "fmi3SetFMUState"); }
-fmi3Status fmi3FreeFMUState(fmi3Instance c, fmi3FMUState *s) { UNSUPPORTED(c, "fmi3FreeFMUState"); }
-fmi3Status fmi3SerializedFMUStateSize(fmi3Instance c, fmi3FMUState s, size_t *n) { UNSUPPORTED(c, "fmi3SerializedFMUStateSize"); }
-fmi3Status fmi3SerializeFMUState(fmi3Instance c, fmi3FMUState s, fmi3Byte b[], size_t n) { UNSUPPORTED(c, "fmi3SerializeFMUState"); }
-fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte b[], size_t n, fmi3FMUState *s) { UNSUPPORTED(c, "fmi3DeserializeFMUState"); }
 
 fmi3Status fmi3DoStep(fmi3Instance c_, fmi3Float64 t, fmi3Float64 h, fmi3Boolean nsp, fmi3Boolean *ev,
                       fmi3Boolean *term, fmi3Boolean *early, fmi3Float64 *last) {
