@@ -6,8 +6,9 @@ and an optional UTF-8 JSON body::
     offset size  field
     0      4     magic b"CSIM"
     4      1     version (1)
-    5      1     kind (STEP, OUTPUTS, CTL, REPLY, ERROR, TELEMETRY)
-    6      2     flags (0, reserved)
+    5      1     kind (STEP, OUTPUTS, CTL, REPLY, ERROR, TELEMETRY;
+                 device protocol: SAMPLE, COMMAND, INFO)
+    6      2     flags (0; device protocol: state bits, docs/device_protocol.md)
     8      4     count: number of float64 values
     12     8     seq: sequence number (uint64)
     20     8     t_ns: simulation time, integer ns (int64)
@@ -34,8 +35,10 @@ MAGIC = b"CSIM"
 VERSION = 1
 
 STEP, OUTPUTS, CTL, REPLY, ERROR, TELEMETRY = 1, 2, 3, 4, 5, 6
+SAMPLE, COMMAND, INFO = 7, 8, 9          # the device protocol (cosim.device)
 KIND_NAMES = {STEP: "STEP", OUTPUTS: "OUTPUTS", CTL: "CTL", REPLY: "REPLY",
-              ERROR: "ERROR", TELEMETRY: "TELEMETRY"}
+              ERROR: "ERROR", TELEMETRY: "TELEMETRY", SAMPLE: "SAMPLE", COMMAND: "COMMAND",
+              INFO: "INFO"}
 
 # put session-locally on a channel to end a wait blocked in Zenoh (loss, timeout, stop);
 # not a valid message, so a remote peer could never be mistaken for it
@@ -58,6 +61,7 @@ class Message(NamedTuple):
     schema: int
     values: tuple
     body: bytes
+    flags: int = 0
 
     def json(self) -> Any:
         """The JSON body, decoded (None if empty)."""
@@ -88,11 +92,11 @@ def schema_hash(names: Iterable[str]) -> int:
 
 
 def encode(kind: int, seq: int, values: Sequence[float] = (), t_ns: int = 0,
-           dt_ns: int = 0, schema: int = 0, body: Any = None) -> bytes:
-    """One message; ``body`` (CTL/REPLY/ERROR) is JSON-encoded."""
+           dt_ns: int = 0, schema: int = 0, body: Any = None, flags: int = 0) -> bytes:
+    """One message; ``body`` (CTL/REPLY/ERROR/INFO) is JSON-encoded."""
     if kind not in KIND_NAMES:
         raise CodecError(f"unknown message kind {kind}")
-    data = message_struct(len(values)).pack(MAGIC, VERSION, kind, 0, len(values), seq,
+    data = message_struct(len(values)).pack(MAGIC, VERSION, kind, flags, len(values), seq,
                                       t_ns, dt_ns, schema, *values)
     if body is not None:
         data += json.dumps(body, separators=(",", ":"), allow_nan=True).encode()
@@ -104,7 +108,7 @@ def decode(data: bytes) -> Message:
     n = len(data)
     if n < HEADER_SIZE:
         raise CodecError(f"message too short: {n} bytes, header is {HEADER_SIZE}")
-    magic, version, kind, _flags, count, seq, t_ns, dt_ns, schema = _HEADER.unpack_from(data)
+    magic, version, kind, flags, count, seq, t_ns, dt_ns, schema = _HEADER.unpack_from(data)
     if magic != MAGIC:
         raise CodecError(f"bad magic {magic!r}, expected {MAGIC!r} (not a cosim message)")
     if version != VERSION:
@@ -116,4 +120,4 @@ def decode(data: bytes) -> Message:
         raise CodecError(f"{KIND_NAMES[kind]} message truncated: header says {count} "
                          f"values ({end} bytes), got {n} bytes")
     values = struct.unpack_from(f"<{count}d", data, HEADER_SIZE) if count else ()
-    return Message(kind, seq, t_ns, dt_ns, schema, values, bytes(data[end:]))
+    return Message(kind, seq, t_ns, dt_ns, schema, values, bytes(data[end:]), flags)

@@ -96,15 +96,20 @@ def spawn_server(name: str, run: str, connect: str, type_name: str | None = None
            "--once", "--exit-with-parent", "--connect", connect,
            "--params-json", json.dumps(dict(parameters or {}))]
     cmd += ["--type", type_name] if type_name else ["--fmu", fmu]
-    log = tempfile.NamedTemporaryFile(prefix=f"cosim-serve-{name}-", suffix=".log", delete=False)
+    return spawn_process(cmd, "server", f"cosim-serve-{name}-", f"component '{name}'")
+
+
+def spawn_process(cmd: list[str], what: str, log_prefix: str, where: str) -> subprocess.Popen:
+    """Start ``cmd`` as a child process logging to a temporary file (``proc.log_path``)."""
+    log = tempfile.NamedTemporaryFile(prefix=log_prefix, suffix=".log", delete=False)
     try:
         proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log, stderr=log,
                                 env={**os.environ, "PYTHONUNBUFFERED": "1"})
     except OSError as e:
         log.close()
         os.unlink(log.name)
-        raise UserError(f"cannot start a server process ({' '.join(cmd[:3])}): {e}",
-                        f"component '{name}'") from None
+        raise UserError(f"cannot start a {what} process ({' '.join(cmd[:3])}): {e}",
+                        where) from None
     log.close()
     proc.log_path = log.name
     return proc

@@ -10,10 +10,16 @@ on one bus never mix::
     cosim/v1/<run>/<component>/alive   liveliness token of the server
     cosim/v1/<run>/<component>/master/<id>  liveliness token of a master (hex id)
     cosim/v1/<run>/telemetry/<component>   decimated outputs of a running master
+    cosim/v1/<run>/device/<device>/info     device -> proxy: variable list (queryable)
+    cosim/v1/<run>/device/<device>/sample   device -> proxy: SAMPLE at the device's rate
+    cosim/v1/<run>/device/<device>/command  proxy -> device: COMMAND every macro step
+    cosim/v1/<run>/device/<device>/alive    liveliness token of the device bridge
+    cosim/v1/<run>/estop                    any put: every device and master of the run safe
 
 ``<run>`` and ``<component>`` are single key chunks (``[A-Za-z0-9_.-]+``);
-``telemetry`` is reserved as a component name. ``in`` and ``ctl`` are the
-command keys an ACL restricts to the master (see ``examples/zenoh/``).
+``telemetry``, ``device`` and ``estop`` are reserved as component names. ``in``,
+``ctl`` and ``device/*/command`` are the command keys an ACL restricts to the
+master (see ``examples/zenoh/``); docs/device_protocol.md describes the device keys.
 """
 
 from __future__ import annotations
@@ -25,7 +31,11 @@ from ..errors import UserError
 VERSION = 1
 ROOT = f"cosim/v{VERSION}"
 TELEMETRY = "telemetry"
+DEVICE = "device"
+ESTOP = "estop"
+RESERVED = (TELEMETRY, DEVICE, ESTOP)
 CHANNELS = ("in", "out", "ctl", "state", "alive", "master")
+DEVICE_CHANNELS = ("info", "sample", "command", "alive")
 
 _CHUNK = re.compile(r"^[A-Za-z0-9_.-]+$")
 
@@ -44,9 +54,24 @@ def component_key(run: str, component: str, channel: str) -> str:
         raise ValueError(f"unknown channel {channel!r}; one of {', '.join(CHANNELS)}")
     check_chunk(run, "run id")
     check_chunk(component, "component name")
-    if component == TELEMETRY:
-        raise UserError(f"component name '{TELEMETRY}' is reserved on the bus")
+    if component in RESERVED:
+        raise UserError(f"component name '{component}' is reserved on the bus")
     return f"{ROOT}/{run}/{component}/{channel}"
+
+
+def device_key(run: str, device: str, channel: str) -> str:
+    """Key of one channel of a device (its bridge) in run ``run``."""
+    if channel not in DEVICE_CHANNELS:
+        raise ValueError(f"unknown device channel {channel!r}; one of {', '.join(DEVICE_CHANNELS)}")
+    check_chunk(run, "run id")
+    check_chunk(device, "device name")
+    return f"{ROOT}/{run}/{DEVICE}/{device}/{channel}"
+
+
+def estop_key(run: str) -> str:
+    """The run's e-stop key: any put on it sends every device and master of the run safe."""
+    check_chunk(run, "run id")
+    return f"{ROOT}/{run}/{ESTOP}"
 
 
 def master_token_key(run: str, component: str, master_id: int | str = "*") -> str:

@@ -1,8 +1,9 @@
 """Turn a validated scenario into an :class:`~cosim.master.Execution`.
 
 Component sources: ``type:`` (a registered native type, :mod:`cosim.registry`),
-``fmu:`` (:class:`cosim.fmi.FmuComponent`) and ``remote:``
-(:func:`cosim.bus.remote_from_scenario`). Relative paths (``fmu:`` and any
+``fmu:`` (:class:`cosim.fmi.FmuComponent`), ``remote:``
+(:func:`cosim.bus.remote_from_scenario`) and ``proxy:``
+(:func:`cosim.device.deploy.proxy_from_scenario`). Relative paths (``fmu:`` and any
 String parameter called ``file`` or ending in ``_file``) are taken relative to
 the scenario file. Every error names the scenario line and key.
 """
@@ -52,6 +53,13 @@ def _locate(src: Source, where: str | None, default: tuple, name: str | None = N
 def make_component(name: str, spec, base: Path, src: Source, run_id: str):
     where = src.where("components", name)
     params = _resolve_paths(spec.parameters, base)
+    if spec.proxy is not None:
+        from ..device.deploy import proxy_from_scenario
+        try:
+            return proxy_from_scenario(name, spec.proxy, run_id, base)
+        except UserError as e:
+            raise UserError(e.message, _locate(src, e.where, ("components", name, "proxy"))) \
+                from None
     if spec.remote:
         from ..bus import remote_from_scenario
         data = spec.model_dump(exclude_none=True)

@@ -64,7 +64,8 @@ def _line_map(node, prefix=(), out=None) -> dict[tuple, int]:
     return out
 
 
-def parse(text: str, path: str | Path = "<scenario>") -> tuple[Scenario, Source]:
+def parse(text: str, path: str | Path = "<scenario>", model=Scenario) -> tuple[Scenario, Source]:
+    """Validate YAML ``text`` as ``model`` (default: a scenario)."""
     path = Path(path)
     try:
         node = yaml.compose(text, Loader=yaml.SafeLoader)
@@ -82,22 +83,28 @@ def parse(text: str, path: str | Path = "<scenario>") -> tuple[Scenario, Source]
         raise UserError(str(e), f"{path}:{e.line}") from None
     src = Source(path, text, lines)
     try:
-        scenario = Scenario.model_validate(data)
+        scenario = model.model_validate(data)
     except ValidationError as e:
-        err = e.errors()[0]
-        loc = tuple(x for x in err["loc"] if not (isinstance(x, str) and x in
-                                                  ("str", "ConnectionSpec", "bool", "dict[str,any]")))
-        msg = err["msg"].removeprefix("Value error, ")
-        if err["type"] == "extra_forbidden":
-            msg = f"unknown key '{loc[-1]}'"
-        elif err["type"] == "missing":
-            msg = f"required key '{loc[-1]}' is missing"
-        more = f" (and {len(e.errors()) - 1} more problem(s))" if len(e.errors()) > 1 else ""
-        raise UserError(msg + more, src.where(*loc)) from None
+        raise validation_error(e, src) from None
     return scenario, src
 
 
-def load(path: str | Path) -> tuple[Scenario, Source]:
+def validation_error(e: ValidationError, src: Source, prefix: tuple = ()) -> UserError:
+    """The first problem of a pydantic error as a UserError located in ``src``
+    (``prefix``: the key path of the mapping that was validated)."""
+    err = e.errors()[0]
+    loc = tuple(x for x in err["loc"] if not (isinstance(x, str) and x in
+                                              ("str", "ConnectionSpec", "bool", "dict[str,any]")))
+    msg = err["msg"].removeprefix("Value error, ")
+    if err["type"] == "extra_forbidden":
+        msg = f"unknown key '{loc[-1]}'"
+    elif err["type"] == "missing":
+        msg = f"required key '{loc[-1]}' is missing"
+    more = f" (and {len(e.errors()) - 1} more problem(s))" if len(e.errors()) > 1 else ""
+    return UserError(msg + more, src.where(*prefix, *loc))
+
+
+def load(path: str | Path, model=Scenario) -> tuple[Scenario, Source]:
     path = Path(path)
     try:
         text = path.read_text()
@@ -105,4 +112,4 @@ def load(path: str | Path) -> tuple[Scenario, Source]:
         raise UserError(f"scenario file {path} does not exist") from None
     except OSError as e:
         raise UserError(f"cannot read scenario file {path}: {e.strerror}") from None
-    return parse(text, path)
+    return parse(text, path, model)

@@ -18,9 +18,15 @@ class ComponentSpec(_Spec):
     parameters: dict[str, Any] = Field(default_factory=dict)
     step: float | None = None
     remote: Union[bool, dict[str, Any], None] = None
+    proxy: dict[str, Any] | None = None       # a device behind a bridge (cosim.device)
 
     @model_validator(mode="after")
     def _one_source(self):
+        if self.proxy is not None:
+            if self.type or self.fmu or self.remote or self.parameters:
+                raise ValueError("a proxy: component takes no type, fmu, remote or parameters "
+                                 "(the device bridge's file has them)")
+            return self
         if (self.type is None) == (self.fmu is None):
             raise ValueError("give exactly one of 'type' (a component type) or 'fmu' (a path)")
         if self.step is not None and not self.step > 0:

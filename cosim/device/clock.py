@@ -1,0 +1,39 @@
+"""The clock a device bridge and a hardware proxy read (injectable, so tests decide time).
+
+Both sides measure only durations on their own clock (sample age, command
+silence), never compare clocks across hosts. Times are integer ns.
+"""
+
+from __future__ import annotations
+
+import time
+
+
+class MonotonicClock:
+    """``time.monotonic_ns``; ``sleep_until`` sleeps to ~0.3 ms before and spins the rest."""
+
+    def now_ns(self) -> int:
+        return time.monotonic_ns()
+
+    def sleep_until(self, t_ns: int) -> None:
+        left = t_ns - time.monotonic_ns()
+        if left > 300_000:
+            time.sleep((left - 300_000) / 1e9)
+        while time.monotonic_ns() < t_ns:
+            pass
+
+
+class FakeClock:
+    """A clock that moves only when told (``advance``); ``sleep_until`` jumps to the time."""
+
+    def __init__(self, t_ns: int = 0):
+        self.t_ns = int(t_ns)
+
+    def now_ns(self) -> int:
+        return self.t_ns
+
+    def advance(self, seconds: float) -> None:
+        self.t_ns += round(seconds * 1e9)
+
+    def sleep_until(self, t_ns: int) -> None:
+        self.t_ns = max(self.t_ns, int(t_ns))
