@@ -14,7 +14,7 @@ stop: 6.0
 base_step: 0.002
 real_time: true
 algorithm: gauss-seidel
-order: [wave, mooring, rig, observer, ctrl]
+order: [wave, mooring, observer, ctrl, rig]
 components:
   wave:
     type: wave_sine

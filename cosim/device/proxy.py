@@ -131,6 +131,8 @@ class HardwareProxy(Component):
         if self._supervisor is None:
             raise SafetyStop(Fault(t, self.name, kind, message, "stop"))
         self._supervisor.report(self.name, kind, message)
+        if not self._safe:          # degraded (the supervisor may have done it already)
+            self.enter_safe_state()
 
     # lifecycle -----------------------------------------------------------
     def enter_initialization_mode(self):
