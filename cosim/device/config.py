@@ -14,9 +14,10 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (BaseModel, ConfigDict, Field, ValidationError, ValidationInfo,
+                      field_validator, model_validator)
 
 from ..errors import UserError
 from ..scenario.loader import Source, load, validation_error
@@ -43,21 +44,19 @@ class BridgeConfig(_Spec):
     device: str = Field(pattern=r"^[A-Za-z0-9_.-]+$")
     rate: float = Field(gt=0, le=20000, allow_inf_nan=False)
     watchdog: float = Field(gt=0, le=60, allow_inf_nan=False)
-    safe: dict[str, float] = Field(default_factory=dict)
+    safe: dict[str, Annotated[float, Field(allow_inf_nan=False)]] = Field(default_factory=dict)
     limits: dict[str, LimitSpec] = Field(default_factory=dict)
     driver: str
     options: dict[str, Any] = Field(default_factory=dict)
 
-    @model_validator(mode="after")
-    def _safe_finite(self):
-        import math
-        for k, v in self.safe.items():
-            if not math.isfinite(v):
-                raise ValueError(f"safe value of {k} must be finite, got {v}")
-        if self.watchdog * self.rate < 2:
-            raise ValueError(f"watchdog {self.watchdog} s is shorter than two periods of the "
-                             f"bridge's loop at {self.rate:g} Hz")
-        return self
+    @field_validator("watchdog")
+    @classmethod
+    def _two_periods(cls, v, info: ValidationInfo):
+        rate = info.data.get("rate")
+        if rate and v * rate < 2:
+            raise ValueError(f"watchdog {v} s is shorter than two periods of the bridge's "
+                             f"loop at {rate:g} Hz")
+        return v
 
 
 def load_config(path) -> tuple[BridgeConfig, Source]:

@@ -49,6 +49,16 @@ class EmulatedOptions(_Spec):
     seed: int = 0
 
 
+class _Within:
+    """The bridge file's Source seen from inside ``options:`` (for the scenario builder)."""
+
+    def __init__(self, src, *prefix):
+        self.src, self.prefix, self.path = src, prefix, src.path
+
+    def where(self, *keys):
+        return self.src.where(*self.prefix, *keys)
+
+
 class EmulatedDriver(Driver):
     def __init__(self, options, config, source):
         super().__init__(options, config, source)
@@ -68,7 +78,8 @@ class EmulatedDriver(Driver):
         system = self.system = System()
         try:
             for name, spec in opt.components.items():
-                system.add(name, make_component(name, spec, base, src, "emulated"))
+                system.add(name, make_component(name, spec, base, _Within(src, "options"),
+                                                "emulated"))
             for i, item in enumerate(opt.connections):
                 try:
                     system.connect(*connection_ends(item))
