@@ -1,0 +1,200 @@
+"""The live loop over Zenoh: master + device bridge processes on loopback (scouting off).
+
+Real time on a shared 2-core machine: the loop runs at 500 Hz (the rate it holds
+under load here), each test a few seconds; bounds on measured times carry a
+margin for scheduling and say what they measure.
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+
+zenoh = pytest.importorskip("zenoh")
+
+from cosim.bus import codec, keys  # noqa: E402
+from cosim.bus.session import loopback_endpoint, open_session  # noqa: E402
+from cosim.device.protocol import ESTOP, SAFE, WATCHDOG  # noqa: E402
+from cosim.observers import read_recording  # noqa: E402
+from cosim.scenario import run_scenario  # noqa: E402
+
+from hil_helpers import ROOT, wait_for  # noqa: E402
+
+SCENARIO = ROOT / "scenarios" / "case1_hil.yaml"
+RIG = ROOT / "devices" / "case1_rig.yaml"
+MARGIN = 0.15     # s, scheduling slack on a loaded machine for measured reaction times
+
+
+def scenario_on(tmp_path, endpoint, run, stop=8.0):
+    """case1_hil.yaml with the proxy pointed at a running bridge."""
+    text = SCENARIO.read_text().replace("bridge: ../devices/case1_rig.yaml",
+                                        f"endpoint: {endpoint}\n      run: {run}")
+    text = text.replace("stop: 6.0", f"stop: {stop}")
+    p = tmp_path / "hil.yaml"
+    p.write_text(text)
+    return p
+
+
+@pytest.fixture
+def bridge(tmp_path):
+    """``bridge(run) -> (Popen, endpoint)``: `cosim device` on its own loopback port."""
+    procs = []
+
+    def start(run):
+        ep = loopback_endpoint()
+        log = open(tmp_path / f"bridge-{run}.log", "w")
+        p = subprocess.Popen([sys.executable, "-m", "cosim.device.cli", "device", str(RIG),
+                              "--run", run, "--listen", ep], cwd=ROOT, stdout=log,
+                             stderr=subprocess.STDOUT, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+        p.log_path = tmp_path / f"bridge-{run}.log"
+        procs.append((p, log))
+        assert wait_for(lambda: "ready on" in p.log_path.read_text() or p.poll() is not None,
+                        timeout=30), "bridge did not start"
+        assert p.poll() is None, p.log_path.read_text()
+        return p, ep
+    yield start
+    for p, log in procs:
+        if p.poll() is None:
+            p.send_signal(signal.SIGKILL)
+        p.wait(10)
+        log.close()
+
+
+class Watch:
+    """A third session on the bridge's endpoint: every SAMPLE/COMMAND/e-stop with its
+    local arrival time (time.monotonic_ns)."""
+
+    def __init__(self, endpoint, run, device="rig"):
+        self.session = open_session(mode="client", connect=[endpoint], listen=[],
+                                    connect_timeout=10)
+        self.samples, self.commands, self.estops = [], [], []
+        k = lambda ch: keys.device_key(run, device, ch)  # noqa: E731
+        now = time.monotonic_ns
+        self.subs = [
+            self.session.declare_subscriber(k("sample"), lambda s: self.samples.append(
+                (now(), codec.decode(s.payload.to_bytes())))),
+            self.session.declare_subscriber(k("command"), lambda s: self.commands.append(
+                (now(), codec.decode(s.payload.to_bytes())))),
+            self.session.declare_subscriber(keys.estop_key(run),
+                                            lambda s: self.estops.append(now()))]
+
+    def first(self, items, cond, after=0):
+        return next((t for t, m in list(items) if t >= after and cond(m)), None)
+
+    def close(self):
+        self.session.close()
+
+
+def test_real_time_loop_tracks_the_reference_through_the_proxy(tmp_path):
+    """case1_hil: 6 s at 500 Hz, the emulated rig behind a proxy in its own process."""
+    s = run_scenario(SCENARIO, tmp_path, plot=False)
+    assert s["status"] == "completed", s["error"]
+    got = {o["name"]: o for o in s["expectations"]}
+    assert got["tracking RMS"]["passed"] and got["tracking max"]["passed"], got
+    df = read_recording(tmp_path)
+    assert len(df) == 3001
+    assert df["rig.sample_age"].max() < 0.2
+    assert df["rig.device_flags"].iloc[-1] == 0          # commands applied to the end
+    assert df["rig.sample_gaps"].iloc[-1] < 0.01 * len(df)
+    assert not (tmp_path / "faults.jsonl").exists()
+
+
+def test_sigkill_of_the_bridge_stops_the_run_lost_with_the_recording_intact(tmp_path, bridge):
+    run = "killbridge"
+    proc, ep = bridge(run)
+    path = scenario_on(tmp_path, ep, run)
+    probe = {}
+
+    class Probe:
+        def start(self, ex):
+            probe["proxy"] = ex.system.entries["rig"].component
+
+        def observe(self, t_ns):
+            if t_ns >= 2_000_000_000 and "kill" not in probe:
+                probe["kill"] = time.monotonic_ns()
+                proc.send_signal(signal.SIGKILL)
+
+        def stop(self, result):
+            pass
+    s = run_scenario(path, tmp_path / "out", plot=False, observers=[Probe()])
+    assert (s["status"], s["exit_code"]) == ("lost", 4), s["error"]
+    kinds = [f["kind"] for f in s["faults"]]
+    assert kinds[0] in ("liveliness", "stale")
+    proxy = probe["proxy"]
+    reaction = (proxy.t_safe_ns - probe["kill"]) / 1e9
+    print(f"bridge SIGKILL -> master safe state: {reaction * 1e3:.1f} ms ({kinds[0]})")
+    assert 0 <= reaction <= 0.2 + 0.002 + MARGIN            # stale_after + one step
+    df = read_recording(tmp_path / "out")
+    assert 2.0 <= df["time"].iloc[-1] <= s["t_end"]
+    faults = [json.loads(x) for x in (tmp_path / "out" / "faults.jsonl").read_text().splitlines()]
+    assert faults[0]["kind"] == kinds[0] and faults[0]["action"] == "stop"
+    meta = json.loads((tmp_path / "out" / "metadata.json").read_text())
+    assert meta["status"] == "lost"
+
+
+def test_sigkill_of_the_master_the_device_goes_safe_by_its_watchdog(tmp_path, bridge):
+    run = "killmaster"
+    proc, ep = bridge(run)
+    path = scenario_on(tmp_path, ep, run, stop=30.0)
+    watch = Watch(ep, run)
+    master = subprocess.Popen([sys.executable, "-m", "cosim.cli", "run", str(path), "-o",
+                               str(tmp_path / "out"), "--no-plot"], cwd=ROOT,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        assert wait_for(lambda: any(m.dt_ns > 500 for _, m in watch.samples), timeout=30)
+        time.sleep(0.5)
+        t_kill = time.monotonic_ns()
+        master.send_signal(signal.SIGKILL)
+        master.wait(10)
+        assert wait_for(lambda: watch.first(watch.samples, lambda m: m.flags & WATCHDOG, t_kill),
+                        timeout=5)
+        t_safe = watch.first(watch.samples, lambda m: m.flags & WATCHDOG, t_kill)
+        last_cmd = max(t for t, _ in watch.commands)
+    finally:
+        if master.poll() is None:
+            master.kill()
+        watch.close()
+    reaction = (t_safe - t_kill) / 1e9
+    silence = (t_safe - last_cmd) / 1e9
+    print(f"master SIGKILL -> device watchdog safe: {reaction * 1e3:.1f} ms after the kill, "
+          f"{silence * 1e3:.1f} ms after the last command (watchdog 250 ms, 500 Hz)")
+    assert silence >= 0.25                         # not before its watchdog time
+    assert reaction <= 0.25 + 2 * 0.002 + MARGIN
+    assert proc.poll() is None                     # the bridge lives on, safe
+
+
+def test_estop_from_a_third_process_sends_both_sides_safe(tmp_path, bridge):
+    run = "estop1"
+    proc, ep = bridge(run)
+    path = scenario_on(tmp_path, ep, run, stop=30.0)
+    watch = Watch(ep, run)
+    master = subprocess.Popen([sys.executable, "-m", "cosim.cli", "run", str(path), "-o",
+                               str(tmp_path / "out"), "--no-plot"], cwd=ROOT,
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        assert wait_for(lambda: any(m.dt_ns > 500 for _, m in watch.samples), timeout=30)
+        r = subprocess.run([sys.executable, "-m", "cosim.cli", "estop", run, "--connect", ep,
+                            "--reason", "test"], cwd=ROOT, capture_output=True, text=True,
+                           timeout=30)
+        assert r.returncode == 0, r.stderr
+        out, _ = master.communicate(timeout=30)
+    finally:
+        if master.poll() is None:
+            master.kill()
+    t_e = watch.estops[0]
+    dev = watch.first(watch.samples, lambda m: m.flags & ESTOP, t_e)
+    mst = watch.first(watch.commands, lambda m: m.flags & SAFE, t_e)
+    watch.close()
+    assert master.returncode == 5, out
+    print(f"e-stop -> device safe {(dev - t_e) / 1e6:.1f} ms, master safe command "
+          f"{(mst - t_e) / 1e6:.1f} ms")
+    assert (dev - t_e) / 1e9 <= 2 * 0.002 + MARGIN
+    assert (mst - t_e) / 1e9 <= 2 * 0.002 + MARGIN
+    faults = [json.loads(x) for x in (tmp_path / "out" / "faults.jsonl").read_text().splitlines()]
+    assert faults[0]["kind"] == "estop" and "test" in faults[0]["message"]
+    assert proc.poll() is None
