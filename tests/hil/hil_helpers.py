@@ -1,12 +1,14 @@
 """Helpers of the hardware-in-the-loop tests (a uniquely named module)."""
 
-import time
+import sys
 from pathlib import Path
 
 from cosim.bus import codec
 from cosim.device.protocol import COMMAND, DeviceInfo, Signal, encode_sample
 
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tests" / "bus"))
+from bus_helpers import wait_for  # noqa: E402,F401
 
 
 def winch_info(**kw) -> DeviceInfo:
@@ -28,12 +30,3 @@ def commands(data_list):
     out = [codec.decode(d) for d in data_list]
     assert all(m.kind == COMMAND for m in out)
     return out
-
-
-def wait_for(cond, timeout=5.0, interval=0.01):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if cond():
-            return True
-        time.sleep(interval)
-    return cond()

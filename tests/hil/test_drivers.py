@@ -68,35 +68,26 @@ def test_emulated_runs_an_internal_system_on_the_clock(tmp_path):
     assert d.read(5_501_000_000)[1] == 1.0
 
 
-@pytest.mark.parametrize("extra,where,text", [
-    ("  inputs: {u: g.y}", "options.inputs.u", "expected an input"),
-    ("  outputs: {y: g.nope}", "options.outputs.y", "no variable 'nope'"),
-    ("  noise: {z: 1.0}", "options.noise.z", "not an output"),
-    ("  latency: -1", "options.latency", "greater than or equal to 0"),
-    ("  colour: red", "options.colour", "unknown key"),
+@pytest.mark.parametrize("old,new,where,text", [
+    ("  inputs: {u: g.u}", "  inputs: {u: g.y}", "options.inputs.u", "expected an input"),
+    ("  outputs: {y: g.y}", "  outputs: {y: g.nope}", "options.outputs.y", "no variable 'nope'"),
+    ("  outputs: {y: g.y}", "  outputs: {y: g.y}\n  noise: {z: 1.0}", "options.noise.z",
+     "not an output"),
+    ("  outputs: {y: g.y}", "  outputs: {y: g.y}\n  latency: -1", "options.latency",
+     "greater than or equal to 0"),
+    ("  outputs: {y: g.y}", "  outputs: {y: g.y}\n  colour: red", "options.colour",
+     "unknown key"),
+    ("rate: 1000", "rate: -5", "rate", "greater than 0"),
+    ("rate: 1000", "rate: .nan", "rate", "finite"),
+    ("safe: {u: 0.0}", "safe: {v: 0.0}", "safe.v", "not an input"),
+    ("driver: emulated", "driver: emulatd", "driver", "did you mean emulated"),
+    ("watchdog: 0.05", "watchdog: 0.001", "watchdog", "two periods"),
 ])
-def test_emulated_options_errors_are_located(tmp_path, extra, where, text):
-    base = GAIN.format(extra="")
-    if extra.startswith("  inputs") or extra.startswith("  outputs"):
-        key = extra.split(":")[0]
-        base = "\n".join(l for l in base.splitlines() if not l.startswith(key + ":")) + "\n"
-    with pytest.raises(UserError) as e:
-        bridge(tmp_path, base + extra + "\n")
-    assert where in e.value.where and text in e.value.message
-    assert "dev.yaml:" in e.value.where
-
-
-@pytest.mark.parametrize("old,new,where", [
-    ("rate: 1000", "rate: -5", "rate"),
-    ("rate: 1000", "rate: .nan", "rate"),
-    ("safe: {u: 0.0}", "safe: {v: 0.0}", "safe.v"),
-    ("driver: emulated", "driver: emulatd", "driver"),
-    ("watchdog: 0.05", "watchdog: 0.001", "watchdog"),
-])
-def test_bridge_file_errors_are_located(tmp_path, old, new, where):
+def test_bridge_file_errors_are_located(tmp_path, old, new, where, text):
     with pytest.raises(UserError) as e:
         bridge(tmp_path, GAIN.format(extra="").replace(old, new))
-    assert e.value.where.endswith(where) or where in e.value.where, e.value
+    assert "dev.yaml:" in e.value.where and e.value.where.endswith(where), e.value
+    assert text in e.value.message, e.value
 
 
 def free_udp_port():

@@ -137,16 +137,26 @@ def test_sigkill_of_the_bridge_stops_the_run_lost_with_the_recording_intact(tmp_
     assert meta["status"] == "lost"
 
 
-def test_sigkill_of_the_master_the_device_goes_safe_by_its_watchdog(tmp_path, bridge):
-    run = "killmaster"
-    proc, ep = bridge(run)
+def start_master(tmp_path, ep, run):
+    """``cosim run`` (30 s) on the bridge at ``ep`` and a Watch; returns once the device
+    has applied 500 commands."""
     path = scenario_on(tmp_path, ep, run, stop=30.0)
     watch = Watch(ep, run)
     master = subprocess.Popen([sys.executable, "-m", "cosim.cli", "run", str(path), "-o",
                                str(tmp_path / "out"), "--no-plot"], cwd=ROOT,
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    if not wait_for(lambda: any(m.dt_ns > 500 for _, m in watch.samples), timeout=30):
+        master.kill()
+        watch.close()
+        pytest.fail(f"the loop did not start: {master.communicate()[0]}")
+    return watch, master
+
+
+def test_sigkill_of_the_master_the_device_goes_safe_by_its_watchdog(tmp_path, bridge):
+    run = "killmaster"
+    proc, ep = bridge(run)
+    watch, master = start_master(tmp_path, ep, run)
     try:
-        assert wait_for(lambda: any(m.dt_ns > 500 for _, m in watch.samples), timeout=30)
         time.sleep(0.5)
         t_kill = time.monotonic_ns()
         master.send_signal(signal.SIGKILL)
@@ -171,13 +181,8 @@ def test_sigkill_of_the_master_the_device_goes_safe_by_its_watchdog(tmp_path, br
 def test_estop_from_a_third_process_sends_both_sides_safe(tmp_path, bridge):
     run = "estop1"
     proc, ep = bridge(run)
-    path = scenario_on(tmp_path, ep, run, stop=30.0)
-    watch = Watch(ep, run)
-    master = subprocess.Popen([sys.executable, "-m", "cosim.cli", "run", str(path), "-o",
-                               str(tmp_path / "out"), "--no-plot"], cwd=ROOT,
-                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    watch, master = start_master(tmp_path, ep, run)
     try:
-        assert wait_for(lambda: any(m.dt_ns > 500 for _, m in watch.samples), timeout=30)
         r = subprocess.run([sys.executable, "-m", "cosim.cli", "estop", run, "--connect", ep,
                             "--reason", "test"], cwd=ROOT, capture_output=True, text=True,
                            timeout=30)
