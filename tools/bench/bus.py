@@ -176,12 +176,17 @@ def main() -> int:
         k: round(step / v["median_us"], 2) for k, v in result["raw_zenoh_ping_pong"].items()}
     result["rig_in_process"] = rig_local(a.sim_time)
     result["rig_remote"] = [rig_loop(remote, alg, a.sim_time) for alg in ("jacobi", "gauss-seidel")]
+    emit(result, a.json_out)
+    return 0
+
+
+def emit(result: dict, json_out: str | None) -> None:
+    """Print ``result`` as JSON, and write it to ``json_out`` if given."""
     text = json.dumps(result, indent=2)
     print(text)
-    if a.json_out:
-        with open(a.json_out, "w") as f:
+    if json_out:
+        with open(json_out, "w") as f:
             f.write(text + "\n")
-    return 0
 
 
 if __name__ == "__main__":

@@ -16,7 +16,6 @@ machine load hits both alike. ``measure(seconds)`` returns the dict that
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import subprocess
 import sys
@@ -185,11 +184,8 @@ def main() -> int:
     if a.device:
         _echo_device(a.device)
         return 0
-    text = json.dumps(measure(a.seconds), indent=2)
-    print(text)
-    if a.json_out:
-        with open(a.json_out, "w") as f:
-            f.write(text + "\n")
+    from bus import emit
+    emit(measure(a.seconds), a.json_out)
     return 0
 
 
