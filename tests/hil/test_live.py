@@ -30,11 +30,11 @@ RIG = ROOT / "devices" / "case1_rig.yaml"
 MARGIN = 0.15     # s, scheduling slack on a loaded machine for measured reaction times
 
 
-def scenario_on(tmp_path, endpoint, run, stop=8.0):
-    """case1_hil.yaml with the proxy pointed at a running bridge."""
+def scenario_on(tmp_path, endpoint, run, stop=8.0, extra=""):
+    """case1_hil.yaml with the proxy pointed at a running bridge (``extra``: appended)."""
     text = SCENARIO.read_text().replace("bridge: ../devices/case1_rig.yaml",
                                         f"endpoint: {endpoint}\n      run: {run}")
-    text = text.replace("stop: 6.0", f"stop: {stop}")
+    text = text.replace("stop: 6.0", f"stop: {stop}") + extra
     p = tmp_path / "hil.yaml"
     p.write_text(text)
     return p
@@ -45,10 +45,10 @@ def bridge(tmp_path):
     """``bridge(run) -> (Popen, endpoint)``: `cosim device` on its own loopback port."""
     procs = []
 
-    def start(run):
+    def start(run, config=RIG):
         ep = loopback_endpoint()
         log = open(tmp_path / f"bridge-{run}.log", "w")
-        p = subprocess.Popen([sys.executable, "-m", "cosim.device.cli", "device", str(RIG),
+        p = subprocess.Popen([sys.executable, "-m", "cosim.device.cli", "device", str(config),
                               "--run", run, "--listen", ep], cwd=ROOT, stdout=log,
                              stderr=subprocess.STDOUT, env={**os.environ, "PYTHONUNBUFFERED": "1"})
         p.log_path = tmp_path / f"bridge-{run}.log"
@@ -203,3 +203,24 @@ def test_estop_from_a_third_process_sends_both_sides_safe(tmp_path, bridge):
     faults = [json.loads(x) for x in (tmp_path / "out" / "faults.jsonl").read_text().splitlines()]
     assert faults[0]["kind"] == "estop" and "test" in faults[0]["message"]
     assert proc.poll() is None
+
+
+def test_a_command_beyond_the_bridges_limit_is_refused_and_stops_the_run(tmp_path, bridge):
+    """docs/hil_recipe.md step 2: a 3 V command against a 2 V limit."""
+    rig = tmp_path / "rig.yaml"
+    rig.write_text(RIG.read_text().replace("u: {min: -10.0, max: 10.0}", "u: {min: -2.0, max: 2.0}"))
+    run = "limit1"
+    proc, ep = bridge(run, rig)
+    path = scenario_on(tmp_path, ep, run, stop=4.0, extra="""\
+events:
+  - {at: 1.0, target: ctrl.enable, set: 0}
+  - {at: 1.0, target: ctrl.u_manual, set: 3.0}
+""")
+    s = run_scenario(path, tmp_path / "out", plot=False)
+    assert (s["status"], s["exit_code"]) == ("safe_stop", 5), s["error"]
+    f = s["faults"][0]
+    assert f["kind"] == "device" and "limit" in f["message"]
+    assert 1.0 < f["t"] < 1.0 + 0.2 + MARGIN
+    time.sleep(0.2)
+    log = proc.log_path.read_text()
+    assert "refused: u = 3 above its maximum 2" in log
