@@ -45,6 +45,7 @@ class SampleBuffer:
         self._prev: Sample | None = None
         self._received = self._gaps = self._dups = self._garbage = 0
         self._error: str | None = None
+        self.notify = None      # optional callable(sample), after a new sample is stored
 
     def deliver(self, data: bytes, recv_ns: int) -> None:
         try:
@@ -64,6 +65,8 @@ class SampleBuffer:
                 self._gaps += s.seq - last.seq - 1
             self._prev, self._last = last, s
             self._received += 1
+        if self.notify is not None:
+            self.notify(s)
 
     def snapshot(self) -> Snapshot:
         with self._lock:

@@ -98,7 +98,6 @@ def measure(seconds: float = 5.0, blocks: int = 10) -> dict:
     """Median/p99 (us) of the proxy round trip and of raw ping-pong, ~``seconds`` each."""
     import zenoh
     from bus import _stats
-    from cosim.bus import keys
     from cosim.bus.session import loopback_endpoint, open_session
     from cosim.device.link import ZenohLink
     from cosim.device.proxy import HardwareProxy
@@ -118,10 +117,10 @@ def measure(seconds: float = 5.0, blocks: int = 10) -> dict:
         acked = threading.Event()
         want = [0]
 
-        def on_sample(s):
-            if int.from_bytes(s.payload.to_bytes()[28:36], "little") >= want[0]:
+        def on_sample(sample):             # on the link's own subscriber thread
+            if sample.ack >= want[0]:
                 acked.set()
-        s_dev.declare_subscriber(keys.device_key(RUN, "echo", "sample"), on_sample)
+        link.samples.notify = on_sample
         proxy.enter_initialization_mode()
         proxy.exit_initialization_mode()
         step = [0]
