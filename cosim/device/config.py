@@ -60,7 +60,7 @@ class BridgeConfig(_Spec):
 
 
 def load_config(path) -> tuple[BridgeConfig, Source]:
-    return load(path, BridgeConfig)
+    return load(path, BridgeConfig, "device bridge")
 
 
 def validate_options(model: type[BaseModel], cfg: BridgeConfig, src: Source) -> Any:

@@ -104,12 +104,12 @@ def validation_error(e: ValidationError, src: Source, prefix: tuple = ()) -> Use
     return UserError(msg + more, src.where(*prefix, *loc))
 
 
-def load(path: str | Path, model=Scenario) -> tuple[Scenario, Source]:
+def load(path: str | Path, model=Scenario, what: str = "scenario") -> tuple[Scenario, Source]:
     path = Path(path)
     try:
         text = path.read_text()
     except FileNotFoundError:
-        raise UserError(f"scenario file {path} does not exist") from None
+        raise UserError(f"{what} file {path} does not exist") from None
     except OSError as e:
-        raise UserError(f"cannot read scenario file {path}: {e.strerror}") from None
+        raise UserError(f"cannot read {what} file {path}: {e.strerror}") from None
     return parse(text, path, model)
