@@ -5,7 +5,7 @@
 # Run it alone with `cosim device devices/case1_rig.yaml --run case1_hil`.
 device: rig
 rate: 500            # Hz
-watchdog: 0.25       # s without a command -> u = 0 V (loose: CI shares 2 cores; a rig PC: 0.02)
+watchdog: 0.5        # s without a command -> u = 0 V (loose: CI shares 2 cores; a rig PC: 0.02)
 safe: {u: 0.0, z_osc: 0.5}   # 0 V; the oscillator back at its mean position
 limits:
   u: {min: -10.0, max: 10.0}

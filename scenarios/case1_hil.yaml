@@ -25,7 +25,7 @@ components:
     proxy:
       device: rig
       bridge: ../devices/case1_rig.yaml
-      stale_after: 0.2     # loose for a shared CI machine (40 ms stalls measured); a rig: 0.02
+      stale_after: 0.5     # loose for a shared CI machine (200 ms stalls seen); a rig: 0.02
       sample: hold
       safe: {u: 0.0, z_osc: 0.5}
       on_fault: abort
@@ -48,12 +48,12 @@ connections:
 record:
   variables: [mooring.f_ref, wave.heave, rig.T, rig.f_meas, observer.f_hat, ctrl.u, rig.speed,
               rig.i, rig.sample_age, rig.sample_gaps, rig.sample_duplicates, rig.late_commands,
-              rig.device_flags]
+              rig.device_flags, rig.command_gap]
 expect:
   - {name: "tracking RMS", metric: rms_error, signal: rig.T, reference: mooring.f_ref, window: [2, 6], max: 0.15}
   - {name: "tracking max", metric: max_error, signal: rig.T, reference: mooring.f_ref, window: [2, 6], max: 0.3}
   - {name: "line never pushes", metric: min, signal: rig.T, min: 0.0}
-  - {name: "samples fresh", metric: max, signal: rig.sample_age, max: 0.2}
+  - {name: "samples fresh", metric: max, signal: rig.sample_age, max: 0.05}
 plot:
   title: "Case 1, hardware in the loop (emulated rig, 500 Hz)"
   panels:

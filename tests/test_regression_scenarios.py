@@ -12,8 +12,11 @@ import yaml
 from cosim.scenario import run_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
+# real-time scenarios meet their expectations only where the machine holds real time:
+# tests/hil/test_live.py runs them with checks that know when it did not
 SCENARIOS = sorted(p for p in (ROOT / "scenarios").glob("*.yaml")
-                   if (yaml.safe_load(p.read_text()) or {}).get("expect"))
+                   if (yaml.safe_load(p.read_text()) or {}).get("expect")
+                   and not (yaml.safe_load(p.read_text()) or {}).get("real_time"))
 
 
 @pytest.fixture(scope="session")

@@ -10,15 +10,19 @@ import time
 
 
 class MonotonicClock:
-    """``time.monotonic_ns``; ``sleep_until`` sleeps to ~0.3 ms before and spins the rest."""
+    """``time.monotonic_ns``; ``sleep_until`` sleeps to ``spin_ns`` before and spins the rest
+    (a short spin: on a shared machine spinning costs the loop its CPU share)."""
+
+    def __init__(self, spin_ns: int = 50_000):
+        self.spin_ns = spin_ns
 
     def now_ns(self) -> int:
         return time.monotonic_ns()
 
     def sleep_until(self, t_ns: int) -> None:
         left = t_ns - time.monotonic_ns()
-        if left > 300_000:
-            time.sleep((left - 300_000) / 1e9)
+        if left > self.spin_ns:
+            time.sleep((left - self.spin_ns) / 1e9)
         while time.monotonic_ns() < t_ns:
             pass
 

@@ -11,6 +11,8 @@ linearly to now from the last two samples (``"linear"``, at most
 ``sample_duplicates``  samples that came twice or out of order
 ``late_commands``  commands the device had not acknowledged one step after they went out
 ``device_flags``  the device's state bits (docs/device_protocol.md)
+``command_gap``  s, local time between this step's command and the previous one (the
+    master's timing as the device sees it: ``dt`` when the loop holds real time)
 
 Faults, reported to the run's :class:`~cosim.safety.Supervisor` in the step
 that sees them (once until the condition clears): ``liveliness`` (the bridge's
@@ -33,7 +35,8 @@ from ..safety import POLICIES, Fault, SafetyStop, Supervisor
 from .clock import MonotonicClock
 from .protocol import ESTOP, LIMIT, SAFE, WATCHDOG, DeviceInfo, encode_command, flag_text
 
-DIAGNOSTICS = ("sample_age", "sample_gaps", "sample_duplicates", "late_commands", "device_flags")
+DIAGNOSTICS = ("sample_age", "sample_gaps", "sample_duplicates", "late_commands", "device_flags",
+               "command_gap")
 SAMPLING = ("hold", "linear")
 
 
@@ -52,12 +55,13 @@ def proxy_description(info: DeviceInfo) -> ModelDescription:
     safe = info.safe_values()
     variables: list[Variable] = [s.variable("input", safe[i]) for i, s in enumerate(info.inputs)]
     variables += [s.variable("output") for s in info.outputs]
-    variables += [Real(n, "output", 0.0, "s" if n == "sample_age" else "1", d)
+    variables += [Real(n, "output", 0.0, "s" if n in ("sample_age", "command_gap") else "1", d)
                   for n, d in zip(DIAGNOSTICS, (
                       "time since the latest sample arrived", "samples lost (sequence jumps)",
                       "samples received twice or out of order",
                       "commands not acknowledged one step after they went out",
-                      "device state bits (1 safe, 2 watchdog, 4 e-stop, 8 limit)"))]
+                      "device state bits (1 safe, 2 watchdog, 4 e-stop, 8 limit)",
+                      "time between this command and the previous one"))]
     variables = [Variable(**{**v.__dict__, "vr": i}) for i, v in enumerate(variables)]
     return ModelDescription(type_name=f"device:{info.name}", variables=variables,
                             description=f"hardware proxy of device '{info.name}'")
@@ -102,6 +106,8 @@ class HardwareProxy(Component):
         self._outputs = [0.0] * (self.n_out + len(DIAGNOSTICS))
         self._ranges = [(s.name, s.min, s.max) for s in self.info.outputs]
         self._seq = 0
+        self._sent_ns: int | None = None
+        self._gap = 0.0
         self._late = 0
         self._safe = False
         self._active: set[str] = set()      # fault kinds reported and not cleared yet
@@ -181,6 +187,9 @@ class HardwareProxy(Component):
 
     def _send(self, t: float, dt: float) -> None:
         self._seq += 1
+        now = self.clock.now_ns()
+        self._gap = (now - self._sent_ns) / 1e9 if self._sent_ns is not None else 0.0
+        self._sent_ns = now
         flags = SAFE if self._safe else 0
         values = self.safe_values if self._safe else self._inputs
         self.link.send(encode_command(self._seq, values, round(t * 1e9), round(dt * 1e9),
@@ -206,7 +215,7 @@ class HardwareProxy(Component):
                 self._counted = self._seq - 1
         n = self.n_out
         out[n:] = [age, snap.gaps, snap.duplicates, self._late,
-                   last.flags if last is not None else 0]
+                   last.flags if last is not None else 0, self._gap]
         return snap
 
     _counted = 0

@@ -33,7 +33,8 @@ def make(stale_after=0.05, **kw):
 
 def outputs(proxy):
     return dict(zip(["f", "speed", "sample_age", "sample_gaps", "sample_duplicates",
-                     "late_commands", "device_flags"], proxy.get_real(range(1, 8))))
+                     "late_commands", "device_flags", "command_gap"],
+                    proxy.get_real(range(1, 9))))
 
 
 def test_variables_are_the_devices_plus_diagnostics():
@@ -43,7 +44,7 @@ def test_variables_are_the_devices_plus_diagnostics():
     assert [(v.name, v.unit) for v in md.outputs][:2] == [("f", "N"), ("speed", "rpm")]
     assert [v.name for v in md.outputs][2:] == ["sample_age", "sample_gaps",
                                                  "sample_duplicates", "late_commands",
-                                                 "device_flags"]
+                                                 "device_flags", "command_gap"]
     assert md.variable("f").max == 50.0
 
 
@@ -64,8 +65,12 @@ def test_command_every_step_carries_inputs_time_and_seq():
     proxy, link, clock, info, sup = make()
     proxy.set_real([0], [2.5])
     proxy.do_step(0.0, 0.002)
+    assert outputs(proxy)["command_gap"] == 0.0
     proxy.set_real([0], [3.5])
+    clock.advance(0.0025)
+    link.deliver(sample(info, 2, (4.0, 0.0), ack=1))
     proxy.do_step(0.002, 0.002)
+    assert outputs(proxy)["command_gap"] == pytest.approx(0.0025)
     c = commands(link.sent)
     assert [(m.seq, m.t_ns, m.dt_ns, m.values, m.flags) for m in c] == [
         (1, 0, 2_000_000, (2.5,), 0), (2, 2_000_000, 2_000_000, (3.5,), 0)]
