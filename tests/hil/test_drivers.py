@@ -11,7 +11,7 @@ from cosim.device.bridge import make_bridge
 from cosim.device.protocol import COMMAND, SAFE, encode_command, encode_sample, values_schema
 from cosim.errors import UserError
 
-from hil_helpers import wait_for
+from hil_helpers import ROOT, wait_for
 
 GAIN = """\
 device: g
@@ -171,3 +171,29 @@ options:
     assert st["udp_garbage"] == 4 * 21       # every junk datagram counted, none used
     assert peer.commands[0][2] == SAFE and peer.commands[-1][2] == SAFE
     assert [c[1][0] for c in peer.commands[1:-1]] == pytest.approx([0.1 * k for k in range(1, 21)])
+
+
+def test_emulated_rig_from_fmus_matches_the_native_one(tmp_path):
+    """The case 1 rig with the winch and vessel as C FMUs against the native models,
+    driven by the same commands on the same (fake) times."""
+    from cosim.fmi.build import build_all
+    build_all(regenerate=False)
+    native = (ROOT / "devices" / "case1_rig.yaml").read_text()
+    fmus = ROOT / "fmus" / "build"
+    text = native.replace("type: motor_winch", f"fmu: {fmus / 'motor_winch.fmu'}").replace(
+        "type: heave_vessel", f"fmu: {fmus / 'heave_vessel.fmu'}")
+    assert text.count(".fmu") == 2
+    (tmp_path / "native").mkdir()
+    (tmp_path / "fmu").mkdir()
+    a, b = bridge(tmp_path / "native", native).driver, bridge(tmp_path / "fmu", text).driver
+    out = []
+    for d in (a, b):
+        d.safe([0.0, 0.5], 0)
+        rows = []
+        for k in range(1, 301):                              # 0.3 s at 1 kHz, u steps to 2 V
+            d.write([2.0 if k > 50 else 0.0, 0.5 + 0.01 * (k > 150)], k * 1_000_000)
+            rows.append(d.read(k * 1_000_000))
+        out.append(rows)
+    f_native, f_fmu = ([r[1] for r in rows] for rows in out)   # T, the true tension
+    assert max(f_native) > 4.5                                # the winch pulled
+    assert max(abs(x - y) for x, y in zip(f_native, f_fmu)) < 1e-3 * max(f_native)
