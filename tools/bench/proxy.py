@@ -86,12 +86,17 @@ def _spawn(args: list[str]) -> subprocess.Popen:
     return p
 
 
-def _timed(once, n: int, out: list) -> None:
-    clock = time.perf_counter_ns
+def _timed(once, n: int, out: list) -> int:
+    """``n`` round trips of ``once() -> bool`` into ``out`` (ns); returns how many failed
+    (no answer within 2 s: a message lost or a stall), which are not in ``out``."""
+    clock, lost = time.perf_counter_ns, 0
     for _ in range(n):
         t0 = clock()
-        once()
-        out.append(clock() - t0)
+        if once():
+            out.append(clock() - t0)
+        else:
+            lost += 1
+    return lost
 
 
 def measure(seconds: float = 5.0, blocks: int = 10) -> dict:
@@ -131,8 +136,7 @@ def measure(seconds: float = 5.0, blocks: int = 10) -> dict:
             proxy.set_real([0], [float(step[0])])
             proxy.do_step(step[0] * 1e-3, 1e-3)
             step[0] += 1
-            if not acked.wait(2.0):
-                raise RuntimeError("no sample acknowledging the command within 2 s")
+            return acked.wait(2.0)
 
         got = threading.Event()
         s_pong.declare_subscriber("bench/pong", lambda s: got.set())
@@ -143,8 +147,7 @@ def measure(seconds: float = 5.0, blocks: int = 10) -> dict:
         def raw_once():
             got.clear()
             pub.put(payload)
-            if not got.wait(2.0):
-                raise RuntimeError("no pong within 2 s")
+            return got.wait(2.0)
 
         time.sleep(0.3)
         for once in (proxy_once, raw_once):          # warm up
@@ -154,10 +157,10 @@ def measure(seconds: float = 5.0, blocks: int = 10) -> dict:
         _timed(proxy_once, n, [])
         per = (time.perf_counter() - t0) / n
         per_block = max(50, int(seconds / blocks / per))
-        rt, raw = [], []
+        rt, raw, lost = [], [], [0, 0]
         for _ in range(blocks):
-            _timed(proxy_once, per_block, rt)
-            _timed(raw_once, per_block, raw)
+            lost[0] += _timed(proxy_once, per_block, rt)
+            lost[1] += _timed(raw_once, per_block, raw)
         proxy.terminate()
         proxy.free()
     finally:
@@ -167,6 +170,7 @@ def measure(seconds: float = 5.0, blocks: int = 10) -> dict:
             p.stdin.close()
             p.wait(10)
     a, b = _stats(rt), _stats(raw)
+    a["lost"], b["lost"] = lost
     return {"proxy_round_trip": a, "raw_zenoh_ping_pong": b,
             "proxy_over_raw_median": round(a["median_us"] / b["median_us"], 2),
             "proxy_over_raw_p99": round(a["p99_us"] / b["p99_us"], 2),
