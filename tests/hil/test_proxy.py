@@ -228,3 +228,27 @@ def test_silent_device_stops_the_run_lost_within_stale_after_plus_one_step(tmp_p
     assert c[-1].flags == SAFE and c[-1].values == (0.0,)       # the safe state went out
     assert all(m.values == (1.5,) for m in c[:-1])
     assert json.loads((tmp_path / "faults.jsonl").read_text())["kind"] == "stale"
+
+
+def test_degraded_device_goes_safe_and_the_run_completes(tmp_path):
+    clock = FakeClock()
+    info = winch_info()
+    link = MemoryLink(info, clock)
+    link.deliver(sample(info, 1, (4.0, 0.0)))
+    s = System()
+    s.add("src", Source("src"))
+    s.add("rig", HardwareProxy("rig", link, stale_after=0.01, clock=clock, on_fault="degraded"))
+    s.connect("src.y", "rig.u")
+    ex = Execution(s, base_step=0.002, stop=0.2)
+    ex.add_observer(Device(link, clock, silent_after=0.1))
+    ex.add_observer(Recorder(tmp_path))
+    r = ex.run()
+    assert (r.status, r.exit_code) == ("completed", 0)
+    assert [(f["kind"], f["action"], f["t"]) for f in r.faults] == [("stale", "degraded",
+                                                                     pytest.approx(0.110))]
+    c = commands(link.sent)
+    n_ok = sum(1 for m in c if m.flags == 0)
+    assert n_ok == 56 and all(m.values == (1.5,) for m in c[:n_ok])   # t = 0 .. 0.110
+    assert all(m.flags == SAFE and m.values == (0.0,) for m in c[n_ok:])
+    df = read_recording(tmp_path)
+    assert df["time"].iloc[-1] == pytest.approx(0.2)
