@@ -106,9 +106,11 @@ class HardwareProxy(Component):
         self._outputs = [0.0] * (self.n_out + len(DIAGNOSTICS))
         self._ranges = [(s.name, s.min, s.max) for s in self.info.outputs]
         self._seq = 0
+        self._t = self._dt = 0.0            # s, of the last command sent
         self._sent_ns: int | None = None
         self._gap = 0.0
         self._late = 0
+        self._counted = 0                   # the last command counted as late
         self._safe = False
         self._active: set[str] = set()      # fault kinds reported and not cleared yet
         self._supervisor: Supervisor | None = None
@@ -218,20 +220,18 @@ class HardwareProxy(Component):
                    last.flags if last is not None else 0, self._gap]
         return snap
 
-    _counted = 0
-
     def enter_safe_state(self):
         self._safe = True
         if self.t_safe_ns is None:
             self.t_safe_ns = self.clock.now_ns()
         if self.link.alive:
-            self._send(getattr(self, "_t", 0.0), getattr(self, "_dt", 0.0))
+            self._send(self._t, self._dt)
 
     def terminate(self):
         if not self._safe:
             self._safe = True
             if self.link.alive:
-                self._send(getattr(self, "_t", 0.0), getattr(self, "_dt", 0.0))
+                self._send(self._t, self._dt)
 
     def free(self):
         self.link.close()
