@@ -121,6 +121,11 @@ def build(scenario: Scenario, src: Source, run_id: str | None = None,
     run_id = run_id or uuid.uuid4().hex[:12]
     system = System()
     base_ns = to_ns(scenario.base_step)
+    proxies = [n for n, spec in scenario.components.items() if spec.proxy is not None]
+    if proxies and clock is None and not scenario.real_time:
+        raise UserError(f"{', '.join(proxies)}: a device behind a proxy runs on its own clock; "
+                        "the run must too (real_time: true, or cosim run --real-time)",
+                        src.where("components", proxies[0], "proxy"))
     for name, spec in scenario.components.items():
         if spec.step is not None and to_ns(spec.step) % base_ns:
             raise UserError(f"step {spec.step} s is not a multiple of base_step "

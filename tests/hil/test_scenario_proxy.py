@@ -11,6 +11,7 @@ from hil_helpers import ROOT
 BASE = """\
 stop: 1.0
 base_step: 0.002
+real_time: true
 components:
   src: {{type: constant, parameters: {{value: 1.0}}}}
   rig:
@@ -46,7 +47,7 @@ RIG = str(ROOT / "devices" / "case1_rig.yaml")
 def test_bad_proxy_specs_are_located(tmp_path, proxy, where, text):
     with pytest.raises(UserError) as e:
         make(tmp_path, proxy)
-    assert e.value.where.endswith(where) and "s.yaml:6" in e.value.where, e.value
+    assert e.value.where.endswith(where) and "s.yaml:7" in e.value.where, e.value
     assert text in e.value.message
 
 
@@ -76,3 +77,15 @@ def test_units_are_checked_against_the_devices(tmp_path):
     with pytest.raises(UserError) as e:
         build(sc, src, run_id="t2")
     assert e.value.where.endswith("connections[0]") and "rpm" in e.value.message, e.value
+
+
+def test_a_proxy_needs_a_real_time_run(tmp_path):
+    text = BASE.format(proxy=f"{{device: rig, bridge: {RIG}}}", conn="src.y -> rig.u")
+    text = text.replace("real_time: true\n", "")
+    path = tmp_path / "s.yaml"
+    path.write_text(text)
+    sc, src = parse(text, path)
+    with pytest.raises(UserError) as e:
+        build(sc, src, run_id="t3")
+    assert e.value.where.endswith("s.yaml:6: components.rig.proxy")
+    assert "real_time: true" in e.value.message
