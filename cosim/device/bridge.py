@@ -257,6 +257,7 @@ def serve_device(args) -> int:
         bridge.driver.close()
         raise
     port = None
+    status = 0
     try:
         port = BridgePort(session, args.run, bridge.info)
         bridge.publish = port.publish
@@ -272,9 +273,17 @@ def serve_device(args) -> int:
             bridge.run(stop, args.duration)
         except KeyboardInterrupt:
             pass
+        except Exception as e:  # noqa: BLE001 - the driver failed: safe, say so, exit 3
+            status = 3
+            print(f"cosim device: '{bridge.info.name}': driver failed: {type(e).__name__}: {e}",
+                  file=sys.stderr, flush=True)
     finally:
         try:
             bridge.close()
+        except Exception as e:  # noqa: BLE001
+            status = 3
+            print(f"cosim device: '{bridge.info.name}': safe state on close failed: {e}",
+                  file=sys.stderr, flush=True)
         finally:
             if port is not None:
                 port.close()
@@ -282,4 +291,4 @@ def serve_device(args) -> int:
         stats = {**bridge.counts, **bridge.driver.stats()}
         print(f"cosim device: '{bridge.info.name}' stopped: "
               + ", ".join(f"{k} {v}" for k, v in stats.items()), file=sys.stderr, flush=True)
-    return 0
+    return status
