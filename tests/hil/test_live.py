@@ -96,7 +96,8 @@ def on_time(df, h, settle=0.15):
     late: a stall of the shared machine's scheduler, then a catch-up burst) or a sample
     older than 5 steps (the bridge was)."""
     t = df["time"].to_numpy()
-    late = t[(df["rig.command_gap"].to_numpy() > 3 * h) | (df["rig.sample_age"].to_numpy() > 5 * h)]
+    late = t[(df["rig.command_gap"].to_numpy() > 3 * h)
+             | (df["rig.sample_age"].to_numpy() > 5 * h)]
     ok = np.ones(len(t), bool)
     for x in late:
         ok &= ~((t >= x - h) & (t <= x + settle))
