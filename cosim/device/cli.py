@@ -42,7 +42,8 @@ def cmd_estop(args) -> int:
 def register(subparsers) -> None:
     from ..bus.session import add_arguments
     from .bridge import serve_device
-    p = subparsers.add_parser("device", help="run a device bridge (hardware or emulated) on the bus",
+    p = subparsers.add_parser("device",
+                              help="run a device bridge (hardware or emulated) on the bus",
                               description="Run the bridge of one device: its driver at its own "
                                           "rate, samples out, commands in, watchdog and e-stop.")
     p.add_argument("config", help="bridge configuration file (YAML, docs/device_protocol.md)")

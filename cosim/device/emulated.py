@@ -148,7 +148,8 @@ class EmulatedDriver(Driver):
         return [x + self.rng.gauss(0.0, s) if s else x for x, s in zip(values, self._noise)]
 
     def write(self, values, now_ns):
-        delay = self.opt.latency + (self.rng.uniform(0.0, self.opt.jitter) if self.opt.jitter else 0.0)
+        jitter = self.rng.uniform(0.0, self.opt.jitter) if self.opt.jitter else 0.0
+        delay = self.opt.latency + jitter
         self._order += 1
         bisect.insort(self._queue, (now_ns + round(delay * 1e9), self._order, tuple(values)))
 

@@ -81,7 +81,8 @@ class ZenohLink:
             from ..bus import codec
             body = codec.decode(sample.payload.to_bytes()).json() or {}
             if isinstance(body, dict) and body.get("by"):
-                text += f" from {body['by']}" + (f": {body['reason']}" if body.get("reason") else "")
+                reason = f": {body['reason']}" if body.get("reason") else ""
+                text += f" from {body['by']}{reason}"
         except Exception:  # noqa: BLE001 - any put on the key is an e-stop
             pass
         if self.on_estop is not None:

@@ -23,7 +23,6 @@ or outputs (SAMPLE) in INFO order, in their INFO units.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -153,7 +152,3 @@ def check_message(data: bytes, kind: int, count: int, schema: int) -> codec.Mess
         raise CodecError(f"{codec.KIND_NAMES[kind]} schema {msg.schema:#x} is not the "
                          f"declared variables' {schema:#x}")
     return msg
-
-
-def all_finite(values) -> bool:
-    return all(math.isfinite(x) for x in values)

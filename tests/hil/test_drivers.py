@@ -60,7 +60,8 @@ def test_emulated_noise_and_drop_are_what_was_asked(tmp_path):
 def test_emulated_runs_an_internal_system_on_the_clock(tmp_path):
     text = GAIN.format(extra="").replace(
         "    g: {type: gain, parameters: {k: 2.0}}",
-        "    g: {type: gain, parameters: {k: 2.0}}\n    r: {type: step, parameters: {step_time: 0.5}}"
+        "    g: {type: gain, parameters: {k: 2.0}}\n"
+        "    r: {type: step, parameters: {step_time: 0.5}}"
     ).replace("  outputs: {y: g.y}", "  outputs: {y: g.y, r: r.y}")
     d = bridge(tmp_path, text).driver
     d.safe([0.0], 5_000_000_000)                    # the device's time starts here

@@ -1,4 +1,5 @@
-"""HardwareProxy with a fake clock and an in-memory link: staleness, counters, faults, safe state."""
+"""HardwareProxy with a fake clock and an in-memory link: staleness, counters, faults,
+safe state."""
 
 import json
 import math
