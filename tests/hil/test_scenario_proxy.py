@@ -89,3 +89,25 @@ def test_a_proxy_needs_a_real_time_run(tmp_path):
         build(sc, src, run_id="t3")
     assert e.value.where.endswith("s.yaml:6: components.rig.proxy")
     assert "real_time: true" in e.value.message
+
+
+def test_no_bus_at_the_endpoint_is_a_located_error(tmp_path):
+    from cosim.bus.session import free_port
+    with pytest.raises(UserError) as e:
+        make(tmp_path, f"{{device: rig, endpoint: tcp/127.0.0.1:{free_port()}, "
+                       "connect_timeout: 1}")
+    assert e.value.where.endswith("components.rig.proxy.endpoint")
+    assert "cannot reach the bus" in e.value.message
+
+
+def test_no_such_device_on_the_bus_is_a_located_error(tmp_path):
+    from cosim.bus.session import loopback_endpoint, open_session
+    ep = loopback_endpoint()
+    s = open_session(listen=[ep])         # a bus with no device on it
+    try:
+        with pytest.raises(UserError) as e:
+            make(tmp_path, f"{{device: winch9, endpoint: {ep}, connect_timeout: 1}}")
+    finally:
+        s.close()
+    assert e.value.where.endswith("components.rig.proxy")
+    assert "no device 'winch9' in run 't1' answered" in e.value.message
