@@ -202,19 +202,25 @@ class Device:
         pass
 
 
-def test_silent_device_stops_the_run_lost_within_stale_after_plus_one_step(tmp_path):
+def silent_run(tmp_path, stop, **proxy_options):
+    """A 1.5 V source -> the proxy (stale_after 10 ms) of a device that goes silent
+    after 0.1 s; 2 ms steps, recorded in ``tmp_path``. Returns (RunResult, link)."""
     clock = FakeClock()
     info = winch_info()
     link = MemoryLink(info, clock)
     link.deliver(sample(info, 1, (4.0, 0.0)))
     s = System()
     s.add("src", Source("src"))
-    s.add("rig", HardwareProxy("rig", link, stale_after=0.01, clock=clock))
+    s.add("rig", HardwareProxy("rig", link, stale_after=0.01, clock=clock, **proxy_options))
     s.connect("src.y", "rig.u")
-    ex = Execution(s, base_step=0.002, stop=1.0)
+    ex = Execution(s, base_step=0.002, stop=stop)
     ex.add_observer(Device(link, clock, silent_after=0.1))
     ex.add_observer(Recorder(tmp_path))
-    r = ex.run()
+    return ex.run(), link
+
+
+def test_silent_device_stops_the_run_lost_within_stale_after_plus_one_step(tmp_path):
+    r, link = silent_run(tmp_path, stop=1.0)
     assert (r.status, r.exit_code) == ("lost", 4)
     # the device clock runs 2 ms ahead of t (the observer advances it after each
     # step); the last sample arrives at clock 0.100 s; the step at t = 0.108 (clock
@@ -232,18 +238,7 @@ def test_silent_device_stops_the_run_lost_within_stale_after_plus_one_step(tmp_p
 
 
 def test_degraded_device_goes_safe_and_the_run_completes(tmp_path):
-    clock = FakeClock()
-    info = winch_info()
-    link = MemoryLink(info, clock)
-    link.deliver(sample(info, 1, (4.0, 0.0)))
-    s = System()
-    s.add("src", Source("src"))
-    s.add("rig", HardwareProxy("rig", link, stale_after=0.01, clock=clock, on_fault="degraded"))
-    s.connect("src.y", "rig.u")
-    ex = Execution(s, base_step=0.002, stop=0.2)
-    ex.add_observer(Device(link, clock, silent_after=0.1))
-    ex.add_observer(Recorder(tmp_path))
-    r = ex.run()
+    r, link = silent_run(tmp_path, stop=0.2, on_fault="degraded")
     assert (r.status, r.exit_code) == ("completed", 0)
     assert [(f["kind"], f["action"], f["t"]) for f in r.faults] == [("stale", "degraded",
                                                                      pytest.approx(0.110))]
