@@ -6,8 +6,10 @@ and an optional UTF-8 JSON body::
     offset size  field
     0      4     magic b"CSIM"
     4      1     version (1)
-    5      1     kind (STEP, OUTPUTS, CTL, REPLY, ERROR, TELEMETRY)
-    6      2     flags: END (OUTPUTS: the component ended the simulation, at t_ns)
+    5      1     kind (STEP, OUTPUTS, CTL, REPLY, ERROR, TELEMETRY;
+                 device protocol: SAMPLE, COMMAND, INFO)
+    6      2     flags, by kind: OUTPUTS: END (the component ended the simulation, at
+                 t_ns); device protocol: state bits, docs/device_protocol.md; else 0
     8      4     count: number of float64 values
     12     8     seq: sequence number (uint64)
     20     8     t_ns: simulation time, integer ns (int64)
@@ -35,8 +37,10 @@ VERSION = 1
 
 STEP, OUTPUTS, CTL, REPLY, ERROR, TELEMETRY = 1, 2, 3, 4, 5, 6
 END = 1   # flag of OUTPUTS: the served component asked to end the run (t_ns: its end time)
+SAMPLE, COMMAND, INFO = 7, 8, 9          # the device protocol (cosim.device)
 KIND_NAMES = {STEP: "STEP", OUTPUTS: "OUTPUTS", CTL: "CTL", REPLY: "REPLY",
-              ERROR: "ERROR", TELEMETRY: "TELEMETRY"}
+              ERROR: "ERROR", TELEMETRY: "TELEMETRY", SAMPLE: "SAMPLE", COMMAND: "COMMAND",
+              INFO: "INFO"}
 
 # put session-locally on a channel to end a wait blocked in Zenoh (loss, timeout, stop);
 # not a valid message, so a remote peer could never be mistaken for it
@@ -91,7 +95,7 @@ def schema_hash(names: Iterable[str]) -> int:
 
 def encode(kind: int, seq: int, values: Sequence[float] = (), t_ns: int = 0,
            dt_ns: int = 0, schema: int = 0, body: Any = None, flags: int = 0) -> bytes:
-    """One message; ``body`` (CTL/REPLY/ERROR) is JSON-encoded."""
+    """One message; ``body`` (CTL/REPLY/ERROR/INFO) is JSON-encoded."""
     if kind not in KIND_NAMES:
         raise CodecError(f"unknown message kind {kind}")
     data = message_struct(len(values)).pack(MAGIC, VERSION, kind, flags, len(values), seq,

@@ -1,8 +1,9 @@
 """Turn a validated scenario into an :class:`~cosim.master.Execution`.
 
 Component sources: ``type:`` (a registered native type, :mod:`cosim.registry`),
-``fmu:`` (:class:`cosim.fmi.FmuComponent`) and ``remote:``
-(:func:`cosim.bus.remote_from_scenario`). Relative paths (``fmu:`` and any
+``fmu:`` (:class:`cosim.fmi.FmuComponent`), ``remote:``
+(:func:`cosim.bus.remote_from_scenario`) and ``proxy:``
+(:func:`cosim.device.deploy.proxy_from_scenario`). Relative paths (``fmu:`` and any
 String parameter called ``file`` or ending in ``_file``) are taken relative to
 the scenario file. Every error names the scenario line and key.
 """
@@ -52,6 +53,13 @@ def _locate(src: Source, where: str | None, default: tuple, name: str | None = N
 def make_component(name: str, spec, base: Path, src: Source, run_id: str):
     where = src.where("components", name)
     params = _resolve_paths(spec.parameters, base)
+    if spec.proxy is not None:
+        from ..device.deploy import proxy_from_scenario
+        try:
+            return proxy_from_scenario(name, spec.proxy, run_id, base)
+        except UserError as e:
+            raise UserError(e.message, _locate(src, e.where, ("components", name, "proxy"))) \
+                from None
     if spec.remote:
         from ..bus import remote_from_scenario
         data = spec.model_dump(exclude_none=True)
@@ -113,6 +121,11 @@ def build(scenario: Scenario, src: Source, run_id: str | None = None,
     run_id = run_id or uuid.uuid4().hex[:12]
     system = System()
     base_ns = to_ns(scenario.base_step)
+    proxies = [n for n, spec in scenario.components.items() if spec.proxy is not None]
+    if proxies and clock is None and not scenario.real_time:
+        raise UserError(f"{', '.join(proxies)}: a device behind a proxy runs on its own clock; "
+                        "the run must too (real_time: true, or cosim run --real-time)",
+                        src.where("components", proxies[0], "proxy"))
     for name, spec in scenario.components.items():
         if spec.step is not None and to_ns(spec.step) % base_ns:
             raise UserError(f"step {spec.step} s is not a multiple of base_step "
