@@ -16,6 +16,7 @@ from __future__ import annotations
 import copy
 import difflib
 import enum
+import inspect
 import operator
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping, Sequence
@@ -241,6 +242,16 @@ class Component:
         set_, vrs = self._setter(vtype), tuple(vrs)
         return lambda values: set_(vrs, values)
 
+    def value_store(self, vtype: VarType, vrs: Sequence[int]):
+        """``(mapping, keys)`` if the variables ``vrs`` live as plain ``mapping[key]``
+        entries that may be read and written there directly between steps, with the
+        same effect as :meth:`reader`/:meth:`writer`; ``None`` (the default) otherwise.
+
+        Compiled step plans (:mod:`cosim.master.algorithms`) then copy connection
+        values dict to dict instead of calling a reader and a writer.
+        """
+        return None
+
     # state (rollback), optional ------------------------------------------
     @property
     def can_get_and_set_state(self) -> bool:
@@ -433,6 +444,17 @@ class NativeComponent(Component):
             name = names[0]
             return lambda values: d.__setitem__(name, values[0])
         return lambda values: d.update(zip(names, values))
+
+    def value_store(self, vtype, vrs):
+        cls = type(self)
+        if cls.reader is not NativeComponent.reader or cls.writer is not NativeComponent.writer:
+            return None   # a subclass with its own access: go through it
+        names = tuple(self._names[i] for i in vrs)
+        d = self.__dict__
+        for name in names:   # a property or other descriptor would be bypassed
+            if name not in d or inspect.isdatadescriptor(getattr(cls, name, None)):
+                return None
+        return d, names
 
     def get_state(self):
         state = {k: v for k, v in self.__dict__.items()

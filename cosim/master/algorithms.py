@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 from ..component import ComponentError, VarType
+from .compiled import compile_stepper
 
 ALGORITHMS = ("jacobi", "gauss-seidel")
 
@@ -41,6 +42,10 @@ class Plan:
     cache_prev: list       # cache key -> previous values (linear extrapolation)
     base_ns: int
     async_mask: list[bool] = field(default_factory=list)
+    # what the reads and writes were made from (for compiled steppers)
+    sources: list = field(default_factory=list)  # cache key -> (component index, type, vrs)
+    targets: list = field(default_factory=list)  # per component: [(type, vrs, srcs)],
+    #   srcs: [(cache key, position in the key's values, gain, offset, source is held)]
 
 
 def compile_plan(system, order: list[str], base_ns: int, step_ns: dict[str, int],
@@ -65,6 +70,7 @@ def compile_plan(system, order: list[str], base_ns: int, step_ns: dict[str, int]
     cache_prev: list = [None] * len(keys)
 
     writes: list[list] = [[] for _ in comps]
+    targets: list[list] = [[] for _ in comps]
     grouped: dict[tuple[int, VarType], list] = {}
     for c in system.connections:
         grouped.setdefault((index[c.dst], c.dst_var.type), []).append(c)
@@ -77,9 +83,11 @@ def compile_plan(system, order: list[str], base_ns: int, step_ns: dict[str, int]
                          c.gain, c.offset, ratios[index[c.src]] > 1))
         gather = _make_gather(srcs, cache, cache_time, cache_prev, extrapolation)
         writes[di].append((comps[di].writer(vtype, vrs), gather))
+        targets[di].append((vtype, vrs, srcs))
     return Plan(comps, list(order), ratios, [step_ns[n] / 1e9 for n in order], reads, writes,
                 cache, cache_time, cache_prev, base_ns,
-                [hasattr(c, "do_step_begin") and hasattr(c, "do_step_end") for c in comps])
+                [hasattr(c, "do_step_begin") and hasattr(c, "do_step_end") for c in comps],
+                [(ci, vtype, tuple(vrs)) for (ci, vtype), vrs in published.items()], targets)
 
 
 def _make_gather(srcs, cache, cache_time, cache_prev, extrapolation):
@@ -121,15 +129,24 @@ def publish(plan: Plan, i: int, t_ns: int, linear: bool) -> None:
         plan.cache_time[key] = t_ns
 
 
-def make_stepper(plan: Plan, algorithm: str, extrapolation: str = "none") -> Callable[[int, int], None]:
-    """The function ``step(n, t_ns)`` doing macro step n from t_ns to t_ns + h."""
+def make_stepper(plan: Plan, algorithm: str, extrapolation: str = "none",
+                 compiled: bool = True) -> Callable[[int, int], None]:
+    """The function ``step(n, t_ns)`` doing macro step n from t_ns to t_ns + h.
+
+    Single-rate plans without extrapolation get a generated straight-line stepper
+    (:mod:`cosim.master.compiled`) unless ``compiled`` is False; the others, and
+    those with ``compiled=False`` (the reference the compiled ones are tested
+    against), the generic loops below.
+    """
     if algorithm not in ALGORITHMS:
         raise ValueError(f"unknown algorithm '{algorithm}' (expected one of {', '.join(ALGORITHMS)})")
     linear = extrapolation == "linear"
+    multirate = any(k > 1 for k in plan.ratios)
+    if compiled and not multirate and not linear:
+        return compile_stepper(plan, algorithm, _fail)
     cache = plan.cache
     items = list(zip(range(len(plan.comps)), plan.comps, plan.ratios, plan.dts,
                      plan.writes, plan.reads))
-    multirate = any(k > 1 for k in plan.ratios)
     cache_time = plan.cache_time
 
     if algorithm == "gauss-seidel" and not multirate and not linear:

@@ -59,8 +59,12 @@ class Execution:
     ``base_step``, ``start``, ``stop`` in seconds (floats or exact decimal
     strings). ``order`` overrides the Gauss-Seidel order (component names;
     the rest follow in graph order). ``init_iterations`` > 1 allows algebraic
-    loops, resolved at initialization by fixed-point iteration.
+    loops, resolved at initialization by fixed-point iteration. ``compiled``
+    (class default True) picks the generated straight-line stepper where one
+    exists (:mod:`cosim.master.compiled`); False, the generic loops.
     """
+
+    compiled: bool = True
 
     def __init__(self, system: System, algorithm: str = "gauss-seidel",
                  base_step: float | str = 1e-3, start: float | str = 0.0,
@@ -169,7 +173,8 @@ class Execution:
                                  self.extrapolation)
         for i in range(len(self.plan.comps)):
             publish(self.plan, i, self.start_ns, False)
-        self._step = make_stepper(self.plan, self.algorithm, self.extrapolation)
+        self._step = make_stepper(self.plan, self.algorithm, self.extrapolation,
+                                  compiled=self.compiled)
 
     def run(self, until: float | None = None,
             progress: Callable[[float], None] | None = None) -> RunResult:
