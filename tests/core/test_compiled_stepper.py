@@ -1,0 +1,224 @@
+"""The compiled (generated straight-line) steppers against the generic loops.
+
+Oracle: the generic Jacobi / Gauss-Seidel stepper (``Execution.compiled = False``)
+on the same system; recordings must be bit-identical, failures attributed alike.
+"""
+
+import numpy as np
+import pytest
+
+import oscillators as osc
+from cosim.component import Boolean, Integer, NativeComponent, Real
+from cosim.master import Execution, System
+from cosim.models.rig import rig_system
+from cosim.observers import MemoryRecorder
+
+ALGS = ["jacobi", "gauss-seidel"]
+
+
+def record(build, algorithm, compiled, stop=0.5):
+    system = build()
+    ex = Execution(system, algorithm, base_step=0.001, stop=stop)
+    ex.compiled = compiled
+    rec = MemoryRecorder()
+    ex.add_observer(rec)
+    result = ex.run()
+    return result, rec.frame(), ex
+
+
+def assert_same(build, algorithm, stop=0.5):
+    r0, f0, _ = record(build, algorithm, False, stop)
+    r1, f1, ex = record(build, algorithm, True, stop)
+    assert (r0.status, r0.steps, r0.error) == (r1.status, r1.steps, r1.error)
+    assert list(f0.columns) == list(f1.columns)
+    assert list(f0.dtypes) == list(f1.dtypes)
+    assert [list(map(type, f0[c])) for c in f0] == [list(map(type, f1[c])) for c in f1]
+    a, b = f0.to_numpy(dtype=np.float64), f1.to_numpy(dtype=np.float64)
+    assert a.shape == b.shape and a.shape[0] > 1
+    # bit-identical, NaN where NaN, sign of zero included
+    assert a.tobytes() == b.tobytes()
+    return ex._step.source
+
+
+@pytest.mark.parametrize("algorithm", ALGS)
+def test_rig_bit_identical(algorithm):
+    source = assert_same(rig_system, algorithm)
+    assert "D" in source and "W" not in source   # all native: dict-to-dict copies only
+
+
+@pytest.mark.parametrize("algorithm", ALGS)
+def test_oscillators_bit_identical(algorithm):
+    def build():
+        ex, _ = osc.build(algorithm, 0.001, stop=1.0)
+        return ex.system
+    assert_same(build, algorithm)
+
+
+class Source(NativeComponent):
+    type_name = "test_cs_source"
+    variables = [Real("y", "output", 0.0), Integer("count", "output", 0),
+                 Boolean("odd", "output", False), Real("neg", "output", -0.0)]
+
+    def step(self, t, dt):
+        self.y = np.sin(7.0 * t) + 0.25
+        self.count += 1
+        self.odd = bool(self.count % 2)
+        self.neg = -0.0 if self.count % 3 else -1.5
+
+
+class Sink(NativeComponent):
+    type_name = "test_cs_sink"
+    variables = [Real("a", "input", 0.0), Real("b", "input", 0.0), Integer("n", "input", 0),
+                 Boolean("flag", "input", False), Real("z", "input", 0.0), Real("c", "input", 0.0),
+                 Real("acc", "output", 0.0), Real("echo", "output", 0.0)]
+
+    def step(self, t, dt):
+        self.acc += self.a * dt - self.b + self.n * (2.0 if self.flag else 1.0)
+        self.echo = self.z + self.c
+
+
+class PropertyOut(NativeComponent):
+    """An output behind a property: the compiled plan must go through the reader."""
+    type_name = "test_cs_property"
+    variables = [Real("u", "input", 0.0), Real("y", "output", 0.0)]
+
+    @property
+    def y(self):
+        return 2.0 * self._half
+
+    @y.setter
+    def y(self, value):
+        self._half = value / 2.0
+
+    def step(self, t, dt):
+        self._half += self.u * dt
+
+
+class Opaque(NativeComponent):
+    """Own reader/writer (e.g. a wrapped library): no value store."""
+    type_name = "test_cs_opaque"
+    variables = [Real("u", "input", 0.0), Real("y", "output", 0.0)]
+    calls = 0
+
+    def reader(self, vtype, vrs):
+        inner = super().reader(vtype, vrs)
+
+        def read():
+            Opaque.calls += 1
+            return inner()
+        return read
+
+    def writer(self, vtype, vrs):
+        return super().writer(vtype, vrs)
+
+    def step(self, t, dt):
+        self.y = 0.5 * self.y + self.u
+
+
+def mixed():
+    s = System()
+    s.add("src", Source("src"))
+    s.add("op", Opaque("op"))
+    s.add("snk", Sink("snk"))
+    s.add("prop", PropertyOut("prop"))
+    s.connect("src.y", "snk.a", gain=3.0, offset=-0.5)
+    s.connect("op.y", "snk.b")               # group with a gain: v * 1 + 0 as generic
+    s.connect("src.count", "snk.n")
+    s.connect("src.odd", "snk.flag")
+    s.connect("src.neg", "snk.z")             # -0.0 * 1 + 0 = +0.0 in both paths
+    s.connect("snk.acc", "op.u")              # feedback, through a writer
+    s.connect("src.y", "prop.u")
+    s.connect("prop.y", "snk.c")              # read through the property
+    return s
+
+
+@pytest.mark.parametrize("algorithm", ALGS)
+def test_mixed_types_gains_and_fallbacks_bit_identical(algorithm):
+    Opaque.calls = 0
+    source = assert_same(mixed, algorithm)
+    assert Opaque.calls > 0                  # the opaque source is read through its reader
+    assert "R" in source and "D" in source
+    assert "['c'] = C[" in source            # prop.y, behind a property, from the cache
+    _, frame, ex = record(mixed, algorithm, True)
+    assert frame["prop.y"].abs().max() > 0 and frame["snk.echo"].abs().max() > 0
+
+
+@pytest.mark.parametrize("algorithm", ALGS)
+def test_rig_with_an_fmu_bit_identical(algorithm, tmp_path_factory):
+    build = pytest.importorskip("cosim.fmi.build")
+    from cosim.fmi import FmuComponent
+    path = build.build_fmu(build.FMU_SRC / "heave_vessel", tmp_path_factory.mktemp("fmu"))
+
+    def system():
+        s = rig_system()
+        fmu = FmuComponent(str(path), "vessel", {})
+        s.entries["vessel"].component = fmu
+        fmu.name = "vessel"
+        return s
+    source = assert_same(system, algorithm, stop=0.2)
+    assert "R" in source and "W" in source   # the FMU goes through its reader and writer
+
+
+class Fails(NativeComponent):
+    type_name = "test_cs_fails"
+    variables = [Real("u", "input", 0.0), Real("y", "output", 0.0)]
+
+    def step(self, t, dt):
+        if t >= 0.0045:
+            raise ValueError("boom")
+        self.y = self.u + 1.0
+
+
+class BadWriter(Opaque):
+    type_name = "test_cs_badwriter"
+
+    def writer(self, vtype, vrs):
+        inner = super().writer(vtype, vrs)
+
+        def write(values):
+            if values[0] > 3.5:
+                raise OverflowError("writer refused")
+            inner(values)
+        return write
+
+
+@pytest.mark.parametrize("algorithm", ALGS)
+def test_failures_attributed_like_the_generic_path(algorithm):
+    def build():
+        s = System()
+        s.add("a", Fails("a"))
+        s.add("b", Fails("b"))
+        s.connect("a.y", "b.u")
+        s.connect("b.y", "a.u")
+        return s
+    r0, f0, _ = record(build, algorithm, False)
+    r1, f1, _ = record(build, algorithm, True)
+    assert r1.status == "failed" and r1.exit_code == 3
+    assert "component 'a'" in r1.error and "boom" in r1.error and "t = 0.005 s" in r1.error
+    assert (r0.error, r0.steps) == (r1.error, r1.steps)
+    assert f0.to_numpy(dtype=np.float64).tobytes() == f1.to_numpy(dtype=np.float64).tobytes()
+
+
+@pytest.mark.parametrize("algorithm", ALGS)
+def test_a_failing_writer_propagates_unchanged(algorithm):
+    def build():
+        s = System()
+        s.add("src", Source("src"))
+        s.add("w", BadWriter("w"))
+        s.connect("src.y", "w.u", gain=20.0)
+        return s
+    for compiled in (False, True):    # not a component failure: a bug, raised as is
+        with pytest.raises(OverflowError, match="writer refused"):
+            record(build, algorithm, compiled)
+
+
+def test_multirate_and_linear_keep_the_generic_stepper():
+    ex, _ = osc.build("gauss-seidel", 0.005, stop=0.1, steps=(0.005, 0.02))
+    ex.initialize()
+    assert not hasattr(ex._step, "source")
+    ex, _ = osc.build("jacobi", 0.005, stop=0.1, extrapolation="linear")
+    ex.initialize()
+    assert not hasattr(ex._step, "source")
+    ex, _ = osc.build("jacobi", 0.005, stop=0.1)
+    ex.initialize()
+    assert "O0.do_step(t, DT0)" in ex._step.source
