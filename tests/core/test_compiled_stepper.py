@@ -115,21 +115,26 @@ class Opaque(NativeComponent):
         self.y = 0.5 * self.y + self.u
 
 
-def mixed():
+def system_of(classes: dict, connections: list) -> System:
+    """Components {name: class} and connections (src, dst[, gain[, offset]])."""
     s = System()
-    s.add("src", Source("src"))
-    s.add("op", Opaque("op"))
-    s.add("snk", Sink("snk"))
-    s.add("prop", PropertyOut("prop"))
-    s.connect("src.y", "snk.a", gain=3.0, offset=-0.5)
-    s.connect("op.y", "snk.b")               # group with a gain: v * 1 + 0 as generic
-    s.connect("src.count", "snk.n")
-    s.connect("src.odd", "snk.flag")
-    s.connect("src.neg", "snk.z")             # -0.0 * 1 + 0 = +0.0 in both paths
-    s.connect("snk.acc", "op.u")              # feedback, through a writer
-    s.connect("src.y", "prop.u")
-    s.connect("prop.y", "snk.c")              # read through the property
+    for name, cls in classes.items():
+        s.add(name, cls(name))
+    for c in connections:
+        s.connect(*c)
     return s
+
+
+def mixed():
+    return system_of({"src": Source, "op": Opaque, "snk": Sink, "prop": PropertyOut}, [
+        ("src.y", "snk.a", 3.0, -0.5),
+        ("op.y", "snk.b"),                    # group with a gain: v * 1 + 0 as generic
+        ("src.count", "snk.n"), ("src.odd", "snk.flag"),
+        ("src.neg", "snk.z"),                 # -0.0 * 1 + 0 = +0.0 in both paths
+        ("snk.acc", "op.u"),                  # feedback, through a writer
+        ("src.y", "prop.u"),
+        ("prop.y", "snk.c"),                  # read through the property
+    ])
 
 
 @pytest.mark.parametrize("algorithm", ALGS)
@@ -185,12 +190,7 @@ class BadWriter(Opaque):
 @pytest.mark.parametrize("algorithm", ALGS)
 def test_failures_attributed_like_the_generic_path(algorithm):
     def build():
-        s = System()
-        s.add("a", Fails("a"))
-        s.add("b", Fails("b"))
-        s.connect("a.y", "b.u")
-        s.connect("b.y", "a.u")
-        return s
+        return system_of({"a": Fails, "b": Fails}, [("a.y", "b.u"), ("b.y", "a.u")])
     r0, f0, _ = record(build, algorithm, False)
     r1, f1, _ = record(build, algorithm, True)
     assert r1.status == "failed" and r1.exit_code == 3
@@ -202,11 +202,7 @@ def test_failures_attributed_like_the_generic_path(algorithm):
 @pytest.mark.parametrize("algorithm", ALGS)
 def test_a_failing_writer_propagates_unchanged(algorithm):
     def build():
-        s = System()
-        s.add("src", Source("src"))
-        s.add("w", BadWriter("w"))
-        s.connect("src.y", "w.u", gain=20.0)
-        return s
+        return system_of({"src": Source, "w": BadWriter}, [("src.y", "w.u", 20.0)])
     for compiled in (False, True):    # not a component failure: a bug, raised as is
         with pytest.raises(OverflowError, match="writer refused"):
             record(build, algorithm, compiled)
