@@ -26,6 +26,7 @@ from typing import Any, Sequence
 from . import __version__
 from .component import Causality, VarType
 from .errors import UserError
+from .master.compiled import compile_sample
 
 RECORDING = "recording"
 
@@ -61,24 +62,16 @@ class Sampler:
             groups.setdefault((cname, var.type), []).append((var.vr, r))
             self.names.append(r)
             self.units[r] = var.unit
-        self.reads = []
-        order = []
-        for (cname, vtype), items in groups.items():
-            comp = system.component(cname)
-            self.reads.append(comp.reader(vtype, tuple(vr for vr, _ in items)))
-            order += [ref for _, ref in items]
+        self.groups = [(system.component(cname), vtype, tuple(vr for vr, _ in items))
+                       for (cname, vtype), items in groups.items()]
+        order = [ref for items in groups.values() for _, ref in items]
         self.columns = ["time"] + self.names
-        pos = {n: i + 1 for i, n in enumerate(order)}
-        perm = [0] + [pos[n] for n in self.names]
-        self._perm = None if perm == list(range(len(perm))) else perm
+        pos = {n: i for i, n in enumerate(order)}
+        self.sample = compile_sample(self.groups, [pos[n] for n in self.names])
 
     def sample(self, t_ns: int) -> list:
-        row = [t_ns / 1e9]
-        for read in self.reads:
-            row.extend(read())
-        if self._perm is not None:
-            row = [row[i] for i in self._perm]
-        return row
+        """``[t (s), values...]`` in column order (compiled by :meth:`bind`)."""
+        raise RuntimeError("Sampler.sample before bind")
 
 
 class MemoryRecorder:
@@ -193,9 +186,7 @@ class Recorder(MemoryRecorder):
             import pyarrow as pa
             import pyarrow.parquet as pq
             self.parts_dir.mkdir(exist_ok=True)
-            cols = list(zip(*self.rows))
-            table = pa.table({name: pa.array(col, type=pa.float64())
-                              for name, col in zip(self.sampler.columns, cols)})
+            table = pa.table(dict(zip(self.sampler.columns, float_columns(self.rows))))
             tmp = self.parts_dir / f".part-{self.parts:05d}.tmp"
             pq.write_table(table, tmp)
             os.replace(tmp, self.parts_dir / f"part-{self.parts:05d}.parquet")
@@ -236,6 +227,23 @@ class Recorder(MemoryRecorder):
         tmp = self.directory / ".metadata.json.tmp"
         tmp.write_text(json.dumps(self.metadata, indent=2, default=str))
         os.replace(tmp, self.directory / "metadata.json")
+
+
+def float_columns(rows: list[list]) -> list:
+    """The columns of ``rows`` as pyarrow float64 arrays (None -> null, bool/int -> float).
+
+    One numpy conversion of the whole chunk; a chunk holding NaN (which might
+    have been None) or something numpy cannot convert goes value by value instead.
+    """
+    import numpy as np
+    import pyarrow as pa
+    try:
+        block = np.array(rows, dtype=np.float64)
+    except (TypeError, ValueError):
+        block = None
+    if block is None or block.ndim != 2 or np.isnan(block).any():
+        return [pa.array(col, type=pa.float64()) for col in zip(*rows)]
+    return [pa.array(col) for col in np.ascontiguousarray(block.T)]
 
 
 def read_recording(path: str | os.PathLike):

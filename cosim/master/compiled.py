@@ -19,6 +19,9 @@ order, with the loops unrolled and the indirections resolved:
   ``do_step_begin``/``do_step_end``) is attributed to its component from the
   traceback's line, anything else propagates unchanged.
 
+:func:`compile_sample` builds an observer's row the same way (one list display,
+store lookups or one reader call per group).
+
 The generated source is kept in :mod:`linecache` (tracebacks show it) and as
 ``step.source``.
 """
@@ -41,25 +44,13 @@ def compile_stepper(plan, algorithm: str, fail: Callable) -> Callable[[int, int]
         raise ValueError("compiled steppers are single-rate")
     comps = plan.comps
     ns: dict = {"C": plan.cache, "plan": plan, "_fail": fail, "BASE": plan.base_ns}
-    mappings: dict[int, str] = {}   # id(mapping) -> its name in the namespace
-
-    def store(ci: int, vtype, vrs) -> tuple[str, tuple[str, ...]] | None:
-        found = comps[ci].value_store(vtype, vrs)
-        if found is None:
-            return None
-        mapping, names = found
-        name = mappings.get(id(mapping))
-        if name is None:
-            name = mappings[id(mapping)] = f"D{len(mappings)}"
-            ns[name] = mapping
-        return name, tuple(names)
-
+    store = _Stores(ns).find
     # sources: a store (direct read) or the cache (published after the step)
     readers = {k: read for reads in plan.reads for k, read in reads}
     direct_src: dict[int, tuple[str, tuple[str, ...]]] = {}
     publish: list[list[int]] = [[] for _ in comps]
     for k, (ci, vtype, vrs) in enumerate(plan.sources):
-        s = store(ci, vtype, vrs)
+        s = store(comps[ci], vtype, vrs)
         if s is None:
             publish[ci].append(k)
             ns[f"R{k}"] = readers[k]
@@ -84,7 +75,7 @@ def compile_stepper(plan, algorithm: str, fail: Callable) -> Callable[[int, int]
                     ns[f"G{i}_{j}_{m}"], ns[f"F{i}_{j}_{m}"] = g, o
                     v = f"{v} * G{i}_{j}_{m} + F{i}_{j}_{m}"
                 exprs.append(v)
-            s = store(i, vtype, vrs)
+            s = store(comps[i], vtype, vrs)
             if s is not None:
                 out += [f"{s[0]}[{key!r}] = {e}" for key, e in zip(s[1], exprs)]
             else:
@@ -133,10 +124,63 @@ def compile_stepper(plan, algorithm: str, fail: Callable) -> Callable[[int, int]
         "            raise",
         "        raise _fail(plan, i, t_ns, e) from e",
     ]
+    return _define(lines, ns, f"{algorithm} plan")
+
+
+def compile_sample(groups: list, order: list[int]) -> Callable[[int], list]:
+    """``sample(t_ns) -> [t_s, values...]`` for an observer.
+
+    ``groups``: ``[(component, type, vrs)]``, each read as one batch (one reader
+    call, or plain lookups in a value store); ``order[j]`` is the position, in the
+    concatenation of the groups' values, of the j-th value of the row.
+    """
+    ns: dict = {}
+    store = _Stores(ns).find
+    flat: list[str] = []
+    pre: list[str] = []
+    for g, (comp, vtype, vrs) in enumerate(groups):
+        s = store(comp, vtype, vrs)
+        if s is None:
+            ns[f"R{g}"] = comp.reader(vtype, tuple(vrs))
+            pre.append(f"r{g} = R{g}()")
+            flat += [f"r{g}[{m}]" for m in range(len(vrs))]
+        else:
+            flat += [f"{s[0]}[{key!r}]" for key in s[1]]
+    row = ", ".join(["t_ns / 1e9"] + [flat[j] for j in order])
+    lines = ["def sample(t_ns):"] + [f"    {p}" for p in pre] + [f"    return [{row}]"]
+    return _define(lines, ns, "sampler")
+
+
+class _Stores:
+    """Names the value stores (:meth:`Component.value_store`) in a generated namespace."""
+
+    def __init__(self, ns: dict):
+        self.ns = ns
+        self.names: dict[int, str] = {}    # id(mapping) -> its name
+
+    def find(self, comp, vtype, vrs) -> tuple[str, tuple[str, ...]] | None:
+        """(name of the mapping, its keys for ``vrs``), or None without a store."""
+        found = comp.value_store(vtype, tuple(vrs))
+        if found is None:
+            return None
+        mapping, keys = found
+        name = self.names.get(id(mapping))
+        if name is None:
+            name = self.names[id(mapping)] = f"D{len(self.names)}"
+            self.ns[name] = mapping
+        return name, tuple(keys)
+
+
+def _define(lines: list[str], ns: dict, what: str) -> Callable:
+    """Compile the function in ``lines`` into ``ns``; its source stays visible to
+    tracebacks (:mod:`linecache`) and as ``.source``."""
     source = "\n".join(lines) + "\n"
-    filename = f"<cosim compiled {algorithm} plan {next(_serial)}>"
+    filename = f"<cosim compiled {what} {next(_serial)}>"
     linecache.cache[filename] = (len(source), None, source.splitlines(True), filename)
-    exec(compile(source, filename, "exec"), ns)
-    step = ns["step"]
-    step.source = source
-    return step
+    code = compile(source, filename, "exec")
+    before = set(ns)
+    exec(code, ns)
+    (name,) = set(ns) - before - {"__builtins__"}
+    fn = ns[name]
+    fn.source = source
+    return fn

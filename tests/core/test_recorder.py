@@ -74,3 +74,34 @@ def test_memory_recorder_rejects_bad_decimation():
     from cosim.errors import UserError
     with pytest.raises(UserError):
         MemoryRecorder(decimation=0)
+
+
+def test_compiled_sampler_reads_what_the_components_hold():
+    """Oracle: the by-name getter of each component, in the requested column order."""
+    from cosim.master import Execution
+    from cosim.models.rig import rig_system
+    from cosim.observers import Sampler
+    system = rig_system()
+    ex = Execution(system, stop=0.05)
+    ex.run(until=0.02)
+    wanted = ["vessel.T", "wave.z", "ctrl.*", "winch.l_w", "ring.f_meas"]
+    s = Sampler(wanted)
+    s.bind(system)
+    row = s.sample(20_000_000)
+    assert s.columns[:3] == ["time", "vessel.T", "wave.z"] and "ctrl.u" in s.columns
+    expect = [0.02] + [system.component(c.split(".")[0]).get(c.split(".", 1)[1])
+                       for c in s.columns[1:]]
+    assert row == expect and len(set(s.columns)) == len(s.columns)
+
+
+def test_float_columns_match_value_by_value_conversion():
+    import pyarrow as pa
+    from cosim.observers import float_columns
+    rows = [[0.0, 1, True, -0.0, float("inf")], [1e-3, 2**52 + 1, False, 3.25, -1e300]]
+    fast = float_columns(rows)
+    slow = [pa.array(c, type=pa.float64()) for c in zip(*rows)]
+    assert all(a.equals(b) for a, b in zip(fast, slow))
+    assert np.signbit(fast[3].to_numpy()[0])
+    with_none = [[0.0, None], [1.0, float("nan")]]    # None is null, NaN stays NaN
+    cols = float_columns(with_none)
+    assert cols[1].null_count == 1 and np.isnan(cols[1].to_numpy(zero_copy_only=False)[1])
