@@ -2,7 +2,7 @@
 
 Defaults are safe for one host: peer mode, multicast and gossip scouting off,
 listening on ``tcp/127.0.0.1:0`` (loopback, any free port) and connecting only to
-explicit endpoints. ``mode="router"`` opens a router (several hosts; there is no
+explicit endpoints; Zenoh's low-latency unicast transport (:data:`LOW_LATENCY`). ``mode="router"`` opens a router (several hosts; there is no
 zenohd binary on the registries here). A user config file
 (:meth:`zenoh.Config.from_file`) is used as is; only options given explicitly
 here are applied on top of it. User/password auth and TLS are plain Zenoh
@@ -24,6 +24,14 @@ import zenoh
 from ..errors import UserError
 
 LOOPBACK_ANY_PORT = "tcp/127.0.0.1:0"
+
+# Zenoh's low-latency unicast transport: a message goes to the link without the
+# batching pipeline's queue (lockstep STEP/OUTPUTS exchanges gain most); it needs
+# QoS off. On in cosim's default config (COSIM_ZENOH_LOWLATENCY=0 switches it off,
+# e.g. to compare), never added to a user's config file. Sessions with and without
+# it still talk (checked in tests/bus).
+LOW_LATENCY = {"transport/unicast/lowlatency": True, "transport/unicast/qos/enabled": False}
+LOW_LATENCY_ENV = "COSIM_ZENOH_LOWLATENCY"
 
 
 def free_port(host: str = "127.0.0.1") -> int:
@@ -66,6 +74,9 @@ def make_config(mode: str = "peer", listen: Sequence[str] | None = None,
         explicit_mode = True
         _insert(cfg, "scouting/multicast/enabled", False)
         _insert(cfg, "scouting/gossip/enabled", False)
+        if os.environ.get(LOW_LATENCY_ENV, "1") != "0":
+            for key, value in LOW_LATENCY.items():
+                _insert(cfg, key, value)
         if listen is None:
             listen = [] if mode == "client" else [LOOPBACK_ANY_PORT]
         if connect is None:
