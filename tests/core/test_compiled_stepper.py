@@ -218,3 +218,22 @@ def test_multirate_and_linear_keep_the_generic_stepper():
     ex, _ = osc.build("jacobi", 0.005, stop=0.1)
     ex.initialize()
     assert "O0.do_step(t, DT0)" in ex._step.source
+
+
+@pytest.mark.parametrize("name,until", [("case1_steps", 8.05), ("case2_mass", 1.0)])
+def test_scenarios_record_bit_identical(name, until, tmp_path, monkeypatch):
+    """Whole scenarios through both steppers (noise, lookup tables, an event at 8 s)."""
+    from pathlib import Path
+    from cosim.scenario import run_scenario
+    path = Path(__file__).resolve().parents[2] / "scenarios" / f"{name}.yaml"
+    frames = []
+    for compiled in (False, True):
+        monkeypatch.setattr(Execution, "compiled", compiled)
+        mem = MemoryRecorder()
+        s = run_scenario(path, tmp_path / str(compiled), until=until, plot=False,
+                         observers=(mem,))
+        assert s["status"] == "completed", s["error"]
+        frames.append(mem.frame())
+    a, b = frames
+    assert list(a.columns) == list(b.columns) and len(a) == len(b) > 1000
+    assert a.to_numpy().tobytes() == b.to_numpy().tobytes()

@@ -7,13 +7,18 @@ All processes run with the same CPU affinity (set here, inherited by every child
     python tools/bench/bus.py --cpus all         # unpinned
     python tools/bench/bus.py --json-out bench_bus.json
 
-Printed as JSON: RTT median/p99 (us) for raw Zenoh pub/sub ping-pong (pong answers in
-its callback; ping blocks in Zenoh's channel, as cosim's master does, or waits on a
-Python queue fed by a callback; and query/reply with a declared querier), cosim
-remote step RTT
-(RemoteComponent.do_step of a served gain), and the rig loop at 1 kHz with
+Printed as JSON, each measured for the old path and the new one side by side in
+this run ("stock": Zenoh's default unicast transport, COSIM_ZENOH_LOWLATENCY=0, and
+the generic master loops; "new": cosim's default low-latency transport and the
+compiled steppers): RTT median/p99 (us) for raw Zenoh pub/sub ping-pong (pong
+answers in its callback; ping blocks in Zenoh's channel, as cosim's master does, or
+waits on a Python queue fed by a callback; and query/reply with a declared querier),
+cosim remote step RTT (RemoteComponent.do_step of a served gain), the rig loop at
+1 kHz in-process (with the physics time of each component, us per step) and with
 ``--remote`` components served as their own processes (real-time factor, Jacobi and
-Gauss-Seidel).
+Gauss-Seidel), and a bus-only chain of four remote gains (the rig's exchanges with
+next to no physics). ``physics_share`` is the remote components' in-process physics
+time over the remote rig's step time.
 """
 
 from __future__ import annotations
@@ -124,12 +129,42 @@ RIG_TYPES = {"wave": "wave_sine", "ref": "constant", "winch": "motor_winch",
 RIG_PARAMS = {"wave": {"amplitude": 0.057, "period": 1.55}, "ref": {"value": 5.0}}
 
 
-def rig_loop(remote: list[str], algorithm: str, sim_time: float) -> dict:
+def _run(system, algorithm: str, sim_time: float, compiled: bool, physics=None) -> dict:
+    from cosim.master import Execution
+    ex = Execution(system, algorithm, base_step=0.001, stop=sim_time)
+    ex.compiled = compiled
+    if physics is not None:   # time each component's do_step (in-process only)
+        for name, e in system.entries.items():
+            e.component.do_step = _timed(e.component.do_step, physics, name)
+    res = ex.run()
+    out = {"algorithm": algorithm, "status": res.status, "steps": res.steps,
+           "sim_time_s": res.sim_time, "wall_time_s": round(res.wall_time, 3),
+           "real_time_factor": round(res.real_time_factor, 2),
+           "step_us": round(res.wall_time / max(res.steps, 1) * 1e6, 1)}
+    if physics is not None:
+        out["physics_us_per_step"] = {n: round(v / max(res.steps, 1) * 1e6, 1)
+                                      for n, v in physics.items()}
+    return out
+
+
+def _timed(do_step, acc: dict, name: str):
+    clock = time.perf_counter
+    acc[name] = 0.0
+
+    def timed(t, dt):
+        t0 = clock()
+        do_step(t, dt)
+        acc[name] += clock() - t0
+    return timed
+
+
+def rig_loop(remote: list[str], algorithm: str, sim_time: float, compiled: bool = True,
+             physics: dict | None = None) -> dict:
     from cosim import registry
     from cosim.bus import spawn_remote
-    from cosim.master import Execution, System
+    from cosim.master import System
     from cosim.models.rig import CONNECTIONS, ORDER
-    run = f"rig{os.getpid()}{algorithm[0]}"
+    run = f"rig{os.getpid()}{algorithm[0]}{int(compiled)}"
     system = System()
     for name in ORDER:
         t, p = RIG_TYPES[name], RIG_PARAMS.get(name, {})
@@ -138,16 +173,43 @@ def rig_loop(remote: list[str], algorithm: str, sim_time: float) -> dict:
         system.add(name, comp)
     for a, b in CONNECTIONS:
         system.connect(a, b)
-    ex = Execution(system, algorithm, base_step=0.001, stop=sim_time)
-    res = ex.run()
-    return {"algorithm": algorithm, "remote": remote, "status": res.status,
-            "steps": res.steps, "sim_time_s": res.sim_time, "wall_time_s": round(res.wall_time, 3),
-            "real_time_factor": round(res.real_time_factor, 2),
-            "step_us": round(res.wall_time / max(res.steps, 1) * 1e6, 1)}
+    return {"remote": remote, **_run(system, algorithm, sim_time, compiled, physics)}
 
 
-def rig_local(sim_time: float) -> dict:
-    return rig_loop([], "gauss-seidel", sim_time)
+def bus_only(algorithm: str, sim_time: float, compiled: bool) -> dict:
+    """A local sine driving a chain of four remote gains: four exchanges per step."""
+    from cosim import registry
+    from cosim.bus import spawn_remote
+    from cosim.master import System
+    run = f"chain{os.getpid()}{algorithm[0]}{int(compiled)}"
+    system = System()
+    system.add("wave", registry.create("wave_sine", "wave", RIG_PARAMS["wave"]))
+    src = "wave.z"
+    for i in range(4):
+        system.add(f"g{i}", spawn_remote(f"g{i}", run, "gain", parameters={"k": 0.5}))
+        system.connect(src, f"g{i}.u")
+        src = f"g{i}.y"
+    return _run(system, algorithm, sim_time, compiled)
+
+
+PATHS = {"stock": ("0", False), "new": ("1", True)}   # name: (COSIM_ZENOH_LOWLATENCY, compiled)
+
+
+def side_by_side(measure) -> dict:
+    """``measure(compiled)`` with each path's transport (children inherit the variable)."""
+    from cosim.bus.session import LOW_LATENCY_ENV
+    out = {}
+    saved = os.environ.get(LOW_LATENCY_ENV)
+    try:
+        for name, (env, compiled) in PATHS.items():
+            os.environ[LOW_LATENCY_ENV] = env
+            out[name] = measure(compiled)
+    finally:
+        if saved is None:
+            os.environ.pop(LOW_LATENCY_ENV, None)
+        else:
+            os.environ[LOW_LATENCY_ENV] = saved
+    return out
 
 
 def main() -> int:
@@ -169,13 +231,27 @@ def main() -> int:
     remote = [r for r in a.remote.split(",") if r]
     result = {"cpus": sorted(os.sched_getaffinity(0)), "host_cpus": os.cpu_count(),
               "payload_bytes": PAYLOAD, "load_avg_1min": os.getloadavg()[0]}
-    result["raw_zenoh_ping_pong"] = raw_ping_pong(a.n, a.warmup)
-    result["cosim_remote_step"] = remote_step(a.n, a.warmup)
-    step = result["cosim_remote_step"]["median_us"]
+    result["raw_zenoh_ping_pong"] = side_by_side(lambda c: raw_ping_pong(a.n, a.warmup))
+    result["cosim_remote_step"] = side_by_side(lambda c: remote_step(a.n, a.warmup))
     result["remote_over_raw_median"] = {
-        k: round(step / v["median_us"], 2) for k, v in result["raw_zenoh_ping_pong"].items()}
-    result["rig_in_process"] = rig_local(a.sim_time)
-    result["rig_remote"] = [rig_loop(remote, alg, a.sim_time) for alg in ("jacobi", "gauss-seidel")]
+        path: {k: round(result["cosim_remote_step"][path]["median_us"] / v["median_us"], 2)
+               for k, v in result["raw_zenoh_ping_pong"][path].items()} for path in PATHS}
+    physics: dict = {}
+    result["rig_in_process"] = {
+        "stock": rig_loop([], "gauss-seidel", a.sim_time, compiled=False),
+        "new": rig_loop([], "gauss-seidel", a.sim_time, compiled=True),
+        "timed": rig_loop([], "gauss-seidel", a.sim_time, physics=physics)}
+    algs = ("jacobi", "gauss-seidel")
+    result["rig_remote"] = {alg: side_by_side(lambda c: rig_loop(remote, alg, a.sim_time, c))
+                            for alg in algs}
+    result["bus_only_four_remote_gains"] = {
+        alg: side_by_side(lambda c: bus_only(alg, a.sim_time, c)) for alg in algs}
+    remote_physics = sum(v for n, v in result["rig_in_process"]["timed"]
+                         ["physics_us_per_step"].items() if n in remote)
+    result["physics_share"] = {
+        alg: {path: round(remote_physics / r["step_us"], 2) for path, r in res.items()}
+        for alg, res in result["rig_remote"].items()}
+    result["remote_physics_us_per_step"] = round(remote_physics, 1)
     text = json.dumps(result, indent=2)
     print(text)
     if a.json_out:
