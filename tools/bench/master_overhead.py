@@ -1,12 +1,16 @@
 """Master overhead: chains of N trivial native components, per component-step cost.
 
-Each component copies its input to its output (no feed-through, so the chain is
-a pure delay line); the master does one batched set and one batched get per
-component and step. Prints JSON: for each N the wall time per component-step
-(us, best of ``--repeat``) and a least-squares line total_us_per_macro_step = a + b N
-with its R^2 (linear growth in N means R^2 close to 1 and a per-component cost b).
+Each component adds 1 to its input (no feed-through, so the chain is a pure
+delay line). Measured side by side in one run for the generic stepper loops
+(``Execution.compiled = False``: one prepared batched set and get per component)
+and the compiled straight-line steppers (dict-to-dict copies). Prints JSON: for
+each algorithm, path and N the wall time per component-step (us, best of
+``--repeat``, the component's own ``step`` included) and a least-squares line
+total_us_per_macro_step = a + b N with its R^2 (b: the per-component cost);
+then the recorder's per-row cost on the rig (sampling all 28 outputs, and
+turning a chunk into Parquet columns: one numpy conversion vs value by value).
 
-    python tools/bench/master_overhead.py [--steps 20000] [--repeat 3]
+    python tools/bench/master_overhead.py [--component-steps 400000] [--repeat 3]
 """
 
 from __future__ import annotations
@@ -30,19 +34,59 @@ class Relay(NativeComponent):
         self.y = self.u + 1.0
 
 
-def chain(n: int, steps: int, algorithm: str) -> float:
+def chain(n: int, steps: int, algorithm: str, compiled: bool) -> float:
     s = System()
     for i in range(n):
         s.add(f"c{i}", Relay(f"c{i}"))
     for i in range(1, n):
         s.connect(f"c{i - 1}.y", f"c{i}.u")
     ex = Execution(s, algorithm, base_step=0.001, stop=steps * 0.001)
+    ex.compiled = compiled
     ex.initialize()
     t0 = time.perf_counter()
     r = ex.run()
     wall = time.perf_counter() - t0
     assert r.status == "completed" and r.steps == steps
     return wall
+
+
+def fit(rows: list[dict]) -> dict:
+    x = np.array([r["n"] for r in rows], float)
+    y = np.array([r["us_per_macro_step"] for r in rows])
+    b, a = np.polyfit(x, y, 1)
+    r2 = 1 - np.sum((y - (a + b * x)) ** 2) / np.sum((y - y.mean()) ** 2)
+    return {"intercept": a, "per_component": b, "r2": r2}
+
+
+def recorder_costs(repeat: int, rows: int = 20000) -> dict:
+    """us per row on the in-process rig: sampling every output, and chunk -> columns."""
+    import pyarrow as pa
+    from cosim.models.rig import rig_system
+    from cosim.observers import Sampler, float_columns
+    system = rig_system()
+    Execution(system, stop=0.01).run()
+    sampler = Sampler()
+    sampler.bind(system)
+    sample = sampler.sample
+
+    def sampling():
+        t0 = time.perf_counter()
+        chunk = [sample(i) for i in range(rows)]
+        return time.perf_counter() - t0, chunk
+    best, chunk = min((sampling() for _ in range(repeat)), key=lambda r: r[0])
+
+    def best_of(fn):
+        runs = []
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            fn()
+            runs.append(time.perf_counter() - t0)
+        return min(runs) / rows * 1e6
+    return {"columns": len(sampler.columns), "sample_us_per_row": best / rows * 1e6,
+            "chunk_to_columns_us_per_row": {
+                "value_by_value": best_of(lambda: [pa.array(c, type=pa.float64())
+                                                   for c in zip(*chunk)]),
+                "numpy": best_of(lambda: float_columns(chunk))}}
 
 
 def main() -> None:
@@ -56,19 +100,21 @@ def main() -> None:
     out = {"benchmark": "master_overhead", "python": platform.python_version(),
            "machine": platform.machine(), "results": {}}
     for alg in ("gauss-seidel", "jacobi"):
-        rows = []
-        for n in sizes:
-            steps = max(1000, args.component_steps // n)
-            best = min(chain(n, steps, alg) for _ in range(args.repeat))
-            rows.append({"n": n, "macro_steps": steps,
-                         "us_per_macro_step": best / steps * 1e6,
-                         "us_per_component_step": best / steps / n * 1e6})
-        x = np.array([r["n"] for r in rows], float)
-        y = np.array([r["us_per_macro_step"] for r in rows])
-        b, a = np.polyfit(x, y, 1)
-        r2 = 1 - np.sum((y - (a + b * x)) ** 2) / np.sum((y - y.mean()) ** 2)
-        out["results"][alg] = {"chains": rows, "fit_us_per_macro_step": {
-            "intercept": a, "per_component": b, "r2": r2}}
+        out["results"][alg] = {}
+        for path, compiled in (("generic", False), ("compiled", True)):
+            rows = []
+            for n in sizes:
+                steps = max(1000, args.component_steps // n)
+                best = min(chain(n, steps, alg, compiled) for _ in range(args.repeat))
+                rows.append({"n": n, "macro_steps": steps,
+                             "us_per_macro_step": best / steps * 1e6,
+                             "us_per_component_step": best / steps / n * 1e6})
+            out["results"][alg][path] = {"chains": rows, "fit_us_per_macro_step": fit(rows)}
+        r = out["results"][alg]
+        out["results"][alg]["generic_over_compiled_per_component"] = (
+            r["generic"]["fit_us_per_macro_step"]["per_component"]
+            / r["compiled"]["fit_us_per_macro_step"]["per_component"])
+    out["recorder"] = recorder_costs(args.repeat)
     print(json.dumps(out, indent=2))
 
 
