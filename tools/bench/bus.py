@@ -6,6 +6,7 @@ All processes run with the same CPU affinity (set here, inherited by every child
     python tools/bench/bus.py --cpus 0,1         # both cores
     python tools/bench/bus.py --cpus all         # unpinned
     python tools/bench/bus.py --json-out bench_bus.json
+    python tools/bench/bus.py --repeat 5 --sim-time 2     # rig runs per path, fastest kept
 
 Printed as JSON, each measured for the old path and the new one side by side in
 this run ("stock": Zenoh's default unicast transport, COSIM_ZENOH_LOWLATENCY=0, and
@@ -195,21 +196,28 @@ def bus_only(algorithm: str, sim_time: float, compiled: bool) -> dict:
 PATHS = {"stock": ("0", False), "new": ("1", True)}   # name: (COSIM_ZENOH_LOWLATENCY, compiled)
 
 
-def side_by_side(measure) -> dict:
-    """``measure(compiled)`` with each path's transport (children inherit the variable)."""
+def side_by_side(measure, repeat: int = 1) -> dict:
+    """``measure(compiled)`` with each path's transport (children inherit the variable),
+    the paths interleaved ``repeat`` times; for runs, the fastest is kept and the
+    real-time factors of all are listed (the machine may be shared)."""
     from cosim.bus.session import LOW_LATENCY_ENV
-    out = {}
+    runs: dict = {name: [] for name in PATHS}
     saved = os.environ.get(LOW_LATENCY_ENV)
     try:
-        for name, (env, compiled) in PATHS.items():
-            os.environ[LOW_LATENCY_ENV] = env
-            out[name] = measure(compiled)
+        for _ in range(repeat):
+            for name, (env, compiled) in PATHS.items():
+                os.environ[LOW_LATENCY_ENV] = env
+                runs[name].append(measure(compiled))
     finally:
         if saved is None:
             os.environ.pop(LOW_LATENCY_ENV, None)
         else:
             os.environ[LOW_LATENCY_ENV] = saved
-    return out
+    if repeat == 1:
+        return {name: r[0] for name, r in runs.items()}
+    return {name: {**min(r, key=lambda x: x["step_us"]),
+                   "runs_real_time_factor": [x["real_time_factor"] for x in r]}
+            for name, r in runs.items()}
 
 
 def main() -> int:
@@ -220,6 +228,8 @@ def main() -> int:
     ap.add_argument("--remote", default="winch,vessel,ring,observer",
                     help="rig components served as their own processes")
     ap.add_argument("--sim-time", type=float, default=5.0, help="rig loop simulated seconds")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="runs per path of the rig and the bus-only chain (fastest kept)")
     ap.add_argument("--json-out", help="also write the JSON here")
     ap.add_argument("--pong", help=argparse.SUPPRESS)
     a = ap.parse_args()
@@ -230,7 +240,9 @@ def main() -> int:
         os.sched_setaffinity(0, {int(c) for c in a.cpus.split(",")})
     remote = [r for r in a.remote.split(",") if r]
     result = {"cpus": sorted(os.sched_getaffinity(0)), "host_cpus": os.cpu_count(),
-              "payload_bytes": PAYLOAD, "load_avg_1min": os.getloadavg()[0]}
+              "payload_bytes": PAYLOAD, "load_avg_1min": os.getloadavg()[0],
+              "paths": {name: {"COSIM_ZENOH_LOWLATENCY": env, "compiled_stepper": c}
+                        for name, (env, c) in PATHS.items()}}
     result["raw_zenoh_ping_pong"] = side_by_side(lambda c: raw_ping_pong(a.n, a.warmup))
     result["cosim_remote_step"] = side_by_side(lambda c: remote_step(a.n, a.warmup))
     result["remote_over_raw_median"] = {
@@ -238,20 +250,21 @@ def main() -> int:
                for k, v in result["raw_zenoh_ping_pong"][path].items()} for path in PATHS}
     physics: dict = {}
     result["rig_in_process"] = {
-        "stock": rig_loop([], "gauss-seidel", a.sim_time, compiled=False),
-        "new": rig_loop([], "gauss-seidel", a.sim_time, compiled=True),
+        **side_by_side(lambda c: rig_loop([], "gauss-seidel", a.sim_time, c), a.repeat),
         "timed": rig_loop([], "gauss-seidel", a.sim_time, physics=physics)}
     algs = ("jacobi", "gauss-seidel")
-    result["rig_remote"] = {alg: side_by_side(lambda c: rig_loop(remote, alg, a.sim_time, c))
-                            for alg in algs}
+    result["rig_remote"] = {
+        alg: side_by_side(lambda c: rig_loop(remote, alg, a.sim_time, c), a.repeat)
+        for alg in algs}
     result["bus_only_four_remote_gains"] = {
-        alg: side_by_side(lambda c: bus_only(alg, a.sim_time, c)) for alg in algs}
+        alg: side_by_side(lambda c: bus_only(alg, a.sim_time, c), a.repeat) for alg in algs}
     remote_physics = sum(v for n, v in result["rig_in_process"]["timed"]
                          ["physics_us_per_step"].items() if n in remote)
     result["physics_share"] = {
         alg: {path: round(remote_physics / r["step_us"], 2) for path, r in res.items()}
         for alg, res in result["rig_remote"].items()}
     result["remote_physics_us_per_step"] = round(remote_physics, 1)
+    result["load_avg_1min_end"] = os.getloadavg()[0]
     text = json.dumps(result, indent=2)
     print(text)
     if a.json_out:
