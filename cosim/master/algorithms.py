@@ -133,17 +133,16 @@ def make_stepper(plan: Plan, algorithm: str, extrapolation: str = "none",
                  compiled: bool = True) -> Callable[[int, int], None]:
     """The function ``step(n, t_ns)`` doing macro step n from t_ns to t_ns + h.
 
-    Single-rate plans without extrapolation get a generated straight-line stepper
-    (:mod:`cosim.master.compiled`) unless ``compiled`` is False; the others, and
-    those with ``compiled=False`` (the reference the compiled ones are tested
-    against), the generic loops below.
+    By default a generated straight-line stepper (:mod:`cosim.master.compiled`);
+    with ``compiled=False`` the generic loops below, the reference the generated
+    ones are tested against.
     """
     if algorithm not in ALGORITHMS:
         raise ValueError(f"unknown algorithm '{algorithm}' (expected one of {', '.join(ALGORITHMS)})")
+    if compiled:
+        return compile_stepper(plan, algorithm, _fail, extrapolation)
     linear = extrapolation == "linear"
     multirate = any(k > 1 for k in plan.ratios)
-    if compiled and not multirate and not linear:
-        return compile_stepper(plan, algorithm, _fail)
     cache = plan.cache
     items = list(zip(range(len(plan.comps)), plan.comps, plan.ratios, plan.dts,
                      plan.writes, plan.reads))

@@ -1,18 +1,20 @@
 """Compiled steppers: one generated straight-line function per step plan.
 
-:func:`compile_stepper` turns a single-rate :class:`~cosim.master.algorithms.Plan`
-(no extrapolation) into the source of one function ``step(n, t_ns)`` doing
-exactly what the generic Jacobi or Gauss-Seidel stepper does, in the same
-order, with the loops unrolled and the indirections resolved:
+:func:`compile_stepper` turns a :class:`~cosim.master.algorithms.Plan` into the
+source of one function ``step(n, t_ns)`` doing exactly what the generic Jacobi
+or Gauss-Seidel loops of :mod:`cosim.master.algorithms` do, in the same order,
+with the loops unrolled and the indirections resolved:
 
-* a connection between two components whose values live in plain dicts
-  (:meth:`~cosim.component.Component.value_store`, native components) is one
-  dict-to-dict copy, ``D1['u'] = D0['y']``; the cache in between is skipped
-  (it would hold the same value: between a source's step and the next read of
-  its outputs nothing else writes them; events change only parameters and
-  unconnected inputs);
-* any other source is published into the plan's cache after its step and any
-  other destination is set through its prepared writer, as in the generic path;
+* a connection from a single-rate component whose values live in a plain dict
+  (:meth:`~cosim.component.Component.value_store`, native components) is read
+  there directly, ``D1['u'] = D0['y']``, skipping the cache (it would hold the
+  same value: between a source's step and the next read of its outputs nothing
+  else writes them; events change only parameters and unconnected inputs);
+* any other source (and a slower component's held outputs, published when the
+  master reaches its time) goes through the plan's cache; any other destination
+  is set through its prepared writer; an input group with linear extrapolation
+  keeps the plan's gather;
+* a component with step ``k h`` has its lines under ``if not n % k:``;
 * gain and offset are applied only in groups that have one other than 1 and 0,
   with the same expression ``v * g + o`` as the generic gather;
 * one ``try`` around the body: a failure in ``do_step`` (or
@@ -35,22 +37,31 @@ from typing import Callable
 _serial = itertools.count(1)
 
 
-def compile_stepper(plan, algorithm: str, fail: Callable) -> Callable[[int, int], None]:
-    """The generated ``step(n, t_ns)`` for ``plan`` (all ratios 1, no extrapolation).
+def compile_stepper(plan, algorithm: str, fail: Callable,
+                    extrapolation: str = "none") -> Callable[[int, int], None]:
+    """The generated ``step(n, t_ns)`` for ``plan``.
 
     ``fail(plan, i, t_ns, exc)`` makes the error raised when component i fails.
     """
-    if any(k != 1 for k in plan.ratios):
-        raise ValueError("compiled steppers are single-rate")
-    comps = plan.comps
-    ns: dict = {"C": plan.cache, "plan": plan, "_fail": fail, "BASE": plan.base_ns}
+    if algorithm not in ("jacobi", "gauss-seidel"):
+        raise ValueError(f"unknown algorithm '{algorithm}'")
+    comps, ratios = plan.comps, plan.ratios
+    linear = extrapolation == "linear"
+    ns: dict = {"C": plan.cache, "CT": plan.cache_time, "P": plan.cache_prev,
+                "plan": plan, "_fail": fail}
     store = _Stores(ns).find
-    # sources: a store (direct read) or the cache (published after the step)
+    # a destination group whose inputs are extrapolated keeps the plan's gather
+    extrapolated = [[linear and any(src[4] for src in srcs) for _, _, srcs in plan.targets[i]]
+                    for i in range(len(comps))]
+    through_gather = {src[0] for i in range(len(comps)) for (_, _, srcs), x in
+                      zip(plan.targets[i], extrapolated[i]) if x for src in srcs}
+    # sources: a store read directly (single-rate sources only: a held output must
+    # not be seen before the master reaches its time) or the cache
     readers = {k: read for reads in plan.reads for k, read in reads}
     direct_src: dict[int, tuple[str, tuple[str, ...]]] = {}
     publish: list[list[int]] = [[] for _ in comps]
     for k, (ci, vtype, vrs) in enumerate(plan.sources):
-        s = store(comps[ci], vtype, vrs)
+        s = None if ratios[ci] > 1 or k in through_gather else store(comps[ci], vtype, vrs)
         if s is None:
             publish[ci].append(k)
             ns[f"R{k}"] = readers[k]
@@ -65,8 +76,18 @@ def compile_stepper(plan, algorithm: str, fail: Callable) -> Callable[[int, int]
 
     def writes(i: int) -> list[str]:
         out = []
-        for j, ((vtype, vrs, srcs), (writer, _gather)) in enumerate(
+        for j, ((vtype, vrs, srcs), (writer, gather)) in enumerate(
                 zip(plan.targets[i], plan.writes[i])):
+            s = store(comps[i], vtype, vrs)
+            if extrapolated[i][j]:
+                ns[f"Q{i}_{j}"] = gather
+                if s is not None:
+                    keys = "".join(f"{s[0]}[{key!r}], " for key in s[1])
+                    out.append(f"{keys}= Q{i}_{j}(t_ns)")
+                else:
+                    ns[f"W{i}_{j}"] = writer
+                    out.append(f"W{i}_{j}(Q{i}_{j}(t_ns))")
+                continue
             unit = all(g == 1.0 and o == 0.0 for _, _, g, o, _ in srcs)
             exprs = []
             for m, (k, pos, g, o, _held) in enumerate(srcs):
@@ -75,7 +96,6 @@ def compile_stepper(plan, algorithm: str, fail: Callable) -> Callable[[int, int]
                     ns[f"G{i}_{j}_{m}"], ns[f"F{i}_{j}_{m}"] = g, o
                     v = f"{v} * G{i}_{j}_{m} + F{i}_{j}_{m}"
                 exprs.append(v)
-            s = store(comps[i], vtype, vrs)
             if s is not None:
                 out += [f"{s[0]}[{key!r}] = {e}" for key, e in zip(s[1], exprs)]
             else:
@@ -83,36 +103,60 @@ def compile_stepper(plan, algorithm: str, fail: Callable) -> Callable[[int, int]
                 out.append(f"W{i}_{j}(({', '.join(exprs)},))")
         return out
 
-    def publishes(i: int) -> list[str]:
-        return [f"C[{k}] = R{k}()" for k in publish[i]]
+    def publishes(i: int, when: str) -> list[str]:
+        """Read component i's cached outputs; they belong to ``when`` (an expression)."""
+        out = []
+        for k in publish[i]:
+            if linear:   # as algorithms.publish: the previous values and times too
+                out += [f"P[{k}] = (C[{k}], CT[{k}])", f"C[{k}] = R{k}()", f"CT[{k}] = {when}"]
+            else:
+                out += [f"C[{k}] = R{k}()"] + ([f"CT[{k}] = {when}"] if ratios[i] > 1 else [])
+        return out
 
     body: list[str] = []
     blame: dict[int, int] = {}     # body line -> component index
 
-    def call(i: int, text: str) -> None:
-        blame[len(body)] = i
-        body.append(text)
+    def due(i: int, lines: list[str], call: str | None = None) -> None:
+        """``lines`` (and the component's ``call``) where component i is due."""
+        pad = ""
+        if ratios[i] > 1 and (lines or call):
+            body.append(f"if not n % K{i}:")
+            pad = "    "
+        body.extend(pad + x for x in lines)
+        if call is not None:
+            blame[len(body)] = i
+            body.append(pad + call)
 
-    for i in range(len(comps)):
-        ns[f"O{i}"], ns[f"DT{i}"] = comps[i], plan.dts[i]
+    def held_publish(i: int) -> list[str]:
+        """A slower component's outputs, published when the master reaches its time."""
+        if ratios[i] == 1 or not publish[i]:
+            return []
+        return ["if n:"] + ["    " + x for x in publishes(i, "t_ns")]
+
+    n_comps = range(len(comps))
+    for i in n_comps:
+        ns[f"O{i}"], ns[f"DT{i}"], ns[f"K{i}"] = comps[i], plan.dts[i], ratios[i]
+    after = "t_ns + BASE"
+    ns["BASE"] = plan.base_ns
     if algorithm == "gauss-seidel":
-        for i in range(len(comps)):
-            body += writes(i)
-            call(i, f"O{i}.do_step(t, DT{i})")
-            body += publishes(i)
-    elif algorithm == "jacobi":
-        for i in range(len(comps)):
-            body += writes(i)
-        for i in range(len(comps)):
-            call(i, f"O{i}.do_step_begin(t, DT{i})" if plan.async_mask[i]
-                 else f"O{i}.do_step(t, DT{i})")
-        for i in range(len(comps)):
-            if plan.async_mask[i]:
-                call(i, f"O{i}.do_step_end()")
-        for i in range(len(comps)):
-            body += publishes(i)
+        for i in n_comps:
+            due(i, held_publish(i) + writes(i), f"O{i}.do_step(t, DT{i})")
+            if ratios[i] == 1:
+                body.extend(publishes(i, after))
     else:
-        raise ValueError(f"unknown algorithm '{algorithm}'")
+        for i in n_comps:
+            due(i, held_publish(i))
+        for i in n_comps:
+            due(i, writes(i))
+        for i in n_comps:
+            due(i, [], f"O{i}.do_step_begin(t, DT{i})" if plan.async_mask[i]
+                else f"O{i}.do_step(t, DT{i})")
+        for i in n_comps:
+            if plan.async_mask[i]:
+                due(i, [], f"O{i}.do_step_end()")
+        for i in n_comps:
+            if ratios[i] == 1:
+                body.extend(publishes(i, after))
 
     head = ["def step(n, t_ns):", "    t = t_ns / 1e9", "    try:"]
     first = len(head) + 1          # line number of body[0]

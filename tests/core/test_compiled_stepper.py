@@ -208,16 +208,43 @@ def test_a_failing_writer_propagates_unchanged(algorithm):
             record(build, algorithm, compiled)
 
 
-def test_multirate_and_linear_keep_the_generic_stepper():
-    ex, _ = osc.build("gauss-seidel", 0.005, stop=0.1, steps=(0.005, 0.02))
-    ex.initialize()
-    assert not hasattr(ex._step, "source")
-    ex, _ = osc.build("jacobi", 0.005, stop=0.1, extrapolation="linear")
-    ex.initialize()
-    assert not hasattr(ex._step, "source")
-    ex, _ = osc.build("jacobi", 0.005, stop=0.1)
-    ex.initialize()
-    assert "O0.do_step(t, DT0)" in ex._step.source
+@pytest.mark.parametrize("algorithm", ALGS)
+@pytest.mark.parametrize("extrapolation", ["none", "linear"])
+@pytest.mark.parametrize("steps", [(None, None), (0.002, 0.006), (0.004, 0.001)])
+def test_multirate_and_extrapolation_bit_identical(algorithm, extrapolation, steps):
+    frames, sources = [], []
+    for compiled in (False, True):
+        ex, rec = osc.build(algorithm, 0.001, stop=0.3, steps=steps,
+                            extrapolation=extrapolation)
+        ex.compiled = compiled
+        assert ex.run().status == "completed"
+        frames.append(rec.frame().to_numpy())
+        sources.append(getattr(ex._step, "source", None))
+    assert frames[0].shape == frames[1].shape and frames[0].shape[0] == 301
+    assert frames[0].tobytes() == frames[1].tobytes()
+    assert sources[0] is None and "O0.do_step(t, DT0)" in sources[1]
+    if steps[1] == 0.006:
+        assert "if not n % K1:" in sources[1]
+
+
+@pytest.mark.parametrize("algorithm", ALGS)
+def test_multirate_rig_with_extrapolation_bit_identical(algorithm):
+    def build():
+        s = rig_system()
+        for name, step in (("ctrl", 0.002), ("ring", 0.003), ("wave", 0.005)):
+            s.entries[name].step = step
+        return s
+    for extrapolation in ("none", "linear"):
+        frames = []
+        for compiled in (False, True):
+            ex = Execution(build(), algorithm, base_step=0.001, stop=0.3,
+                           extrapolation=extrapolation)
+            ex.compiled = compiled
+            rec = MemoryRecorder()
+            ex.add_observer(rec)
+            assert ex.run().status == "completed"
+            frames.append(rec.frame().to_numpy(dtype=np.float64))
+        assert frames[0].tobytes() == frames[1].tobytes(), extrapolation
 
 
 @pytest.mark.parametrize("name,until", [("case1_steps", 8.05), ("case2_mass", 1.0)])
