@@ -2,7 +2,9 @@
 
 Both algorithms work on a compiled :class:`Plan` (value references resolved,
 connections grouped per destination, gains folded), so the hot loop makes one
-batched get and one batched set per component and type.
+batched get and one batched set per component and type. :func:`make_stepper`
+returns a generated straight-line stepper for the plan (:mod:`.compiled`); the
+generic loops here are the reference it is tested against.
 
 * **Jacobi**: inputs of every due component come from the outputs all
   components had at t; then all due components step. Components that define
