@@ -15,6 +15,10 @@ with the loops unrolled and the indirections resolved:
   is set through its prepared writer; an input group with linear extrapolation
   keeps the plan's gather;
 * a component with step ``k h`` has its lines under ``if not n % k:``;
+* Jacobi begins every concurrent step (``do_step_begin``, remote components)
+  before the in-process components step, so remote physics overlaps local
+  physics (the generic loop goes in component order; the results are the same,
+  Jacobi steps being independent);
 * gain and offset are applied only in groups that have one other than 1 and 0,
   with the same expression ``v * g + o`` as the generic gather;
 * one ``try`` around the body: a failure in ``do_step`` (or
@@ -148,9 +152,13 @@ def compile_stepper(plan, algorithm: str, fail: Callable,
             due(i, held_publish(i))
         for i in n_comps:
             due(i, writes(i))
+        # every concurrent (remote) step is in flight before the in-process ones run
         for i in n_comps:
-            due(i, [], f"O{i}.do_step_begin(t, DT{i})" if plan.async_mask[i]
-                else f"O{i}.do_step(t, DT{i})")
+            if plan.async_mask[i]:
+                due(i, [], f"O{i}.do_step_begin(t, DT{i})")
+        for i in n_comps:
+            if not plan.async_mask[i]:
+                due(i, [], f"O{i}.do_step(t, DT{i})")
         for i in n_comps:
             if plan.async_mask[i]:
                 due(i, [], f"O{i}.do_step_end()")

@@ -264,3 +264,50 @@ def test_scenarios_record_bit_identical(name, until, tmp_path, monkeypatch):
     a, b = frames
     assert list(a.columns) == list(b.columns) and len(a) == len(b) > 1000
     assert a.to_numpy().tobytes() == b.to_numpy().tobytes()
+
+
+class Overlapped(NativeComponent):
+    """Steps in two halves like a remote component; logs the calls of every instance."""
+    type_name = "test_cs_overlapped"
+    variables = [Real("u", "input", 0.0), Real("y", "output", 0.0)]
+    log: list = []
+
+    def do_step_begin(self, t, dt):
+        Overlapped.log.append(("begin", self.name))
+        self._pending = (t, dt)
+
+    def do_step_end(self):
+        Overlapped.log.append(("end", self.name))
+        t, dt = self._pending
+        if t >= 0.0025 and self.name == "r2":
+            raise RuntimeError("lost")
+        self.do_step(t, dt)
+
+    def step(self, t, dt):
+        self.y = 0.5 * self.u + t
+
+
+class Logged(Fails):
+    type_name = "test_cs_logged"
+
+    def step(self, t, dt):
+        Overlapped.log.append(("step", self.name))
+        self.y = self.u - 1.0
+
+
+def test_jacobi_puts_every_concurrent_step_in_flight_first():
+    def build():
+        return system_of({"a": Logged, "r1": Overlapped, "b": Logged, "r2": Overlapped},
+                         [("a.y", "r1.u"), ("r1.y", "b.u"), ("b.y", "r2.u"), ("r2.y", "a.u")])
+    logs, frames = [], []
+    for compiled in (False, True):
+        Overlapped.log = []
+        r, f, _ = record(build, "jacobi", compiled, stop=0.01)
+        assert r.status == "failed" and "component 'r2'" in r.error and "lost" in r.error
+        logs.append(Overlapped.log[:6])
+        frames.append(f.to_numpy())
+    assert logs[0] == [("step", "a"), ("begin", "r1"), ("step", "b"), ("begin", "r2"),
+                       ("end", "r1"), ("end", "r2")]          # generic: component order
+    assert logs[1] == [("begin", "r1"), ("begin", "r2"), ("step", "a"), ("step", "b"),
+                       ("end", "r1"), ("end", "r2")]
+    assert frames[0].tobytes() == frames[1].tobytes() and len(frames[0]) == 4  # t = 0..3 ms
