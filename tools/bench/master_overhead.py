@@ -58,22 +58,18 @@ def fit(rows: list[dict]) -> dict:
     return {"intercept": a, "per_component": b, "r2": r2}
 
 
-def recorder_costs(repeat: int, rows: int = 20000) -> dict:
-    """us per row on the in-process rig: sampling every output, and chunk -> columns."""
+def recorder_costs(repeat: int, rows: int = 5000) -> dict:
+    """us per row on the in-process rig: sampling every output, and chunk -> columns
+    (the chunk is what a MemoryRecorder kept of a run of ``rows`` steps)."""
     import pyarrow as pa
     from cosim.models.rig import rig_system
-    from cosim.observers import Sampler, float_columns
+    from cosim.observers import MemoryRecorder, float_columns
     system = rig_system()
-    Execution(system, stop=0.01).run()
-    sampler = Sampler()
-    sampler.bind(system)
-    sample = sampler.sample
-
-    def sampling():
-        t0 = time.perf_counter()
-        chunk = [sample(i) for i in range(rows)]
-        return time.perf_counter() - t0, chunk
-    best, chunk = min((sampling() for _ in range(repeat)), key=lambda r: r[0])
+    ex = Execution(system, stop=rows * 0.001)
+    rec = MemoryRecorder()
+    ex.add_observer(rec)
+    ex.run()
+    chunk, sample = rec.rows, rec.sampler.sample
 
     def best_of(fn):
         runs = []
@@ -81,8 +77,9 @@ def recorder_costs(repeat: int, rows: int = 20000) -> dict:
             t0 = time.perf_counter()
             fn()
             runs.append(time.perf_counter() - t0)
-        return min(runs) / rows * 1e6
-    return {"columns": len(sampler.columns), "sample_us_per_row": best / rows * 1e6,
+        return min(runs) / len(chunk) * 1e6
+    return {"columns": len(rec.sampler.columns), "rows": len(chunk),
+            "sample_us_per_row": best_of(lambda: [sample(i) for i in range(len(chunk))]),
             "chunk_to_columns_us_per_row": {
                 "value_by_value": best_of(lambda: [pa.array(c, type=pa.float64())
                                                    for c in zip(*chunk)]),
