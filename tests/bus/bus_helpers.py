@@ -14,3 +14,18 @@ def wait_for(cond, timeout=5.0, interval=0.02):
             return True
         time.sleep(interval)
     return cond()
+
+
+def stopped(pid: int) -> bool:
+    """Every thread of process ``pid`` is stopped (SIGSTOP takes effect asynchronously:
+    a thread running when ``kill`` returns may still answer a message)."""
+    import os
+    tasks = os.listdir(f"/proc/{pid}/task")
+    states = []
+    for tid in tasks:
+        try:
+            with open(f"/proc/{pid}/task/{tid}/stat") as f:
+                states.append(f.read().rsplit(")", 1)[1].split()[0])
+        except FileNotFoundError:   # a thread that just ended
+            pass
+    return bool(states) and all(s in ("T", "t") for s in states)

@@ -6,6 +6,7 @@ import time
 
 import pytest
 
+from bus_helpers import stopped, wait_for
 from cosim import registry
 from cosim.bus import RemoteLost, RemoteNotFound, codec, connect_remote, keys, spawn_remote
 from cosim.bus.session import loopback_endpoint, open_session
@@ -208,6 +209,7 @@ def test_hung_server_times_out_with_remote_lost(serve):
         _init(r)
         r.do_step(0.0, 0.1)
         os.kill(proc.pid, signal.SIGSTOP)   # alive for Zenoh, but never answers
+        assert wait_for(lambda: stopped(proc.pid))
         t0 = time.monotonic()
         with pytest.raises(RemoteLost, match=r"component 'g', t = 0.1 s: .*no reply within 1 s"):
             r.do_step(0.1, 0.1)
