@@ -57,8 +57,18 @@ def _print_summary(s: dict) -> None:
         print(f"warning   {w}")
     if s.get("run_id"):
         print(f"run id    {s['run_id']}")
-    if s.get("overruns"):
-        print(f"overruns  {s['overruns']} macro steps started late (real-time clock)")
+    rt = s.get("realtime")
+    if rt:
+        late = rt["lateness_s"]
+        ms = (lambda v: "-" if v is None else f"{1e3 * v:.3f}")
+        print(f"realtime  lateness p50 {ms(late['p50'])} / p99 {ms(late['p99'])} / max "
+              f"{ms(late['max'])} ms, {rt['missed_deadlines']} missed deadline(s) "
+              f"(policy {rt['overrun_policy']}"
+              + (f", {rt['skipped_deadlines']} skipped, lag {rt['lag_s']:.6g} s" if
+                 rt["skipped_deadlines"] else "") + ")")
+        for h in rt["hardening"]:
+            print(f"hardening {h['item']} {h['requested']}: "
+                  + ("applied" if h["applied"] else f"refused ({h['reason']})"))
     print(f"output    {s['output']}")
     if s.get("figure"):
         print(f"figure    {s['figure']}")
@@ -74,12 +84,15 @@ def cmd_run(args) -> int:
                                             listen=[args.telemetry]))
         print(f"telemetry on {args.telemetry}: cosim monitor <run id> --connect {args.telemetry}",
               file=sys.stderr)
-    if args.real_time is not None:
-        from .master import WallClock
-        clock = WallClock(args.real_time, max_lateness_s=args.watchdog)
+    realtime = {k: v for k, v in (
+        ("speed", args.real_time), ("watchdog", args.watchdog), ("overrun", args.overrun),
+        ("priority", args.rt_priority), ("scheduler", args.rt_scheduler),
+        ("lock_memory", args.lock_memory or None), ("cpus", args.cpus),
+        ("freeze_gc", args.freeze_gc or None)) if v is not None}
     try:
         s = run_scenario(args.scenario, args.output, args.until, progress=prog,
-                         plot=not args.no_plot, observers=observers, clock=clock)
+                         plot=not args.no_plot, observers=observers, clock=clock,
+                         realtime=realtime or None)
     finally:
         prog.close()
     if args.json:
@@ -200,8 +213,18 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--real-time", nargs="?", type=float, const=1.0, metavar="SPEED",
                    help="pace to the wall clock (SPEED x real time, default 1)")
     r.add_argument("--watchdog", type=float, metavar="SECONDS",
-                   help="with --real-time: stop (safe state, exit 3) when a step starts "
-                        "this late")
+                   help="real time: stop (safe state, exit 5) when a step starts this late")
+    r.add_argument("--overrun", choices=("catch-up", "skip", "abort"),
+                   help="real time: what a missed deadline does (default catch-up)")
+    r.add_argument("--rt-priority", type=int, metavar="N",
+                   help="real time: run the loop at real-time priority N (1-99)")
+    r.add_argument("--rt-scheduler", choices=("fifo", "rr"),
+                   help="with --rt-priority: SCHED_FIFO (default) or SCHED_RR")
+    r.add_argument("--lock-memory", action="store_true", help="real time: mlockall")
+    r.add_argument("--cpus", type=lambda v: [int(c) for c in v.split(",")], metavar="LIST",
+                   help="real time: pin the loop to these CPUs (e.g. 2,3)")
+    r.add_argument("--freeze-gc", action="store_true",
+                   help="real time: freeze and disable the garbage collector in the loop")
     r.add_argument("--telemetry", metavar="ENDPOINT",
                    help="publish outputs live on Zenoh, listening on ENDPOINT "
                         "(e.g. tcp/127.0.0.1:7450)")

@@ -220,6 +220,7 @@ class Recorder(MemoryRecorder):
             self._consolidate()
         self.metadata.update({
             "faults": getattr(result, "faults", []),
+            "realtime": getattr(result, "realtime", None),
             "status": getattr(result, "status", "unknown"),
             "error": getattr(result, "error", None),
             "t_end": getattr(result, "t_end", None),

@@ -73,6 +73,7 @@ class Limit:
     min: float | None = None
     max: float | None = None
     max_rate: float | None = None
+    name: str | None = None          # a label such as "max_line_tension", in messages
 
     def violation(self, value: float, previous: float | None = None,
                   dt: float | None = None) -> str | None:
@@ -174,3 +175,60 @@ class Supervisor:
             hook = getattr(obs, "on_fault", None)
             if hook is not None:
                 hook(fault)
+
+
+#: friendly names for limits in the force path: name -> (bound, unit the signal must have)
+NAMED_LIMITS = {
+    "max_line_tension": ("max", "N"),
+    "min_pretension": ("min", "N"),
+    "max_motor_speed": ("max", "rad/s"),
+    "max_motor_current": ("max", "A"),
+    "max_command_rate": ("max_rate", None),
+}
+
+
+class LimitMonitor:
+    """Checks :class:`Limit` s on signals after every macro step (the master's thread).
+
+    A broken limit is reported to the supervisor as a fault ``kind="limit"``
+    from the signal's component (so the run's policy and per-component
+    overrides apply), once per limit: under ``degraded`` the run goes on and
+    the limit stays latched. Values and rates are in the signal's own unit;
+    a rate is taken over the signal's component step (its values are held in
+    between), at that component's steps only.
+    """
+
+    def __init__(self, limits: list[Limit], system, base_ns: int, step_ns: dict[str, int]):
+        from .component import VarType
+        from .errors import UserError
+        self.items = []
+        for lim in limits:
+            comp, var = system.variable(lim.signal)
+            if var.type != VarType.REAL:
+                raise UserError(f"limit on {lim.signal}: it is {var.type.value}, "
+                                "a limit needs a Real signal")
+            stride = step_ns.get(comp, base_ns) // base_ns
+            read = system.component(comp).reader(VarType.REAL, (var.vr,))
+            self.items.append([lim, comp, read, stride, stride * base_ns / 1e9, None])
+        self.supervisor: Supervisor | None = None
+        self.tripped: set[int] = set()
+
+    def start(self, supervisor: Supervisor) -> None:
+        """Bind the supervisor and take the initial values (the first rate's reference)."""
+        self.supervisor = supervisor
+        for item in self.items:
+            item[5] = float(item[2]()[0])
+
+    def check(self, n: int) -> None:
+        """After macro step ``n`` - 1 ended (``n`` steps done)."""
+        for i, item in enumerate(self.items):
+            lim, comp, read, stride, dt, prev = item
+            value = float(read()[0])
+            rate_due = lim.max_rate is not None and not n % stride
+            bad = lim.violation(value, prev if rate_due else None, dt)
+            if rate_due or prev is None:
+                item[5] = value
+            if bad is not None and i not in self.tripped:
+                self.tripped.add(i)
+                label = f"{lim.name}: " if lim.name else ""
+                self.supervisor.report(comp, "limit", label + bad)

@@ -19,7 +19,7 @@ from typing import Any, Callable
 
 from ..component import ComponentError, VarType
 from ..errors import UserError
-from ..safety import Supervisor
+from ..safety import Limit, LimitMonitor, Supervisor
 from ..timebase import to_ns
 from .algorithms import ALGORITHMS, compile_plan, make_stepper, publish
 from .clock import SimulationClock
@@ -37,7 +37,7 @@ class RunResult:
     error: str | None = None
     exit_code: int = 0
     warnings: list[str] = field(default_factory=list)
-    overruns: int = 0            # wall-clock runs: macro steps started late
+    overruns: int = 0            # wall-clock runs: missed deadlines
 
     @property
     def real_time_factor(self) -> float:
@@ -46,13 +46,15 @@ class RunResult:
 
     sim_time: float = 0.0        # s simulated in this run
     faults: list[dict] = field(default_factory=list)   # cosim.safety.Fault.as_dict()
+    realtime: dict | None = None  # wall-clock runs: WallClock.report()
 
     def as_dict(self) -> dict[str, Any]:
         return {"status": self.status, "steps": self.steps, "t_end": self.t_end,
                 "sim_time": self.sim_time, "wall_time": self.wall_time,
                 "real_time_factor": self.real_time_factor, "error": self.error,
                 "exit_code": self.exit_code, "warnings": self.warnings,
-                "overruns": self.overruns, "faults": self.faults}
+                "overruns": self.overruns, "faults": self.faults,
+                **({"realtime": self.realtime} if self.realtime is not None else {})}
 
 
 class Execution:
@@ -64,14 +66,18 @@ class Execution:
     loops, resolved at initialization by fixed-point iteration.
     ``supervisor`` (:class:`cosim.safety.Supervisor`) receives faults; a
     component with ``attach_supervisor(supervisor, name)`` is handed it at
-    initialization.
+    initialization. ``limits`` (:class:`cosim.safety.Limit`) are checked after
+    every macro step (:class:`cosim.safety.LimitMonitor`). A real-time clock's
+    signals (:class:`cosim.master.clock.ClockSignals`) join the system as
+    component ``master``.
     """
 
     def __init__(self, system: System, algorithm: str = "gauss-seidel",
                  base_step: float | str = 1e-3, start: float | str = 0.0,
                  stop: float | str = 10.0, clock=None, order: list[str] | None = None,
                  extrapolation: str = "none", init_iterations: int = 1,
-                 init_tolerance: float = 1e-10, supervisor: Supervisor | None = None):
+                 init_tolerance: float = 1e-10, supervisor: Supervisor | None = None,
+                 limits: list[Limit] | None = None):
         if algorithm not in ALGORITHMS:
             raise UserError(f"unknown algorithm '{algorithm}', expected one of: {', '.join(ALGORITHMS)}")
         if extrapolation not in ("none", "linear"):
@@ -89,6 +95,12 @@ class Execution:
         if (self.stop_ns - self.start_ns) % self.base_ns:
             raise UserError(f"stop - start = {(self.stop_ns - self.start_ns) / 1e9} s "
                             f"is not a multiple of base_step {base_step} s")
+        self.clock = clock or SimulationClock()
+        if getattr(self.clock, "signals", None) is not None:
+            if "master" in system.entries:
+                raise UserError("component name 'master' is reserved for the real-time "
+                                "clock's signals in a real-time run")
+            system.add("master", self.clock.signals)
         self.step_ns: dict[str, int] = {}
         for name, e in system.entries.items():
             ns = self.base_ns if e.step is None else to_ns(e.step)
@@ -96,10 +108,11 @@ class Execution:
                 raise UserError(f"step of '{name}' ({e.step} s) must be a positive multiple "
                                 f"of base_step ({base_step} s)")
             self.step_ns[name] = ns
-        self.clock = clock or SimulationClock()
         self.supervisor = supervisor or Supervisor()
         self.supervisor.attach(self)
         self.order = self._order(order)
+        self.monitor = (LimitMonitor(limits, system, self.base_ns, self.step_ns)
+                        if limits else None)
         self.init_iterations = int(init_iterations)
         self.init_tolerance = init_tolerance
         self.observers: list = []
@@ -214,10 +227,19 @@ class Execution:
             unexpected = e
         finally:
             wall = time.perf_counter() - wall0
+            realtime = None
+            if self.clock.real_time:
+                self.clock.stop()
+                realtime = self.clock.report()
             result = RunResult(status, self.steps, self.time_ns / 1e9, wall, error, code,
                                list(self.warnings), self.clock.overruns,
                                sim_time=(self.time_ns - t_begin) / 1e9,
-                               faults=[f.as_dict() for f in self.supervisor.faults])
+                               faults=[f.as_dict() for f in self.supervisor.faults],
+                               realtime=realtime)
+            for h in (realtime or {}).get("hardening", []):
+                if not h["applied"]:
+                    result.warnings.append(f"real-time hardening {h['item']} "
+                                           f"{h['requested']} refused: {h['reason']}")
             if status != "completed" or self.time_ns >= self.stop_ns:
                 self._finish(result, started)
         if unexpected is not None:
@@ -227,10 +249,16 @@ class Execution:
     def _loop(self, stop_ns: int, progress, wall0: float) -> None:
         step, observers, events = self._step, self.observers, self.events
         base, start = self.base_ns, self.start_ns
-        clock, supervisor = self.clock, self.supervisor
+        clock, supervisor, monitor = self.clock, self.supervisor, self.monitor
         n = (self.time_ns - start) // base
         n_stop = (stop_ns - start) // base
-        clock.start(self.time_ns)
+        if clock.real_time:
+            clock.start(self.time_ns, base, supervisor)
+            done = clock.step_done
+        else:
+            done = None
+        if monitor is not None:
+            monitor.start(supervisor)
         next_report = wall0 + 0.2
         while n < n_stop:
             t_ns = start + n * base
@@ -240,11 +268,15 @@ class Execution:
             if events:
                 self._apply_events(t_ns)
             step(n, t_ns)
+            if done is not None:
+                done()
             n += 1
             self.time_ns = start + n * base
             self.steps += 1
             for obs in observers:
                 obs.observe(self.time_ns)
+            if monitor is not None:
+                monitor.check(n)
             if progress is not None and not n & 255:
                 now = time.perf_counter()
                 if now >= next_report:

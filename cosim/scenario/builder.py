@@ -13,14 +13,19 @@ import re
 import uuid
 from pathlib import Path
 
-from .. import registry
+from pydantic import ValidationError
+
+from .. import registry, units
 from ..errors import UserError
 from ..events import Event
 from ..component import _coerce
+from ..component import VarType
 from ..master import Execution, System, WallClock
+from ..master.hardening import Hardening
+from ..safety import NAMED_LIMITS, Limit, Supervisor
 from ..timebase import to_ns
 from .loader import Source
-from .schema import ConnectionSpec, Scenario
+from .schema import ConnectionSpec, RealtimeSpec, Scenario
 
 _ARROW = re.compile(r"^\s*(\S+)\s*->\s*(\S+)\s*$")
 
@@ -106,8 +111,68 @@ def connection_ends(item) -> tuple[str, str, float, float]:
     return m.group(1), m.group(2), 1.0, 0.0
 
 
+def make_clock(scenario: Scenario, overrides: dict | None = None) -> WallClock | None:
+    """The scenario's wall clock (``realtime:``, or ``real_time``/``watchdog``), with
+    ``overrides`` (the CLI's real-time options) on top; None for an offline run."""
+    rt = scenario.realtime
+    if rt is None and scenario.real_time:
+        speed = 1.0 if scenario.real_time is True else float(scenario.real_time)
+        rt = RealtimeSpec(speed=speed, watchdog=scenario.watchdog)
+    if overrides:
+        try:
+            rt = RealtimeSpec(**{**(rt.model_dump() if rt else {}), **overrides})
+        except ValidationError as e:
+            err = e.errors()[0]
+            raise UserError(f"{err['msg']}", "command line: --"
+                            + "-".join(str(x) for x in err["loc"]).replace("_", "-")) from None
+    if rt is None:
+        return None
+    hardening = Hardening(rt.priority, rt.scheduler, rt.lock_memory, rt.cpus, rt.freeze_gc)
+    return WallClock(rt.speed, rt.tolerance, rt.watchdog, rt.overrun,
+                     hardening if hardening.requested() else None)
+
+
+def make_limits(scenario: Scenario, system: System, src: Source) -> list[Limit]:
+    """``safety.limits`` as :class:`cosim.safety.Limit` s; each signal must exist, be
+    Real and, for a named limit, carry a compatible unit (located errors)."""
+    limits = []
+    for i, spec in enumerate(scenario.safety.limits):
+        here = src.where("safety", "limits", i, "signal")
+        try:
+            _, var = system.variable(spec.signal)
+        except UserError as e:
+            raise UserError(e.message, here) from None
+        if var.type != VarType.REAL:
+            raise UserError(f"{spec.signal} is {var.type.value}; a limit needs a Real signal",
+                            here)
+        bounds = {k: getattr(spec, k) for k in ("min", "max", "max_rate")}
+        name = next((k for k in NAMED_LIMITS if getattr(spec, k) is not None), None)
+        if name is not None:
+            bound, unit = NAMED_LIMITS[name]
+            bounds[bound] = getattr(spec, name)
+            if unit:
+                try:
+                    units.conversion(var.unit or unit, unit)
+                except units.UnitError:
+                    raise UserError(f"{name} needs a signal in {unit} (or a compatible unit), "
+                                    f"{spec.signal} is in {var.unit}", here) from None
+        limits.append(Limit(spec.signal, name=name, **bounds))
+    return limits
+
+
+def make_supervisor(scenario: Scenario, system: System, src: Source) -> Supervisor:
+    """The run's fault policy; the real-time clock (source ``master``) stops the run
+    on a watchdog or an ``abort`` overrun unless ``policies.master`` says otherwise."""
+    names = set(system.entries) | {"master", "estop"}
+    for key in scenario.safety.policies:
+        if key not in names:
+            raise UserError(f"policy for unknown source '{key}' (have: "
+                            f"{', '.join(sorted(names))})", src.where("safety", "policies", key))
+    return Supervisor(scenario.safety.policy, {"master": "abort", **scenario.safety.policies})
+
+
 def build(scenario: Scenario, src: Source, run_id: str | None = None,
-          clock=None) -> Execution:
+          clock=None, realtime: dict | None = None) -> Execution:
     """The execution for ``scenario``; components are created and connected."""
     base = src.path.parent
     run_id = run_id or uuid.uuid4().hex[:12]
@@ -129,16 +194,19 @@ def build(scenario: Scenario, src: Source, run_id: str | None = None,
                 system.connect(*connection_ends(item))
             except UserError as e:
                 raise UserError(e.message, src.where("connections", i)) from None
-        if clock is None and scenario.real_time:
-            speed = 1.0 if scenario.real_time is True else float(scenario.real_time)
-            clock = WallClock(speed, max_lateness_s=scenario.watchdog)
+        if clock is None:
+            clock = make_clock(scenario, realtime)
+        limits = make_limits(scenario, system, src)
+        supervisor = make_supervisor(scenario, system, src)
         try:
             ex = Execution(system, scenario.algorithm, scenario.base_step, scenario.start,
                            scenario.stop, clock=clock, order=scenario.order,
                            extrapolation=scenario.extrapolation,
-                           init_iterations=scenario.init_iterations)
+                           init_iterations=scenario.init_iterations,
+                           supervisor=supervisor, limits=limits)
         except UserError as e:
-            key = ("order",) if "order" in e.message else (
+            key = ("order",) if "order" in e.message else ("components", "master") if (
+                "reserved" in e.message) else (
                 ("connections",) if "loop" in e.message else
                 ("components",) if "step of" in e.message else ("base_step",))
             raise UserError(e.message, src.where(*key)) from None

@@ -54,15 +54,19 @@ def default_output(path: str | os.PathLike, name: str | None) -> Path:
 
 def run_scenario(path: str | os.PathLike, out_dir: str | os.PathLike | None = None,
                  until: float | None = None, progress: Callable[[float], None] | None = None,
-                 plot: bool = True, observers=(), clock=None) -> dict:
-    """Run the scenario at ``path``; returns the summary (also written to summary.json)."""
+                 plot: bool = True, observers=(), clock=None,
+                 realtime: dict | None = None) -> dict:
+    """Run the scenario at ``path``; returns the summary (also written to summary.json).
+
+    ``realtime``: options of a ``realtime:`` block that override the scenario's
+    (and make the run real-time)."""
     sc, src = load(path)
     out = Path(out_dir) if out_dir else default_output(path, sc.name)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise UserError(f"cannot create the output directory {out}: {e.strerror}") from None
-    ex = build(sc, src, clock=clock)
+    ex = build(sc, src, clock=clock, realtime=realtime)
     try:
         return _run(ex, sc, src, path, out, until, progress, plot, observers)
     except BaseException:
@@ -79,7 +83,10 @@ def _run(ex, sc, src, path, out, until, progress, plot, observers) -> dict:
     variables = sc.record.variables
     if variables is None:
         variables = [f"{name}.*" for name in sc.components]
-    variables = list(dict.fromkeys(variables + _signals_needed(sc)))
+    extra = [lim.signal for lim in sc.safety.limits]
+    if ex.clock.real_time:      # lateness, compute time, missed deadlines, lag
+        extra.append("master.*")
+    variables = list(dict.fromkeys(variables + _signals_needed(sc) + extra))
     for i, ref in enumerate(variables):  # fail early, located, on a misspelt signal
         if not ref.endswith(".*"):
             try:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal, Union
+from typing import Annotated, Any, Literal, Union
 
 from ..metrics import METRICS
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
@@ -95,6 +95,57 @@ class PlotSpec(_Spec):
     panels: list[PanelSpec]
 
 
+class RealtimeSpec(_Spec):
+    """``realtime:``: pace to the wall clock (cosim.master.clock, cosim.master.hardening)."""
+    speed: float = Field(1.0, gt=0, allow_inf_nan=False)
+    overrun: Literal["catch-up", "skip", "abort"] = "catch-up"
+    tolerance: float | None = Field(None, gt=0, allow_inf_nan=False)  # s; default 10 % of a step
+    watchdog: float | None = Field(None, gt=0, allow_inf_nan=False)   # s
+    priority: int | None = Field(None, ge=1, le=99)     # real-time scheduling priority
+    scheduler: Literal["fifo", "rr"] = "fifo"
+    lock_memory: bool = False
+    cpus: list[Annotated[int, Field(ge=0)]] | None = Field(None, min_length=1)
+    freeze_gc: bool = False
+
+
+_LIMIT_NAMES = ("max_line_tension", "min_pretension", "max_motor_speed", "max_motor_current",
+                "max_command_rate")
+
+
+class LimitSpec(_Spec):
+    """One safety limit: ``signal`` and min/max/max_rate, or one named form (cosim.safety)."""
+    signal: str
+    min: float | None = Field(None, allow_inf_nan=False)
+    max: float | None = Field(None, allow_inf_nan=False)
+    max_rate: float | None = Field(None, gt=0, allow_inf_nan=False)
+    max_line_tension: float | None = Field(None, allow_inf_nan=False)
+    min_pretension: float | None = Field(None, allow_inf_nan=False)
+    max_motor_speed: float | None = Field(None, allow_inf_nan=False)
+    max_motor_current: float | None = Field(None, allow_inf_nan=False)
+    max_command_rate: float | None = Field(None, gt=0, allow_inf_nan=False)
+
+    @model_validator(mode="after")
+    def _bounds(self):
+        named = [k for k in _LIMIT_NAMES if getattr(self, k) is not None]
+        plain = [k for k in ("min", "max", "max_rate") if getattr(self, k) is not None]
+        if len(named) > 1 or (named and plain):
+            raise ValueError(f"give one named limit ({', '.join(named)}) or min/max/max_rate, "
+                             "not several")
+        if not named and not plain:
+            raise ValueError("give a bound: min, max, max_rate or one of "
+                             + ", ".join(_LIMIT_NAMES))
+        if self.min is not None and self.max is not None and not self.min < self.max:
+            raise ValueError(f"min ({self.min}) must be below max ({self.max})")
+        return self
+
+
+class SafetySpec(_Spec):
+    """``safety:``: the run's fault policy and the limits the master checks every step."""
+    policy: Literal["abort", "degraded"] = "abort"
+    policies: dict[str, Literal["abort", "degraded"]] = Field(default_factory=dict)
+    limits: list[LimitSpec] = Field(default_factory=list)
+
+
 class Scenario(_Spec):
     name: str | None = None
     description: str = ""
@@ -107,6 +158,8 @@ class Scenario(_Spec):
     init_iterations: int = Field(1, ge=1)
     real_time: Union[bool, float] = False     # true or a speed factor: pace to the wall clock
     watchdog: float | None = Field(None, gt=0)  # s: a real-time step this late stops the run
+    realtime: RealtimeSpec | None = None        # the full form of real_time + watchdog
+    safety: SafetySpec = Field(default_factory=SafetySpec)
     components: dict[str, ComponentSpec]
     connections: list[Union[str, ConnectionSpec]] = Field(default_factory=list)
     record: RecordSpec = Field(default_factory=RecordSpec)
@@ -127,4 +180,7 @@ class Scenario(_Spec):
             raise ValueError(f"stop ({self.stop} s) must be after start ({self.start} s)")
         if not self.components:
             raise ValueError("components: at least one component is needed")
+        if self.realtime is not None and (self.real_time or self.watchdog is not None):
+            raise ValueError("give either realtime: {...} or the short real_time/watchdog "
+                             "keys, not both")
         return self

@@ -335,7 +335,8 @@ def test_real_time_watchdog_stops_the_run():
     s.add("motor", Motor("motor"))
     result = Execution(s, base_step=0.01, stop=2.0,
                        clock=WallClock(max_lateness_s=0.05)).run()
-    assert result.status == "failed" and "watchdog" in result.error
+    assert (result.status, result.exit_code) == ("safe_stop", 5) and "watchdog" in result.error
+    assert [f["kind"] for f in result.faults] == ["overrun"]
     assert result.t_end < 0.5
     assert s.component("motor").safe
 
