@@ -198,6 +198,31 @@ def cmd_list(args) -> int:
     return 0
 
 
+def _seconds(text: str) -> float:
+    """A finite number > 0 (argparse type)."""
+    v = float(text)
+    if not 0 < v < float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text}")
+    return v
+
+
+def _priority(text: str) -> int:
+    v = int(text)
+    if not 1 <= v <= 99:
+        raise argparse.ArgumentTypeError(f"expected a priority 1..99, got {text}")
+    return v
+
+
+def _cpus(text: str) -> list[int]:
+    try:
+        cpus = [int(c) for c in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected CPU numbers like 2,3, got {text}") from None
+    if any(c < 0 for c in cpus):
+        raise argparse.ArgumentTypeError(f"CPU numbers are >= 0, got {text}")
+    return cpus
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="cosim", description=__doc__.split("\n")[0])
     p.add_argument("--version", action="version", version=f"cosim {__version__}")
@@ -210,18 +235,18 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--until", type=float, help="stop early at this time (s)")
     r.add_argument("--json", action="store_true", help="print the summary as JSON")
     r.add_argument("--no-plot", action="store_true", help="skip the figure")
-    r.add_argument("--real-time", nargs="?", type=float, const=1.0, metavar="SPEED",
+    r.add_argument("--real-time", nargs="?", type=_seconds, const=1.0, metavar="SPEED",
                    help="pace to the wall clock (SPEED x real time, default 1)")
-    r.add_argument("--watchdog", type=float, metavar="SECONDS",
+    r.add_argument("--watchdog", type=_seconds, metavar="SECONDS",
                    help="real time: stop (safe state, exit 5) when a step starts this late")
     r.add_argument("--overrun", choices=("catch-up", "skip", "abort"),
                    help="real time: what a missed deadline does (default catch-up)")
-    r.add_argument("--rt-priority", type=int, metavar="N",
+    r.add_argument("--rt-priority", type=_priority, metavar="N",
                    help="real time: run the loop at real-time priority N (1-99)")
     r.add_argument("--rt-scheduler", choices=("fifo", "rr"),
                    help="with --rt-priority: SCHED_FIFO (default) or SCHED_RR")
     r.add_argument("--lock-memory", action="store_true", help="real time: mlockall")
-    r.add_argument("--cpus", type=lambda v: [int(c) for c in v.split(",")], metavar="LIST",
+    r.add_argument("--cpus", type=_cpus, metavar="LIST",
                    help="real time: pin the loop to these CPUs (e.g. 2,3)")
     r.add_argument("--freeze-gc", action="store_true",
                    help="real time: freeze and disable the garbage collector in the loop")

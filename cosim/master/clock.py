@@ -176,20 +176,24 @@ class WallClock:
 
     def wait_until(self, t_ns: int) -> None:
         deadline = self._w0 + int((t_ns - self._t0) / self.speed)
-        now = self._now()
+        now = self._wait(deadline)
         late = now - deadline
         if late > self.tolerance_ns or (self.max_lateness_ns is not None
                                         and late > self.max_lateness_ns):
-            deadline = self._overrun(late, deadline, t_ns)
+            now = self._wait(self._overrun(late, deadline, t_ns))
+        self._start_ns = now
+        self._late = late
+
+    def _wait(self, deadline: int) -> int:
+        """Sleep until ``spin`` before ``deadline``, spin the rest; the time then (ns)."""
+        now = self._now()
         if now < deadline:
             if deadline - now > self.spin_ns:
                 self._sleep((deadline - now - self.spin_ns) / 1e9)
             now = self._now()
             while now < deadline:
                 now = self._now()
-            late = max(late, now - deadline)
-        self._start_ns = now
-        self._late = late
+        return now
 
     def _overrun(self, late: int, deadline: int, t_ns: int) -> int:
         """Watchdog and overrun policy for a step ``late`` ns late; its new deadline."""

@@ -175,16 +175,13 @@ def test_named_limit_checks_the_unit(tmp_path, capsys):
     assert main(["validate", write(tmp_path, ok)]) == 0
 
 
-def test_bad_policy_and_realtime_blocks_are_located(tmp_path, capsys):
-    bad = SCENARIO + "  policies: {nobody: degraded}\n"
-    assert main(["validate", write(tmp_path, bad)]) == 2
-    assert "safety.policies.nobody" in capsys.readouterr().err
-    both = SCENARIO + "real_time: true\nrealtime: {overrun: skip}\n"
-    assert main(["validate", write(tmp_path, both)]) == 2
-    assert "not both" in capsys.readouterr().err
-    prio = SCENARIO + "realtime: {priority: 0}\n"
-    assert main(["validate", write(tmp_path, prio)]) == 2
-    assert "realtime.priority" in capsys.readouterr().err
-    pol = SCENARIO + "realtime: {overrun: later}\n"
-    assert main(["validate", write(tmp_path, pol)]) == 2
-    assert "realtime.overrun" in capsys.readouterr().err
+@pytest.mark.parametrize("extra,expect", [
+    ("  policies: {nobody: degraded}\n", "safety.policies.nobody"),
+    ("real_time: true\nrealtime: {overrun: skip}\n", "not both"),
+    ("realtime: {priority: 0}\n", "realtime.priority"),
+    ("realtime: {overrun: later}\n", "realtime.overrun"),
+    ("realtime: {cpus: []}\n", "realtime.cpus"),
+])
+def test_bad_policy_and_realtime_blocks_are_located(tmp_path, capsys, extra, expect):
+    assert main(["validate", write(tmp_path, SCENARIO + extra)]) == 2
+    assert expect in capsys.readouterr().err

@@ -127,6 +127,27 @@ def test_watchdog_quiet_below_its_limit():
     assert r.status == "completed" and r.overruns == 2
 
 
+@pytest.mark.parametrize("policy,late_ms,end_ms", [("catch-up", 2, 91), ("skip", 2, 101)])
+def test_a_late_wake_up_is_a_missed_deadline(policy, late_ms, end_ms):
+    """The OS wakes the master 2 ms late before step 5: missed; skip then drops deadline 5."""
+    fake = FakeTime()
+    sleep = fake.sleep
+
+    def oversleep(s):
+        sleep(s)
+        if len(fake.sleeps) == 5:
+            fake.ns += late_ms * MS
+
+    clock = WallClock(overrun=policy, spin_s=0.0, now_ns=fake.now, sleep=oversleep)
+    s = System()
+    s.add("w", Worker("w", fake, {}))
+    r = Execution(s, base_step=0.01, stop=0.1, clock=clock).run()
+    assert r.status == "completed" and r.overruns == 1
+    assert clock.lateness[5] == pytest.approx(late_ms / 1e3)
+    assert fake.ns == end_ms * MS
+    assert r.realtime["lag_s"] == pytest.approx(0.01 if policy == "skip" else 0.0)
+
+
 def test_sleep_then_spin_to_the_deadline():
     fake = FakeTime()
 
