@@ -2,7 +2,8 @@
 
 Exit status: 0 success, 1 failed expectations (``cosim test``), 2 bad input
 (a located message, no traceback), 3 a component failed during the run,
-4 a remote component was lost, 130 interrupted. ``COSIM_DEBUG=1`` shows
+4 a remote component was lost, 5 safe stop on a fault (limit, real-time
+overrun or watchdog, e-stop), 130 interrupted. ``COSIM_DEBUG=1`` shows
 tracebacks of internal errors.
 """
 
