@@ -20,7 +20,10 @@ each segment, where the first macro step computes the drive's exact discretisati
 (tens of ms, once per run) and the following steps catch up.
 
     python tools/bench/realtime.py [--seconds 60] [--rates 100,1000] [--segments 3]
-                                   [--freeze-gc] [--priority N]
+                                   [--freeze-gc] [--priority N] [--lock-memory]
+
+The hardening options apply to both loops alike (needs root or CAP_SYS_NICE; each
+is reported applied or refused).
 """
 
 from __future__ import annotations
@@ -37,6 +40,7 @@ from array import array
 from pathlib import Path
 
 from cosim.master.clock import percentiles
+from cosim.master.hardening import Hardening
 from cosim.observers import Recorder
 from cosim.scenario import build, load
 from cosim.scenario.schema import RealtimeSpec
@@ -93,7 +97,13 @@ def measure_rate(rate: int, seconds: float, segments: int, rt: dict,
     warm = round(warmup * rate)
     bare, loop, steady, compute, hardening = array("d"), array("d"), array("d"), array("d"), []
     for _ in range(segments):       # alternate, so both see the same load
-        bare.extend(bare_loop(period_ns, seg_steps))
+        hard = Hardening(rt["priority"], lock_memory=rt["lock_memory"],
+                         freeze_gc=rt["freeze_gc"])          # the same for both loops
+        hard.apply()
+        try:
+            bare.extend(bare_loop(period_ns, seg_steps))
+        finally:
+            hard.restore()
         late, comp, report = cosim_loop(rate, seg, rt)
         loop.extend(late)
         steady.extend(late[warm:])
@@ -132,13 +142,15 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=60.0, help="per rate and loop")
     ap.add_argument("--rates", default="100,1000", help="Hz, comma separated")
     ap.add_argument("--segments", type=int, default=3, help="alternations bare/cosim")
-    ap.add_argument("--freeze-gc", action="store_true", help="cosim loop: freeze the GC")
-    ap.add_argument("--priority", type=int, help="cosim loop: SCHED_FIFO priority")
+    ap.add_argument("--freeze-gc", action="store_true", help="both loops: freeze the GC")
+    ap.add_argument("--priority", type=int, help="both loops: SCHED_FIFO priority")
+    ap.add_argument("--lock-memory", action="store_true", help="both loops: mlockall")
     ap.add_argument("--warmup", type=float, default=0.25,
                     help="s at the start of each cosim segment left out of cosim_steady")
     ap.add_argument("--proxy-seconds", type=float, default=10.0)
     args = ap.parse_args()
-    rt = {"overrun": "catch-up", "freeze_gc": args.freeze_gc, "priority": args.priority}
+    rt = {"overrun": "catch-up", "freeze_gc": args.freeze_gc, "priority": args.priority,
+          "lock_memory": args.lock_memory}
     out = {"benchmark": "realtime", "python": platform.python_version(),
            "machine": platform.machine(), "cpus": os.cpu_count(),
            "loop": f"{SCENARIO.relative_to(ROOT)} (7 components, recorded to Parquet), "
