@@ -263,3 +263,26 @@ def test_short_real_time_run_records_lateness(tmp_path):
     assert df["master.lateness"].iloc[1:].max() == pytest.approx(late["max"])
     meta = json.loads((tmp_path / "out" / "metadata.json").read_text())
     assert meta["realtime"]["steps"] == 100 and meta["units"]["master.lateness"] == "s"
+
+
+def test_scenario_clock_short_form_full_form_and_cli_overrides(tmp_path):
+    from cosim.errors import UserError
+    from cosim.scenario import load
+    from cosim.scenario.builder import make_clock
+    head = "stop: 1.0\nbase_step: 0.01\ncomponents: {g: {type: gain}}\n"
+
+    def clock(extra, overrides=None):
+        p = tmp_path / "s.yaml"
+        p.write_text(head + extra)
+        return make_clock(load(p)[0], overrides)
+
+    assert clock("") is None
+    c = clock("real_time: 2.0\nwatchdog: 0.05\n")
+    assert (c.speed, c.max_lateness_ns, c.policy, c.hardening) == (2.0, 50 * MS, "catch-up", None)
+    c = clock("realtime: {overrun: skip, watchdog: 0.5, freeze_gc: true, cpus: [0]}\n",
+              {"overrun": "abort"})
+    assert (c.policy, c.max_lateness_ns) == ("abort", 500 * MS)
+    assert (c.hardening.freeze_gc, c.hardening.cpus, c.hardening.priority) == (True, [0], None)
+    assert clock("", {"speed": 1.0}).speed == 1.0          # --real-time on an offline scenario
+    with pytest.raises(UserError, match="--priority"):
+        clock("", {"priority": 200})
