@@ -57,6 +57,14 @@ connections:
   - observer.f_hat -> ctrl.f_fb
   - ctrl.u -> winch.u
   - ctrl.u -> observer.u
+safety:       # checked after every macro step; a violation: safe state (0 V), exit 5
+  policy: abort
+  limits:
+    - {signal: vessel.T, max_line_tension: 12.0}    # N (peak in this run ~7.9 N)
+    - {signal: vessel.T, min_pretension: 1.0}       # N: the line stays taut (min ~2.5 N)
+    - {signal: winch.i, max_motor_current: 5.0}     # A (peak ~2.0 A)
+    - {signal: winch.speed, max_motor_speed: 2000}  # rpm (peak ~1170 rpm)
+    - {signal: ctrl.u, max_command_rate: 1000}      # V/s (noise-driven peak ~210 V/s)
 record:
   variables: [mooring.f_ref, wave.heave, wave.heave_rate, vessel.T, ring.f_meas, observer.f_hat, wave.z, ctrl.u, winch.speed, winch.i]
 expect:

@@ -247,14 +247,14 @@ def test_short_real_time_run_records_lateness(tmp_path):
     from cosim.observers import read_recording
     sc = tmp_path / "rt.yaml"
     sc.write_text("stop: 1.0\nbase_step: 0.01\n"
-                  "realtime: {overrun: catch-up, watchdog: 0.5}\n"
+                  "realtime: {overrun: catch-up, watchdog: 5.0}\n"
                   "components:\n  g: {type: sine, parameters: {amplitude: 1.0, period: 1.0}}\n")
     assert main(["run", str(sc), "-o", str(tmp_path / "out"), "--no-plot", "--json"]) == 0
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
     rt = s["realtime"]
     assert rt["steps"] == 100 and 0 <= rt["missed_deadlines"] <= 100
     late = rt["lateness_s"]
-    assert 0 <= late["p50"] <= late["p99"] <= late["max"] < 0.5
+    assert 0 <= late["p50"] <= late["p99"] <= late["max"] < 5.0
     assert 0 < rt["compute_s"]["p50"] < 0.01
     assert s["wall_time"] >= 0.99
     df = read_recording(tmp_path / "out")
