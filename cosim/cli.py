@@ -237,7 +237,8 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--json", action="store_true", help="print the summary as JSON")
     r.add_argument("--no-plot", action="store_true", help="skip the figure")
     r.add_argument("--real-time", nargs="?", type=_seconds, const=1.0, metavar="SPEED",
-                   help="pace to the wall clock (SPEED x real time, default 1)")
+                   help="pace to the wall clock (SPEED x real time, default 1); the options "
+                        "below override the scenario's realtime: block and also turn it on")
     r.add_argument("--watchdog", type=_seconds, metavar="SECONDS",
                    help="real time: stop (safe state, exit 5) when a step starts this late")
     r.add_argument("--overrun", choices=("catch-up", "skip", "abort"),

@@ -286,3 +286,17 @@ def test_scenario_clock_short_form_full_form_and_cli_overrides(tmp_path):
     assert clock("", {"speed": 1.0}).speed == 1.0          # --real-time on an offline scenario
     with pytest.raises(UserError, match="--priority"):
         clock("", {"priority": 200})
+
+
+def test_cli_real_time_options_turn_it_on_and_are_reported(tmp_path, capsys):
+    from cosim.cli import main
+    sc = tmp_path / "off.yaml"
+    sc.write_text("stop: 1.0\nbase_step: 0.01\ncomponents: {g: {type: gain}}\n")
+    out = tmp_path / "o"
+    assert main(["run", str(sc), "-o", str(out), "--real-time", "20", "--freeze-gc",
+                 "--overrun", "skip", "--watchdog", "5"]) == 0
+    text = capsys.readouterr().out
+    assert "policy skip" in text and "hardening freeze_gc gc.freeze + gc.disable: applied" in text
+    rt = json.loads((out / "summary.json").read_text())["realtime"]
+    assert (rt["speed"], rt["overrun_policy"], rt["watchdog_s"], rt["steps"]) == (20.0, "skip", 5.0, 100)
+    assert rt["period_s"] == pytest.approx(0.0005) and gc.isenabled()
