@@ -2,8 +2,7 @@
 
 Exit status: 0 success, 1 failed expectations (``cosim test``), 2 bad input
 (a located message, no traceback), 3 a component failed during the run,
-4 a remote component was lost, 5 safe stop on a fault (limit, real-time
-overrun or watchdog, e-stop), 130 interrupted. ``COSIM_DEBUG=1`` shows
+4 a remote component was lost, 130 interrupted. ``COSIM_DEBUG=1`` shows
 tracebacks of internal errors.
 """
 
@@ -78,7 +77,7 @@ def _print_summary(s: dict) -> None:
 def cmd_run(args) -> int:
     from .scenario import run_scenario
     prog = Progress()
-    observers, clock = [], None
+    observers = []
     if args.telemetry:
         from .bus.telemetry import TelemetryPublisher
         observers.append(TelemetryPublisher(decimation=args.telemetry_decimation,
@@ -92,7 +91,7 @@ def cmd_run(args) -> int:
         ("freeze_gc", args.freeze_gc or None)) if v is not None}
     try:
         s = run_scenario(args.scenario, args.output, args.until, progress=prog,
-                         plot=not args.no_plot, observers=observers, clock=clock,
+                         plot=not args.no_plot, observers=observers,
                          realtime=realtime or None)
     finally:
         prog.close()
