@@ -165,10 +165,10 @@ class Recorder(MemoryRecorder):
             "status": "running",
         })
         self._write_metadata()
-        if self.format == "parquet":    # pyarrow's first use costs ~0.3 s: now, not mid-run
-            import pyarrow as pa
-            import pyarrow.parquet  # noqa: F401
-            pa.array([0.0], type=pa.float64())
+        if self.format == "parquet":   # warm up now: the first write costs ~0.4 s (imports,
+            import pyarrow as pa       # lazy init), which would stall a live loop mid-run
+            import pyarrow.parquet as pq
+            pq.write_table(pa.table({"time": pa.array([0.0])}), pa.BufferOutputStream())
         if self.format == "csv":
             with open(self.path, "w") as f:
                 f.write(",".join(self.sampler.columns) + "\n")
