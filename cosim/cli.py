@@ -58,8 +58,18 @@ def _print_summary(s: dict) -> None:
         print(f"warning   {w}")
     if s.get("run_id"):
         print(f"run id    {s['run_id']}")
-    if s.get("overruns"):
-        print(f"overruns  {s['overruns']} macro steps started late (real-time clock)")
+    rt = s.get("realtime")
+    if rt:
+        late = rt["lateness_s"]
+        ms = (lambda v: "-" if v is None else f"{1e3 * v:.3f}")
+        print(f"realtime  lateness p50 {ms(late['p50'])} / p99 {ms(late['p99'])} / max "
+              f"{ms(late['max'])} ms, {rt['missed_deadlines']} missed deadline(s) "
+              f"(policy {rt['overrun_policy']}"
+              + (f", {rt['skipped_deadlines']} skipped, lag {rt['lag_s']:.6g} s" if
+                 rt["skipped_deadlines"] else "") + ")")
+        for h in rt["hardening"]:
+            print(f"hardening {h['item']} {h['requested']}: "
+                  + ("applied" if h["applied"] else f"refused ({h['reason']})"))
     print(f"output    {s['output']}")
     if s.get("figure"):
         print(f"figure    {s['figure']}")
@@ -68,19 +78,22 @@ def _print_summary(s: dict) -> None:
 def cmd_run(args) -> int:
     from .scenario import run_scenario
     prog = Progress()
-    observers, clock = [], None
+    observers = []
     if args.telemetry:
         from .bus.telemetry import TelemetryPublisher
         observers.append(TelemetryPublisher(decimation=args.telemetry_decimation,
                                             listen=[args.telemetry]))
         print(f"telemetry on {args.telemetry}: cosim monitor <run id> --connect {args.telemetry}",
               file=sys.stderr)
-    if args.real_time is not None:
-        from .master import WallClock
-        clock = WallClock(args.real_time, max_lateness_s=args.watchdog)
+    realtime = {k: v for k, v in (
+        ("speed", args.real_time), ("watchdog", args.watchdog), ("overrun", args.overrun),
+        ("priority", args.rt_priority), ("scheduler", args.rt_scheduler),
+        ("lock_memory", args.lock_memory or None), ("cpus", args.cpus),
+        ("freeze_gc", args.freeze_gc or None)) if v is not None}
     try:
         s = run_scenario(args.scenario, args.output, args.until, progress=prog,
-                         plot=not args.no_plot, observers=observers, clock=clock)
+                         plot=not args.no_plot, observers=observers,
+                         realtime=realtime or None)
     finally:
         prog.close()
     if args.json:
@@ -186,6 +199,31 @@ def cmd_list(args) -> int:
     return 0
 
 
+def _seconds(text: str) -> float:
+    """A finite number > 0 (argparse type)."""
+    v = float(text)
+    if not 0 < v < float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text}")
+    return v
+
+
+def _priority(text: str) -> int:
+    v = int(text)
+    if not 1 <= v <= 99:
+        raise argparse.ArgumentTypeError(f"expected a priority 1..99, got {text}")
+    return v
+
+
+def _cpus(text: str) -> list[int]:
+    try:
+        cpus = [int(c) for c in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected CPU numbers like 2,3, got {text}") from None
+    if any(c < 0 for c in cpus):
+        raise argparse.ArgumentTypeError(f"CPU numbers are >= 0, got {text}")
+    return cpus
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="cosim", description=__doc__.split("\n")[0])
     p.add_argument("--version", action="version", version=f"cosim {__version__}")
@@ -198,11 +236,22 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--until", type=float, help="stop early at this time (s)")
     r.add_argument("--json", action="store_true", help="print the summary as JSON")
     r.add_argument("--no-plot", action="store_true", help="skip the figure")
-    r.add_argument("--real-time", nargs="?", type=float, const=1.0, metavar="SPEED",
-                   help="pace to the wall clock (SPEED x real time, default 1)")
-    r.add_argument("--watchdog", type=float, metavar="SECONDS",
-                   help="with --real-time: stop (safe state, exit 3) when a step starts "
-                        "this late")
+    r.add_argument("--real-time", nargs="?", type=_seconds, const=1.0, metavar="SPEED",
+                   help="pace to the wall clock (SPEED x real time, default 1); the options "
+                        "below override the scenario's realtime: block and also turn it on")
+    r.add_argument("--watchdog", type=_seconds, metavar="SECONDS",
+                   help="real time: stop (safe state, exit 5) when a step starts this late")
+    r.add_argument("--overrun", choices=("catch-up", "skip", "abort"),
+                   help="real time: what a missed deadline does (default catch-up)")
+    r.add_argument("--rt-priority", type=_priority, metavar="N",
+                   help="real time: run the loop at real-time priority N (1-99)")
+    r.add_argument("--rt-scheduler", choices=("fifo", "rr"),
+                   help="with --rt-priority: SCHED_FIFO (default) or SCHED_RR")
+    r.add_argument("--lock-memory", action="store_true", help="real time: mlockall")
+    r.add_argument("--cpus", type=_cpus, metavar="LIST",
+                   help="real time: pin the loop to these CPUs (e.g. 2,3)")
+    r.add_argument("--freeze-gc", action="store_true",
+                   help="real time: freeze and disable the garbage collector in the loop")
     r.add_argument("--telemetry", metavar="ENDPOINT",
                    help="publish outputs live on Zenoh, listening on ENDPOINT "
                         "(e.g. tcp/127.0.0.1:7450)")
