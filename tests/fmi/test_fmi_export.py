@@ -153,27 +153,72 @@ print(len(a), len(b), len(c), repr(float(a["y"][-1])), repr(float(b["u"][-1])),
 '''
 
 
-def test_each_exported_fmu_is_self_contained_in_a_host_without_cosim(tmp_path):
-    """Two exported FMUs, one after the other in one host process that cannot import
-    cosim: the second must not depend on the first one's (removed) unpacked folder."""
+def _run_host(tmp_path, gain, ctrl, after=""):
+    """The host script (plus ``after``) in a fresh Python that cannot import cosim."""
+    import os
     import subprocess
     import sys
     from pathlib import Path
-    gain = export_fmu("gain", tmp_path / "gain.fmu")
-    ctrl = export_fmu("force_controller", tmp_path / "ctrl.fmu")
     here = str(Path(__file__).resolve().parents[2])
-    res = subprocess.run([sys.executable, "-c", _HOST_WITHOUT_COSIM, here, str(gain), str(ctrl)],
-                         capture_output=True, text=True, timeout=120, cwd=tmp_path,
-                         env={k: v for k, v in __import__("os").environ.items()
-                              if k != "PYTHONPATH"})
+    return subprocess.run([sys.executable, "-c", _HOST_WITHOUT_COSIM + after, here,
+                           str(gain), str(ctrl)],
+                          capture_output=True, text=True, timeout=120, cwd=tmp_path,
+                          env={k: v for k, v in os.environ.items() if k != "PYTHONPATH"})
+
+
+def _host_outputs(res):
     assert res.returncode == 0, res.stderr[-3000:]
     n_a, n_b, n_c, y_a, u_b, y_c = res.stdout.split()
     assert (n_a, n_b, n_c) == ("6", "6", "6")
     assert (float(y_a), float(y_c)) == (4.5, -2.0)       # y = k u
+    return float(u_b)
+
+
+def test_each_exported_fmu_is_self_contained_in_a_host_without_cosim(tmp_path):
+    """Two exported FMUs, one after the other in one host process that cannot import
+    cosim: the second must not depend on the first one's (removed) unpacked folder."""
+    gain = export_fmu("gain", tmp_path / "gain.fmu")
+    ctrl = export_fmu("force_controller", tmp_path / "ctrl.fmu")
+    u_b = _host_outputs(_run_host(tmp_path, gain, ctrl))
     # the controller in the host without cosim equals the same FMU run here
     ref = simulate_fmu(str(ctrl), stop_time=0.05, output_interval=0.01,
                        start_values={"f_ref": 2.0}, output=["u"])
-    assert float(u_b) == float(ref["u"][-1]) != 0.0
+    assert u_b == float(ref["u"][-1]) != 0.0
+
+
+# Unloaded at process exit after the FMU binaries loaded before it, it then allocates:
+# glibc checks its free lists on the way, so a heap corrupted during exit (the freed
+# block pythonfmu's export library wrote into, see cosim.fmi.export) aborts every time
+# instead of only when a later free happens to touch it.
+_HEAP_PROBE_C = r"""
+#include <stdlib.h>
+__attribute__((destructor)) static void cosim_heap_probe(void)
+{
+    void *small[32];
+    for (int i = 0; i < 32; i++) small[i] = malloc(120);
+    void *big = malloc(100000);
+    for (int i = 0; i < 32; i++) free(small[i]);
+    free(big);
+}
+"""
+
+
+def test_the_host_exits_cleanly_every_time(tmp_path):
+    """The host runs its FMUs and exits with status 0, run after run: pythonfmu's
+    library must not corrupt the heap at exit (it did: SIGABRT, "corrupted double-linked
+    list", after all output was printed)."""
+    import subprocess
+    from cosim.models.kernels import compiler
+    probe_c = tmp_path / "probe.c"
+    probe_c.write_text(_HEAP_PROBE_C)
+    probe = tmp_path / "probe.so"
+    subprocess.run([*compiler().split(), "-shared", "-fPIC", "-O1", str(probe_c), "-o",
+                    str(probe)], check=True, capture_output=True)
+    gain = export_fmu("gain", tmp_path / "gain.fmu")
+    ctrl = export_fmu("force_controller", tmp_path / "ctrl.fmu")
+    after = f"\nimport ctypes\nctypes.CDLL({str(probe)!r})\n"
+    for _ in range(5):
+        _host_outputs(_run_host(tmp_path, gain, ctrl, after))
 
 
 def test_the_same_exported_fmu_again_after_its_first_folder_is_gone(tmp_path):
