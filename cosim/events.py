@@ -10,6 +10,7 @@ step, so changing it would silently do nothing).
 
 from __future__ import annotations
 
+import math
 import operator
 import re
 from dataclasses import dataclass, field
@@ -21,15 +22,16 @@ from .timebase import to_ns
 ACTIONS = ("set", "add", "ramp")
 _OPS = {">": operator.gt, "<": operator.lt, ">=": operator.ge, "<=": operator.le,
         "==": operator.eq, "!=": operator.ne}
-_COND = re.compile(r"^\s*([A-Za-z_]\w*\.[\w.]+)\s*(>=|<=|==|!=|>|<)\s*([-+0-9.eE]+)\s*$")
+_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+_COND = re.compile(rf"^\s*([A-Za-z_]\w*\.[\w.]+)\s*(>=|<=|==|!=|>|<)\s*({_NUMBER})\s*$")
 
 
 def parse_condition(text: str) -> tuple[str, str, float]:
     """``"a.y > 0.1"`` -> ``("a.y", ">", 0.1)``."""
     m = _COND.match(text)
-    if not m:
+    if not m or not math.isfinite(float(m.group(3))):
         raise UserError(f"condition '{text}' is not of the form 'component.variable OP number' "
-                        f"with OP one of {', '.join(_OPS)}")
+                        f"(a finite decimal number) with OP one of {', '.join(_OPS)}")
     return m.group(1), m.group(2), float(m.group(3))
 
 
@@ -50,7 +52,7 @@ class Event:
             raise UserError(f"event on {self.target}: give exactly one of 'at' or 'when'")
         if self.action == "ramp" and not self.duration > 0:
             raise UserError(f"ramp on {self.target} needs duration > 0 s")
-        self._cond = parse_condition(self.when) if self.when else None
+        self._cond = parse_condition(self.when) if self.when is not None else None
 
     def __str__(self) -> str:
         trig = f"at {self.at} s" if self.at is not None else f"when {self.when}"

@@ -1,30 +1,89 @@
-"""The scenario file schema (pydantic). See docs/design.md for an example."""
+"""The scenario file schema (pydantic). See docs/design.md for an example.
+
+Every number is finite (no ``.nan``/``.inf``); times are seconds that integer
+nanoseconds can hold (|t| <= MAX_SECONDS, the int64 range of FMI and libcosim),
+steps at least 1 ns. Cross-references (signals, windows inside [start, stop])
+are checked against the built system by :mod:`cosim.scenario.checks`.
+"""
 
 from __future__ import annotations
 
-from typing import Any, Literal, Union
+import math
+from typing import Annotated, Any, Literal, Union
 
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from ..events import parse_condition
+from ..errors import UserError
 from ..metrics import METRICS
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+MAX_SECONDS = (2**63 - 1) / 1e9     # s, ~292 years: the int64 nanosecond range
+
+
+def _seconds(v: float) -> float:
+    if not abs(v) <= MAX_SECONDS:
+        raise ValueError(f"{v} s is not a time integer nanoseconds can hold "
+                         f"(|t| <= {MAX_SECONDS:.4g} s)")
+    return v
+
+
+def _step(v: float) -> float:
+    if not v >= 1e-9:
+        raise ValueError(f"must be > 0 s and at least 1 ns, got {v}")
+    return v
+
+
+def _duration(v: float) -> float:
+    if not v >= 0:
+        raise ValueError(f"a duration must be >= 0 s, got {v}")
+    return v
+
+
+Seconds = Annotated[float, AfterValidator(_seconds)]
+Step = Annotated[float, AfterValidator(_seconds), AfterValidator(_step)]
+Duration = Annotated[float, AfterValidator(_seconds), AfterValidator(_duration)]
+Window = tuple[Seconds, Seconds]
+
+
+def _finite_value(value: Any) -> Any:
+    """A parameter value with no NaN or infinite number in it (also inside lists)."""
+    stack = [value]
+    while stack:
+        v = stack.pop()
+        if isinstance(v, float) and not math.isfinite(v):
+            raise ValueError(f"{v} is not a finite number" + (f" (in {value!r})" if v is not value else ""))
+        if isinstance(v, dict):
+            stack += v.values()
+        elif isinstance(v, (list, tuple)):
+            stack += v
+    return value
+
+
+Parameter = Annotated[Any, AfterValidator(_finite_value)]
 
 
 class _Spec(BaseModel):
-    model_config = ConfigDict(extra="forbid", populate_by_name=True)
+    model_config = ConfigDict(extra="forbid", populate_by_name=True, allow_inf_nan=False)
 
 
 class ComponentSpec(_Spec):
     type: str | None = None
     fmu: str | None = None
-    parameters: dict[str, Any] = Field(default_factory=dict)
-    step: float | None = None
+    parameters: dict[str, Parameter] = Field(default_factory=dict)
+    step: Step | None = None
     remote: Union[bool, dict[str, Any], None] = None
+
+    @field_validator("fmu")
+    @classmethod
+    def _fmu_path(cls, v):
+        if v is not None and not v.strip():
+            raise ValueError("give the path of an .fmu file (it is empty)")
+        return v
 
     @model_validator(mode="after")
     def _one_source(self):
         if (self.type is None) == (self.fmu is None):
             raise ValueError("give exactly one of 'type' (a component type) or 'fmu' (a path)")
-        if self.step is not None and not self.step > 0:
-            raise ValueError(f"step must be > 0 s, got {self.step}")
         return self
 
 
@@ -44,12 +103,22 @@ class RecordSpec(_Spec):
 
 class EventSpec(_Spec):
     target: str
-    at: float | None = None
+    at: Seconds | None = None
     when: str | None = None
     set: float | None = None
     add: float | None = None
     ramp: float | None = None
-    duration: float = 0.0
+    duration: Duration = 0.0
+
+    @field_validator("when")
+    @classmethod
+    def _condition(cls, v):
+        if v is not None:
+            try:
+                parse_condition(v)
+            except UserError as e:
+                raise ValueError(e.message) from None
+        return v
 
     @model_validator(mode="after")
     def _one_action(self):
@@ -65,7 +134,7 @@ class ExpectSpec(_Spec):
     metric: Literal[METRICS]
     signal: str
     reference: str | float | None = None
-    window: tuple[float, float] | None = None
+    window: Window | None = None
     band: float = Field(0.02, gt=0)
     max: float | None = None
     min: float | None = None
@@ -91,22 +160,22 @@ class PanelSpec(_Spec):
 class PlotSpec(_Spec):
     title: str | None = None
     file: str = "figure.png"
-    window: tuple[float, float] | None = None
+    window: Window | None = None
     panels: list[PanelSpec]
 
 
 class Scenario(_Spec):
     name: str | None = None
     description: str = ""
-    start: float = 0.0
-    stop: float
-    base_step: float
+    start: Seconds = 0.0
+    stop: Seconds
+    base_step: Step
     algorithm: Literal["jacobi", "gauss-seidel"] = "gauss-seidel"
     order: list[str] | None = None
     extrapolation: Literal["none", "linear"] = "none"
-    init_iterations: int = Field(1, ge=1)
+    init_iterations: int = Field(1, ge=1, le=100_000)
     real_time: Union[bool, float] = False     # true or a speed factor: pace to the wall clock
-    watchdog: float | None = Field(None, gt=0)  # s: a real-time step this late stops the run
+    watchdog: Step | None = None    # s: a real-time step this late stops the run
     components: dict[str, ComponentSpec]
     connections: list[Union[str, ConnectionSpec]] = Field(default_factory=list)
     record: RecordSpec = Field(default_factory=RecordSpec)
@@ -114,12 +183,15 @@ class Scenario(_Spec):
     expect: list[ExpectSpec] = Field(default_factory=list)
     plot: PlotSpec | None = None
 
-    @field_validator("base_step")
+    @field_validator("real_time", mode="before")
     @classmethod
-    def _positive(cls, v):
-        if not v > 0:
-            raise ValueError(f"base_step must be > 0 s, got {v}")
-        return v
+    def _speed(cls, v):
+        if isinstance(v, bool):
+            return v
+        if not isinstance(v, (int, float)) or not 0 < v <= 1e6:
+            raise ValueError(f"give true or a speed factor > 0 (x real time, at most 1e6), "
+                             f"got {v!r}")
+        return float(v)
 
     @model_validator(mode="after")
     def _times(self):
