@@ -90,20 +90,13 @@ def cmd_run(args) -> int:
 
 
 def cmd_validate(args) -> int:
-    from .scenario import build, load
-    sc, src = load(args.scenario)
-    ex = build(sc, src)
-    try:
-        for ref in [e.signal for e in sc.expect] + [e.reference for e in sc.expect
-                                                    if isinstance(e.reference, str)]:
-            ex.system.variable(ref)
-    finally:
-        for e in ex.system.entries.values():
-            e.component.free()
-    for w in ex.warnings:
+    from .scenario import validate
+    report = validate(args.scenario)
+    for w in report["warnings"]:
         print(f"warning: {w}")
-    print(f"{args.scenario}: ok ({len(sc.components)} components, "
-          f"{len(sc.connections)} connections, {ex.algorithm}, order {' -> '.join(ex.order)})")
+    print(f"{args.scenario}: ok ({report['components']} components, "
+          f"{report['connections']} connections, {report['algorithm']}, "
+          f"order {' -> '.join(report['order'])})")
     return 0
 
 

@@ -24,10 +24,38 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from . import __version__
-from .component import Causality, VarType
+from .component import Causality, ComponentError, VarType
 from .errors import UserError
 
 RECORDING = "recording"
+
+
+class RecordingError(ComponentError):
+    """The recording cannot be written (disk full, directory gone): the run stops
+    as for a failed component (safe state, exit 3), keeping what is on disk."""
+
+
+def expand(system, requested: Sequence[str] | None) -> tuple[list[str], list[str]]:
+    """(refs to record, String outputs skipped) for ``requested`` names.
+
+    ``None`` means every output of every component, ``"comp.*"`` every output of
+    one; both skip String outputs (a recording holds numbers). A String variable
+    named explicitly, an unknown component or any other wildcard is a UserError.
+    """
+    pattern = [f"{n}.*" for n in system.entries] if requested is None else list(requested)
+    refs, skipped = [], []
+    for r in pattern:
+        if r.endswith(".*") and "*" not in r[:-2]:
+            for v in system.component(r[:-2]).description.outputs:
+                (skipped if v.type == VarType.STRING else refs).append(f"{r[:-2]}.{v.name}")
+            continue
+        if "*" in r:
+            raise UserError(f"'{r}': the only wildcard is 'component.*' (every output of one "
+                            "component)")
+        if system.variable(r)[1].type == VarType.STRING:
+            raise UserError(f"cannot record String variable {r} (a recording holds numbers)")
+        refs.append(r)
+    return list(dict.fromkeys(refs)), list(dict.fromkeys(skipped))
 
 
 class Sampler:
@@ -37,26 +65,12 @@ class Sampler:
         self.requested = list(variables) if variables else None
 
     def bind(self, system) -> None:
-        if self.requested is None:
-            refs = [f"{n}.{v.name}" for n, e in system.entries.items()
-                    for v in e.component.description.outputs]
-        else:
-            refs = []
-            for r in self.requested:
-                if r.endswith(".*"):
-                    comp = r[:-2]
-                    refs += [f"{comp}.{v.name}" for v in
-                             system.component(comp).description.outputs]
-                else:
-                    refs.append(r)
-        refs = list(dict.fromkeys(refs))
+        refs, self.skipped = expand(system, self.requested)
         groups: dict = {}
         self.names: list[str] = []
         self.units: dict[str, str] = {}
         for r in refs:
             cname, var = system.variable(r)
-            if var.type == VarType.STRING:
-                raise UserError(f"cannot record String variable {r}")
             # grouped by type: FMI 2 value references are unique only within a type
             groups.setdefault((cname, var.type), []).append((var.vr, r))
             self.names.append(r)
@@ -128,6 +142,8 @@ class Recorder(MemoryRecorder):
         self.metadata = dict(metadata or {})
         self.parts = 0
         self.rows_written = 0
+        self.started = False    # start() ran: columns known, metadata "running"
+        self.closed = False     # metadata holds the final status
 
     @property
     def path(self) -> Path:
@@ -164,10 +180,15 @@ class Recorder(MemoryRecorder):
             "units": {"time": "s", **self.sampler.units},
             "status": "running",
         })
-        self._write_metadata()
-        if self.format == "csv":
-            with open(self.path, "w") as f:
-                f.write(",".join(self.sampler.columns) + "\n")
+        self.started = True
+        try:
+            self._write_metadata()
+            if self.format == "csv":
+                with open(self.path, "w") as f:
+                    f.write(",".join(self.sampler.columns) + "\n")
+        except OSError as e:
+            raise RecordingError(f"cannot write the recording in {self.directory}: "
+                                 f"{e.strerror or e}") from e
 
     def observe(self, t_ns: int) -> None:
         if self._count % self.decimation == 0:
@@ -179,10 +200,20 @@ class Recorder(MemoryRecorder):
         self._count += 1
 
     def flush(self) -> None:
-        """Write the rows held in memory as one chunk."""
+        """Write the rows held in memory as one chunk (kept in memory if that fails)."""
         self._last_flush = time.perf_counter()
         if not self.rows:
             return
+        try:
+            self._write_chunk()
+        except OSError as e:
+            raise RecordingError(f"cannot write the recording in {self.directory}: "
+                                 f"{e.strerror or e}") from e
+        self.parts += 1
+        self.rows_written += len(self.rows)
+        self.rows = []
+
+    def _write_chunk(self) -> None:
         if self.format == "csv":
             with open(self.path, "a") as f:
                 for row in self.rows:
@@ -199,23 +230,35 @@ class Recorder(MemoryRecorder):
             tmp = self.parts_dir / f".part-{self.parts:05d}.tmp"
             pq.write_table(table, tmp)
             os.replace(tmp, self.parts_dir / f"part-{self.parts:05d}.parquet")
-        self.parts += 1
-        self.rows_written += len(self.rows)
-        self.rows = []
 
     def stop(self, result) -> None:
-        self.flush()
-        if self.format == "parquet":
-            self._consolidate()
-        self.metadata.update({
-            "status": getattr(result, "status", "unknown"),
-            "error": getattr(result, "error", None),
-            "t_end": getattr(result, "t_end", None),
-            "macro_steps": getattr(result, "steps", None),
-            "wall_time": time.time() - self._wall0,
-            "rows": self.rows_written,
-        })
-        self._write_metadata()
+        problem = None
+        try:
+            self.flush()
+            if self.format == "parquet":
+                self._consolidate()
+        except (OSError, RecordingError) as e:
+            problem = str(e)
+        self.close(getattr(result, "status", "unknown"), getattr(result, "error", None),
+                   t_end=getattr(result, "t_end", None),
+                   macro_steps=getattr(result, "steps", None),
+                   **({"recording_error": problem} if problem else {}))
+        if problem:
+            raise RecordingError(problem)
+
+    def close(self, status: str, error: str | None = None, **more) -> None:
+        """Write the final ``metadata.json`` (also for a run that never started)."""
+        wall0 = getattr(self, "_wall0", None)
+        self.metadata.update({"status": status, "error": error, **more,
+                              "wall_time": None if wall0 is None else time.time() - wall0,
+                              "rows": self.rows_written})
+        self.closed = True
+        try:
+            self.directory.mkdir(parents=True, exist_ok=True)
+            self._write_metadata()
+        except OSError as e:
+            raise RecordingError(f"cannot write {self.directory / 'metadata.json'}: "
+                                 f"{e.strerror or e}") from e
 
     def _consolidate(self) -> None:
         import pyarrow as pa

@@ -53,6 +53,29 @@ class RunResult:
                 "overruns": self.overruns}
 
 
+def _interrupted(e: BaseException) -> bool:
+    """Whether a KeyboardInterrupt (SIGINT) is among the causes of ``e``."""
+    seen = set()
+    while e is not None and id(e) not in seen:
+        if isinstance(e, KeyboardInterrupt):
+            return True
+        seen.add(id(e))
+        e = e.__cause__ or e.__context__
+    return False
+
+
+def _culprit(e: BaseException) -> str | None:
+    """Name of the innermost component whose method raised ``e`` (from its traceback)."""
+    from ..component import Component
+    name, tb = None, e.__traceback__
+    while tb is not None:
+        obj = tb.tb_frame.f_locals.get("self")
+        if isinstance(obj, Component):
+            name = getattr(obj, "name", name)
+        tb = tb.tb_next
+    return name
+
+
 class Execution:
     """Runs a :class:`System` (libcosim: *execution* with an *algorithm*).
 
@@ -182,7 +205,13 @@ class Execution:
         unexpected: BaseException | None = None
         try:
             if not hasattr(self, "_step"):
-                self.initialize()
+                try:
+                    self.initialize()
+                except (ComponentError, UserError):
+                    raise
+                except Exception as e:  # noqa: BLE001 - a component's own error: name it
+                    raise ComponentError(f"initialization: {type(e).__name__}: {e}",
+                                         _culprit(e), self.start_ns / 1e9) from e
                 for obs in self.observers:
                     obs.start(self)
                 started = True
@@ -192,8 +221,11 @@ class Execution:
                 started = True
             self._loop(stop_ns, progress, wall0)
         except ComponentError as e:
-            status, error, code = "failed", str(e), getattr(e, "exit_code", 3)
-            log.error("%s", e)
+            if _interrupted(e):     # Ctrl-C inside a component call: not its failure
+                status, error, code = "interrupted", "interrupted by user", 130
+            else:
+                status, error, code = "failed", str(e), getattr(e, "exit_code", 3)
+                log.error("%s", e)
         except KeyboardInterrupt:
             status, error, code = "interrupted", "interrupted by user", 130
         except BaseException as e:  # bad input found late, or a bug: clean up, then re-raise
@@ -210,6 +242,11 @@ class Execution:
         if unexpected is not None:
             raise unexpected
         return result
+
+    def close(self, result: RunResult) -> None:
+        """End a run stopped early at ``until``: stop observers, terminate and free components."""
+        if self.time_ns < self.stop_ns and hasattr(self, "_step"):
+            self._finish(result, True)
 
     def _loop(self, stop_ns: int, progress, wall0: float) -> None:
         step, observers, events = self._step, self.observers, self.events

@@ -15,89 +15,87 @@ from typing import Callable
 
 from .. import metrics
 from ..errors import UserError
-from ..observers import Recorder, read_recording
+from ..observers import Recorder, RecordingError, read_recording
 from .builder import build
+from .checks import check_references
 from .loader import load
-
-
-def _signals_needed(sc) -> list[str]:
-    names = []
-    for e in sc.expect:
-        names.append(e.signal)
-        if isinstance(e.reference, str):
-            names.append(e.reference)
-    if sc.plot:
-        for p in sc.plot.panels:
-            names += p.signals + (list(p.error) if p.error else [])
-    return names
-
-
-def _where_signal(sc, src, ref: str) -> str:
-    """The scenario place that names signal ``ref`` (record, expect or plot)."""
-    if sc.record.variables and ref in sc.record.variables:
-        return src.where("record", "variables", sc.record.variables.index(ref))
-    for i, e in enumerate(sc.expect):
-        if ref == e.signal:
-            return src.where("expect", i, "signal")
-        if ref == e.reference:
-            return src.where("expect", i, "reference")
-    if sc.plot:
-        for i, p in enumerate(sc.plot.panels):
-            if ref in p.signals or (p.error and ref in p.error):
-                return src.where("plot", "panels", i)
-    return src.where()
 
 
 def default_output(path: str | os.PathLike, name: str | None) -> Path:
     return Path("results") / (name or Path(path).stem)
 
 
+def _writable(out: Path) -> None:
+    """Refuse, before anything starts, an output directory that cannot be created or written."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".cosim-write-probe"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as e:
+        raise UserError(f"cannot create the output directory {out} or write into it: "
+                        f"{e.strerror or e}") from None
+
+
 def run_scenario(path: str | os.PathLike, out_dir: str | os.PathLike | None = None,
                  until: float | None = None, progress: Callable[[float], None] | None = None,
                  plot: bool = True, observers=(), clock=None) -> dict:
-    """Run the scenario at ``path``; returns the summary (also written to summary.json)."""
+    """Run the scenario at ``path``; returns the summary (also written to summary.json).
+
+    ``exit_code`` in the summary: 0 completed and every expectation passed,
+    1 an expectation failed, 3 a component (or the recording) failed, 4 a remote
+    component was lost, 130 interrupted. Bad input raises :class:`UserError`.
+    The summary and ``metadata.json`` are written whatever happens after the
+    build, as far as the disk lets them.
+    """
     sc, src = load(path)
     out = Path(out_dir) if out_dir else default_output(path, sc.name)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise UserError(f"cannot create the output directory {out}: {e.strerror}") from None
+    _writable(out)
     ex = build(sc, src, clock=clock)
     try:
-        return _run(ex, sc, src, path, out, until, progress, plot, observers)
+        variables, notes = check_references(sc, src, ex.system)
+        rec = Recorder(out, variables, sc.record.decimation, sc.record.format,
+                       sc.record.chunk_rows,
+                       metadata={"scenario_file": str(path), "scenario": src.text,
+                                 "run_id": getattr(ex, "run_id", None)})
     except BaseException:
         for entry in ex.system.entries.values():   # not started: free what build made
-            if not hasattr(ex, "_step"):
-                try:
-                    entry.component.free()
-                except Exception:  # noqa: BLE001 - already failing
-                    pass
-        raise
-
-
-def _run(ex, sc, src, path, out, until, progress, plot, observers) -> dict:
-    variables = sc.record.variables
-    if variables is None:
-        variables = [f"{name}.*" for name in sc.components]
-    variables = list(dict.fromkeys(variables + _signals_needed(sc)))
-    for i, ref in enumerate(variables):  # fail early, located, on a misspelt signal
-        if not ref.endswith(".*"):
             try:
-                ex.system.variable(ref)
-            except UserError as e:
-                raise UserError(e.message, _where_signal(sc, src, ref)) from None
-    rec = Recorder(out, variables, sc.record.decimation, sc.record.format, sc.record.chunk_rows,
-                   metadata={"scenario_file": str(path), "scenario": src.text,
-                             "run_id": getattr(ex, "run_id", None)})
+                entry.component.free()
+            except Exception:  # noqa: BLE001 - already failing
+                pass
+        raise
     ex.add_observer(rec)
     for obs in observers:
         ex.add_observer(obs)
-    result = ex.run(until=until, progress=progress)
-    summary = {"scenario": sc.name or Path(path).stem, "file": str(path),
-               "run_id": getattr(ex, "run_id", None),
-               "output": str(out), **result.as_dict(),
-               "recording": str(rec.path if rec.path.exists() else rec.parts_dir),
+    head = {"scenario": sc.name or Path(path).stem, "file": str(path),
+            "run_id": getattr(ex, "run_id", None), "output": str(out)}
+    try:
+        result = ex.run(until=until, progress=progress)
+    except BaseException as e:      # a bug or bad input found late: the execution has
+        status = "interrupted" if isinstance(e, KeyboardInterrupt) else "failed"
+        if not rec.closed:                                   # stopped; say so on disk
+            _close(rec, status, f"{type(e).__name__}: {e}", notes)
+        _write_summary(out, {**head, "status": status, "error": f"{type(e).__name__}: {e}",
+                             "warnings": notes})
+        raise
+    if result.status == "completed" and ex.time_ns < ex.stop_ns:
+        ex.close(result)                    # stopped early (--until): end it, flush it
+    if not rec.closed:                      # e.g. failed before the first sample
+        _close(rec, result.status, result.error, result.warnings)
+    summary = {**head, **result.as_dict(), "recording": str(rec.path if rec.path.exists()
+                                                            else rec.parts_dir),
                "expectations": [], "passed": None}
+    summary["warnings"] = notes + summary["warnings"]
+    _evaluate(summary, sc, src, out, result, until, plot, rec)
+    if summary["exit_code"] == 0 and summary["passed"] is False:
+        summary["exit_code"] = 1
+    _write_summary(out, summary)
+    return summary
+
+
+def _evaluate(summary, sc, src, out, result, until, plot, rec) -> None:
+    """Expectations and figure into ``summary``; a figure that fails is reported, not raised."""
     df = None
     try:
         df = read_recording(out)
@@ -105,11 +103,17 @@ def _run(ex, sc, src, path, out, until, progress, plot, observers) -> dict:
         summary["warnings"].append(f"no recording readable: {e}")
     if result.status == "completed" and df is not None and until is None:
         outcomes = []
-        for e in sc.expect:
-            o = metrics.check(df, e.metric, e.signal, e.reference, e.window, e.band, e.max, e.min)
-            d = o.as_dict()
-            d["name"] = e.name or f"{e.metric}({e.signal})"
-            outcomes.append(d)
+        for i, e in enumerate(sc.expect):
+            name = e.name or f"{e.metric}({e.signal})"
+            try:
+                o = metrics.check(df, e.metric, e.signal, e.reference, e.window, e.band,
+                                  e.max, e.min)
+            except UserError as err:    # e.g. a window holding fewer than 2 samples
+                outcomes.append({"name": name, "metric": e.metric, "signal": e.signal,
+                                 "value": float("nan"), "limit": "", "passed": False,
+                                 "error": f"{src.where('expect', i)}: {err}"})
+                continue
+            outcomes.append({**o.as_dict(), "name": name})
         summary["expectations"] = outcomes
         summary["passed"] = all(o["passed"] for o in outcomes)
     elif sc.expect:
@@ -117,16 +121,52 @@ def _run(ex, sc, src, path, out, until, progress, plot, observers) -> dict:
     if plot and sc.plot and df is not None and len(df) > 1:
         from ..plotting import plot_recording
         fig_path = out / sc.plot.file
-        plot_recording(df, sc.plot, fig_path, title=sc.plot.title or sc.name,
-                       units=rec.metadata.get("units", {}), notes=_notes(summary))
-        summary["figure"] = str(fig_path)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=str))
-    return summary
+        try:
+            plot_recording(df, sc.plot, fig_path, title=sc.plot.title or sc.name,
+                           units=rec.metadata.get("units", {}), notes=_notes(summary))
+            summary["figure"] = str(fig_path)
+        except Exception as e:  # noqa: BLE001 - the run is done: report the figure, go on
+            summary["figure_error"] = f"{type(e).__name__}: {e}".strip()
+            summary["warnings"].append(f"figure {fig_path} not drawn: {summary['figure_error']}")
 
 
+def _close(rec, status: str, error: str | None, warnings: list) -> None:
+    try:
+        rec.close(status, error)
+    except RecordingError as e:
+        warnings.append(str(e))
+
+
+def _write_summary(out: Path, summary: dict) -> None:
+    try:
+        tmp = out / ".summary.json.tmp"
+        tmp.write_text(json.dumps(summary, indent=2, default=str))
+        os.replace(tmp, out / "summary.json")
+    except OSError as e:
+        summary.setdefault("warnings", []).append(f"summary.json not written: {e}")
 def _notes(summary: dict) -> list[str]:
     lines = []
     for o in summary.get("expectations", []):
         mark = "pass" if o["passed"] else "FAIL"
         lines.append(f"{o['name']} = {o['value']:.4g} ({o['limit']}) {mark}")
     return lines
+
+
+def validate(path: str | os.PathLike) -> dict:
+    """Check the scenario at ``path`` as ``run`` would, without running it.
+
+    Loads it, builds it (components are created, then freed) and checks every
+    reference (:func:`~cosim.scenario.checks.check_references`). Returns
+    ``{"components", "connections", "algorithm", "order", "warnings"}``; bad
+    input raises a located :class:`UserError`.
+    """
+    sc, src = load(path)
+    ex = build(sc, src)
+    try:
+        _, notes = check_references(sc, src, ex.system)
+    finally:
+        for e in ex.system.entries.values():
+            e.component.free()
+    return {"components": len(sc.components), "connections": len(sc.connections),
+            "algorithm": ex.algorithm, "order": list(ex.order),
+            "warnings": list(ex.warnings) + notes}

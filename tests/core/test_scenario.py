@@ -95,7 +95,7 @@ BAD = {
     "step not a multiple": (GOOD.replace("    type: gain\n", "    type: gain\n    step: 0.015\n"),
                             r"s\.yaml:10: components\.g\.step: step 0\.015 s is not a multiple"),
     "unknown plot signal": (GOOD.replace("signals: [ref.y, g.y]", "signals: [ref.y, g.yy]"),
-                            r"s\.yaml:22: plot\.panels\[0\]: 'gain' has no variable 'yy'"),
+                            r"s\.yaml:22: plot\.panels\[0\]\.signals\[1\]: 'gain' has no variable 'yy'"),
     "duplicate key": (GOOD.replace("{k: 3.0}", "{k: 3.0, k: 4.0}"),
                       r"s\.yaml:10: key 'components\.g\.parameters\.k' given twice"),
     "parameter out of range": (GOOD.replace("period: 1.0", "period: -1.0"),
