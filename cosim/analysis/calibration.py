@@ -40,7 +40,11 @@ class Calibration:
 
 
 def fit_linear(u, f, where: str = "") -> Calibration:
-    """Least-squares line through (u, f); standard errors from the residual variance."""
+    """Least-squares line through (u, f); standard errors from the residual variance.
+
+    Solved on centred, unit-scaled data (then mapped back), so that neither
+    large offsets nor very large or very small magnitudes degrade the fit.
+    """
     u = np.asarray(u, float)
     f = np.asarray(f, float)
     n = u.size
@@ -48,21 +52,29 @@ def fit_linear(u, f, where: str = "") -> Calibration:
         raise UserError(f"{n} calibration point(s), need at least 2", where or None)
     if np.ptp(u) == 0:
         raise UserError("all voltages are equal; cannot fit a slope", where or None)
-    X = np.column_stack([u, np.ones(n)])
-    theta, *_ = np.linalg.lstsq(X, f, rcond=None)
-    res = f - X @ theta
-    ss_res = float(res @ res)
-    ss_tot = float(((f - f.mean()) ** 2).sum())
+    u_mean, f_mean = float(np.mean(u)), float(np.mean(f))
+    su = float(np.ptp(u))          # ranges, not standard deviations: no squares to underflow
+    sf = float(np.ptp(f)) or 1.0
+    if not su > 0:
+        raise UserError("the voltages differ by too little to fit a slope", where or None)
+    X = np.column_stack([(u - u_mean) / su, np.ones(n)])
+    fs = (f - f_mean) / sf
+    theta, *_ = np.linalg.lstsq(X, fs, rcond=None)
+    res_s = fs - X @ theta
+    ss_res = float(res_s @ res_s)
+    ss_tot = float(fs @ fs)
     r2 = 1.0 - ss_res / ss_tot if ss_tot > 0 else float("nan")
-    if n > 2:
-        s2 = ss_res / (n - 2)
-        cov = s2 * np.linalg.inv(X.T @ X)
+    slope = theta[0] * sf / su
+    intercept = f_mean + sf * theta[1] - slope * u_mean
+    if n > 2:   # covariance of (slope, intercept) from that of the scaled fit
+        T = np.array([[sf / su, 0.0], [-u_mean * sf / su, sf]])
+        cov = T @ (ss_res / (n - 2) * np.linalg.inv(X.T @ X)) @ T.T
         sd = np.sqrt(np.diag(cov))
     else:
         sd = np.array([np.nan, np.nan])
-    return Calibration(slope=float(theta[0]), intercept=float(theta[1]), r2=float(r2),
-                       residuals=res, slope_std=float(sd[0]), intercept_std=float(sd[1]),
-                       rms_residual=float(np.sqrt(ss_res / n)), n=n)
+    return Calibration(slope=float(slope), intercept=float(intercept), r2=float(r2),
+                       residuals=res_s * sf, slope_std=float(sd[0]), intercept_std=float(sd[1]),
+                       rms_residual=float(np.sqrt(ss_res / n) * sf), n=n)
 
 
 def calibrate_file(path: str, u_col: str = "voltage_mV", f_col: str = "force_N",

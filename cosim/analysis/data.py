@@ -35,6 +35,9 @@ class Data:
         return len(next(iter(self.columns.values()))) if self.columns else 0
 
 
+MAX_VALUE = 1e100   # |value| in a data file: beyond it least-squares sums overflow float64
+
+
 def check_output_path(path: str, option: str) -> None:
     """UserError (naming ``option``) unless ``path`` can be written: its directory
     exists and it is not itself a directory.  Checked before any long computation."""
@@ -170,6 +173,12 @@ def read_columns(path: str, columns: list[str], *, min_samples: int = 2,
         if bad.size:
             raise UserError(f"column '{c}' has a missing/NaN/inf value "
                             f"({bad.size} in all){for_}", where_of(int(bad[0])))
+        huge = np.flatnonzero(np.abs(values) > MAX_VALUE)
+        if huge.size:
+            raise UserError(f"column '{c}' has a value {values[huge[0]]:.3g} beyond "
+                            f"+-{MAX_VALUE:g} ({huge.size} in all){for_}: sums of squares "
+                            "of such values overflow a fit; rescale the data",
+                            where_of(int(huge[0])))
         out[c] = values
     if n < min_samples:
         raise UserError(f"{n} sample{'s' if n != 1 else ''}, need at least "

@@ -78,6 +78,9 @@ def design(params: dict, q=(100.0, 5000.0, 0.0), r: float = 1.0,
     if np.any(q < 0) or not np.all(np.isfinite(q)):
         raise UserError(f"Q entries must be finite and >= 0, got {', '.join(map(str, q))}",
                         "--q")
+    if not q[0] > 0:    # else the integrator pole sits at 0, stable only by rounding
+        raise UserError(f"the integral state needs a weight > 0 (first entry of Q), got {q[0]}",
+                        "--q")
     if not r > 0 or not np.isfinite(r):
         raise UserError(f"R must be > 0, got {r}", "--r")
     a, b, c = motor_coefficients(params, load_inertia)
@@ -88,14 +91,14 @@ def design(params: dict, q=(100.0, 5000.0, 0.0), r: float = 1.0,
         P = scipy.linalg.solve_continuous_are(A, B, Q, Rm)
     except (np.linalg.LinAlgError, ValueError) as exc:
         raise UserError(f"Riccati equation has no stabilizing solution ({exc}); "
-                        "the integral state needs a weight > 0", "--q") from None
+                        "keep Q and R within a few decades of each other", "--q") from None
     K = np.linalg.solve(Rm, B.T @ P)  # 1x3
     ki, kp, kd = (-K).ravel()
     poles = np.linalg.eigvals(A - B @ K)
     if not np.all(poles.real < 0):
         raise UserError("Riccati equation has no stabilizing solution (closed-loop poles "
-                        f"{', '.join(f'{p:.3g}' for p in poles)}); the integral state "
-                        "needs a weight > 0", "--q")
+                        f"{', '.join(f'{p:.3g}' for p in poles)}); keep Q and R within a "
+                        "few decades of each other", "--q")
     return LqrPid(ki=float(ki), kp=float(kp), kd=float(kd), poles=poles, K=K, P=P,
                   A=A, B=B, Q=Q, R=Rm, abc=(a, b, c),
                   riccati_residual=riccati_residual(A, B, Q, Rm, P))

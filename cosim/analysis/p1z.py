@@ -104,6 +104,9 @@ def fit(t: np.ndarray, u: np.ndarray, y: np.ndarray, hold: str = "zoh",
     if np.ptp(ui) == 0:
         raise UserError("the input is constant in the identification half; "
                         "need an exciting input (steps, chirp, noise)", where or None)
+    su = float(np.max(np.abs(u))) or 1.0    # fit on unit-scaled data: Kp = Kp' sy / su
+    sy = float(np.max(np.abs(y))) or 1.0
+    u, y, ui, yi = u / su, y / sy, ui / su, yi / sy
     Kp0, Tz0, Tp10 = arx_start(ui, yi, dt)
     Tp_min, Tp_max = dt / 50.0, max(10.0 * (t[-1] - t[0]), 10 * dt)
     Tp10 = float(np.clip(Tp10, 2 * Tp_min, Tp_max / 2))
@@ -119,10 +122,11 @@ def fit(t: np.ndarray, u: np.ndarray, y: np.ndarray, hold: str = "zoh",
     std = _std_from_jacobian(sol, ["Kp", "Tz", "Tp1"])
     y_model = simulate(u, dt, Kp, Tz, Tp1, hold)
     from cosim.analysis.data import fit_percent
-    return P1zFit(Kp=Kp, Tz=Tz, Tp1=Tp1,
+    return P1zFit(Kp=Kp * sy / su, Tz=Tz, Tp1=Tp1,
                   fit_percent=fit_percent(y[half:], y_model[half:]),
                   fit_percent_identification=fit_percent(yi, y_model[:half]),
-                  std=std, y_model=y_model, n_identification=half)
+                  std={**std, "Kp": std["Kp"] * sy / su}, y_model=y_model * sy,
+                  n_identification=half)
 
 
 def _std_from_jacobian(sol, names: list[str]) -> dict:

@@ -152,3 +152,51 @@ def test_parameter_files_with_bad_values(capsys, tmp_path):
     assert rc == 2 and err.startswith(f"error: {p}:2:") and "\n" not in err.strip()
     rc, err = _run(capsys, ["tune", "lqr-pid", "--motor", str(tmp_path)])
     assert rc == 2 and "is a directory" in err
+
+
+# -- magnitudes: fits are scale-free up to MAX_VALUE, beyond it a located refusal -------
+def _line_csv(tmp_path, scale, name):
+    u = np.linspace(-1.0, 1.0, 21) * scale
+    rows = "\n".join(f"{float(a)!r},{float(3.0 * a + scale)!r}" for a in u)
+    return _write(tmp_path, "voltage_mV,force_N\n" + rows + "\n", name)
+
+
+def _step_csv(tmp_path, scale, name):
+    t = np.arange(400) * 1e-3
+    u = np.where((t // 0.05) % 2, 1.0, -1.0) * scale
+    rows = "\n".join(f"{float(a)!r},{float(b)!r},{float(2 * b)!r}" for a, b in zip(t, u))  # w0 = 2 u_ai
+    return _write(tmp_path, "time,u_ai,w0\n" + rows + "\n", name)
+
+
+@pytest.mark.parametrize("scale", [1e-200, 1e50, 1e99])
+def test_calibrate_and_identify_are_scale_free(tmp_path, capsys, scale):
+    """f = 3 U + scale and w0 = 2 u_ai exactly: the fits find 3, scale and 2 at any
+    magnitude (before: slope 4.46, R^2 0.68 at 1e99; slope 0 at 1e-200)."""
+    rc = cli.main(["calibrate", "force-ring", _line_csv(tmp_path, scale, "c.csv"), "--json"])
+    cal = json.loads(capsys.readouterr().out)
+    assert rc == 0 and cal["slope"] == pytest.approx(3.0, rel=1e-9)
+    assert cal["intercept"] == pytest.approx(scale, rel=1e-9) and cal["r2"] == pytest.approx(1.0)
+    rc = cli.main(["identify", "p1z", _step_csv(tmp_path, scale, "p.csv"), "--json"])
+    fit = json.loads(capsys.readouterr().out)
+    assert rc == 0 and fit["Kp"] == pytest.approx(2.0, rel=1e-6) and fit["fit_percent"] > 99.9
+
+
+def test_values_that_overflow_a_fit_are_refused_located(tmp_path, capsys):
+    """Before: identify p1z exited 70 (NaN in least_squares), calibrate exit 0 with a
+    meaningless fit."""
+    p = _line_csv(tmp_path, 1e200, "c.csv")
+    rc, err = _run(capsys, ["calibrate", "force-ring", p])
+    assert rc == 2 and f"{p}:2: column 'voltage_mV' has a value -1e+200 beyond +-1e+100" in err
+    p = _step_csv(tmp_path, 1e300, "p.csv")
+    rc, err = _run(capsys, ["identify", "p1z", p])
+    assert rc == 2 and f"{p}:2: column 'u_ai' has a value -1e+300 beyond" in err
+
+
+def test_lqr_pid_refuses_a_zero_integral_weight(capsys):
+    """q[0] = 0 leaves the integrator pole at 0; with these weights rounding put it at
+    -9e-13 and the design was accepted (ki = 3e-18) although its own message forbids it."""
+    from cosim.analysis import lqr_pid, motor_params
+    with pytest.raises(UserError, match="integral state needs a weight > 0"):
+        lqr_pid.design(motor_params.DATASHEET, q=(0.0, 1e-6, 0.0), r=1e-3)
+    rc, err = _run(capsys, ["tune", "lqr-pid", "--q", "0,1e-6,0", "--r", "1e-3"])
+    assert rc == 2 and "--q: the integral state needs a weight > 0" in err

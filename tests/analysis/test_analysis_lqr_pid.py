@@ -84,8 +84,10 @@ def test_bad_motor_file(tmp_path, capsys):
     assert main(["tune", "lqr-pid", "--motor", "nonesuch"]) == 2
     with pytest.raises(UserError, match="3 diagonal"):
         lqr_pid.design(motor_params.DATASHEET, q=(1, 2))
-    with pytest.raises(UserError, match="no stabilizing solution"):
+    with pytest.raises(UserError, match="integral state needs a weight > 0"):
         lqr_pid.design(motor_params.DATASHEET, q=(0, 0, 0))
+    with pytest.raises(UserError, match="no stabilizing solution"):
+        lqr_pid.design(motor_params.DATASHEET, q=(1, 1e300, 0))
 
 
 @pytest.mark.parametrize("name", ["datasheet", "identified"])
