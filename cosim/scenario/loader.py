@@ -141,8 +141,9 @@ def _check_expansion(root, aliases) -> None:
 
 def _compose(text: str, path: Path) -> tuple[object, dict[tuple, int]]:
     """(data, line of each key path) of a YAML document; depth and aliases bounded."""
-    loader = _BoundedLoader(text)
+    loader = None
     try:
+        loader = _BoundedLoader(text)   # the reader already refuses control characters
         node = loader.get_single_node()
         if node is None:
             return None, {}
@@ -160,7 +161,8 @@ def _compose(text: str, path: Path) -> tuple[object, dict[tuple, int]]:
     except _Duplicate as e:
         raise UserError(str(e), f"{path}:{e.line}") from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
 
 
 def decode(data: bytes, path: str | Path) -> str:

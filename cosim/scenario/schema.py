@@ -50,6 +50,11 @@ def _finite_value(value: Any) -> Any:
     stack = [value]
     while stack:
         v = stack.pop()
+        if isinstance(v, str):      # '1e999' and 'inf' are strings to YAML, numbers to float()
+            try:
+                v = float(v)
+            except ValueError:
+                continue
         if isinstance(v, float) and not math.isfinite(v):
             raise ValueError(f"{v} is not a finite number" + (f" (in {value!r})" if v is not value else ""))
         if isinstance(v, dict):

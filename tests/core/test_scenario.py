@@ -37,7 +37,7 @@ plot:
 
 def write(tmp_path, text, name="s.yaml"):
     p = tmp_path / name
-    p.write_text(textwrap.dedent(text))
+    p.write_bytes(text if isinstance(text, bytes) else textwrap.dedent(text).encode())
     return p
 
 
@@ -105,15 +105,24 @@ BAD = {
 }
 
 
+def assert_refused_located(tmp_path, capsys, text, pattern) -> str:
+    """validate and run both exit 2 with the same located message matching ``pattern``."""
+    import re
+    p = write(tmp_path, text)
+    errors = []
+    for argv in (["validate", str(p)], ["run", str(p), "-o", str(tmp_path / "o")]):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert err.startswith("error: ") and "Traceback" not in err, err
+        assert re.search(pattern, err), err
+        errors.append(err)
+    assert errors[0] == errors[1]       # validate sees what run sees
+    return errors[0]
+
+
 @pytest.mark.parametrize("case", list(BAD))
 def test_bad_scenarios_exit_2_with_location(tmp_path, capsys, case):
-    text, pattern = BAD[case]
-    p = write(tmp_path, text)
-    assert main(["run", str(p), "-o", str(tmp_path / "o")]) == 2
-    err = capsys.readouterr().err
-    assert err.startswith("error: ")
-    import re
-    assert re.search(pattern, err), err
+    assert_refused_located(tmp_path, capsys, *BAD[case])
 
 
 UNITS = """\

@@ -1,0 +1,58 @@
+"""Component types for the hardening tests (registered on import, also in a subprocess)."""
+
+import time
+
+from cosim.component import NativeComponent, Real, String
+from cosim.registry import _types, register
+
+
+def _register(cls):
+    if cls.type_name not in _types:
+        register(cls)
+    return cls
+
+
+@_register
+class Labelled(NativeComponent):
+    """A Real output and a String output (like an FMU that reports a mode name)."""
+    type_name = "test_labelled"
+    variables = [Real("x", "output", 0.0), String("mode", "output", "idle")]
+
+    def step(self, t, dt):
+        self.x = t + dt
+
+
+@_register
+class FailsInInit(NativeComponent):
+    """Its initialize() fails as a table lookup on a bad value does (ValueError)."""
+    type_name = "test_fails_in_init"
+    variables = [Real("y", "output", 0.0)]
+
+    def initialize(self):
+        raise ValueError("x must be finite for the table lookup")
+
+
+@_register
+class InterruptedAt(NativeComponent):
+    """Raises KeyboardInterrupt inside do_step at t >= at (SIGINT during a component call)."""
+    type_name = "test_interrupted_at"
+    variables = [Real("at", "parameter", 0.5), Real("y", "output", 0.0)]
+
+    def step(self, t, dt):
+        if t >= self.at - 1e-12:
+            raise KeyboardInterrupt
+        self.y = t + dt
+
+
+@_register
+class Slow(NativeComponent):
+    """y = u, taking 2 ms of wall time per step (so SIGINT arrives inside do_step)."""
+    type_name = "test_slow"
+    variables = [Real("u", "input", 0.0), Real("y", "output", 0.0, depends_on=["u"])]
+
+    def initialize(self):
+        self.y = self.u
+
+    def step(self, t, dt):
+        time.sleep(0.002)
+        self.y = self.u
