@@ -79,45 +79,45 @@ class _Refused(Exception):
         self.mark = mark
 
 
-class _BoundedLoader(yaml.SafeLoader):
-    """SafeLoader that refuses deep nesting while composing (the composer recurses)."""
-
-    def __init__(self, text):
-        super().__init__(text)
-        self._depth = 0
-        self.aliases: list = []     # (anchored node, mark of the alias)
-
-    def compose_node(self, parent, index):
-        if self.check_event(yaml.AliasEvent):
-            mark = self.peek_event().start_mark
-            node = super().compose_node(parent, index)
-            self.aliases.append((node, mark))
-            return node
-        self._depth += 1
-        if self._depth > MAX_DEPTH:
-            raise _Refused(f"nested more than {MAX_DEPTH} levels deep",
-                           self.peek_event().start_mark)
-        try:
-            return super().compose_node(parent, index)
-        finally:
-            self._depth -= 1
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)    # libyaml when installed
 
 
-def _check_expansion(root, aliases) -> None:
+def _scan(text: str) -> dict[tuple, object]:
+    """Refuse nesting deeper than MAX_DEPTH from the event stream, before composing
+    (the composer recurses); returns {(line, column) of an anchored node: mark of its
+    first alias}, to locate alias problems."""
+    depth, anchored, alias_at = 0, {}, {}
+    for ev in yaml.parse(text, Loader=_LOADER):
+        if isinstance(ev, (yaml.MappingStartEvent, yaml.SequenceStartEvent)):
+            depth += 1
+            if depth > MAX_DEPTH:
+                raise _Refused(f"nested more than {MAX_DEPTH} levels deep", ev.start_mark)
+        elif isinstance(ev, (yaml.MappingEndEvent, yaml.SequenceEndEvent)):
+            depth -= 1
+        if isinstance(ev, yaml.AliasEvent):
+            if ev.anchor in anchored:
+                alias_at.setdefault(anchored[ev.anchor], ev.start_mark)
+        elif getattr(ev, "anchor", None) is not None:
+            anchored[ev.anchor] = (ev.start_mark.line, ev.start_mark.column)
+    return alias_at
+
+
+def _check_expansion(root, alias_marks: dict) -> None:
     """Refuse recursive aliases and aliases that expand too deep or too big (located)."""
     memo: dict[int, tuple[int, int]] = {}     # id(node) -> (values, height) when expanded
     busy: set[int] = set()
-    alias_at = {id(node): mark for node, mark in aliases}
+
+    def mark_of(node):      # the first alias to an anchored node, else the node itself
+        return alias_marks.get((node.start_mark.line, node.start_mark.column), node.start_mark)
 
     def walk(node, depth: int) -> tuple[int, int]:
         key = id(node)
         if key in busy:
             raise _Refused("an alias refers to a node that contains it (recursive)",
-                           alias_at.get(key, node.start_mark))
+                           mark_of(node))
         if key not in memo:
             if depth > MAX_DEPTH:
-                raise _Refused(f"aliases nest more than {MAX_DEPTH} levels deep",
-                               alias_at.get(key, node.start_mark))
+                raise _Refused(f"aliases nest more than {MAX_DEPTH} levels deep", mark_of(node))
             busy.add(key)
             n, h = 1, 0
             children = ([x for kv in node.value for x in kv] if isinstance(node, yaml.MappingNode)
@@ -127,35 +127,60 @@ def _check_expansion(root, aliases) -> None:
                 n, h = n + cn, max(h, ch + 1)
                 if n > MAX_NODES:
                     raise _Refused(f"aliases expand to more than {MAX_NODES} values; "
-                                   "refusing to expand them", alias_at.get(id(child), child.start_mark))
+                                   "refusing to expand them", mark_of(child))
             busy.discard(key)
             memo[key] = (n, h)
         n, h = memo[key]
         if depth + h > MAX_DEPTH:
-            raise _Refused(f"aliases nest more than {MAX_DEPTH} levels deep",
-                           alias_at.get(key, node.start_mark))
+            raise _Refused(f"aliases nest more than {MAX_DEPTH} levels deep", mark_of(node))
         return n, h
 
     walk(root, 0)
+
+
+def _unconstructible(loader, root):
+    """The first scalar node under ``root`` that the constructor cannot turn into a value."""
+    stack = [root]
+    while stack:
+        node = stack.pop()
+        if isinstance(node, yaml.ScalarNode):
+            try:
+                loader.construct_object(node)
+            except (ValueError, TypeError, OverflowError, yaml.YAMLError):
+                return node
+        elif isinstance(node, yaml.MappingNode):
+            stack += [x for kv in reversed(node.value) for x in reversed(kv)]
+        else:
+            stack += reversed(node.value)
+    return root
 
 
 def _compose(text: str, path: Path) -> tuple[object, dict[tuple, int]]:
     """(data, line of each key path) of a YAML document; depth and aliases bounded."""
     loader = None
     try:
-        loader = _BoundedLoader(text)   # the reader already refuses control characters
+        alias_marks = _scan(text)
+        loader = _LOADER(text)
         node = loader.get_single_node()
         if node is None:
             return None, {}
-        _check_expansion(node, loader.aliases)
+        _check_expansion(node, alias_marks)
         lines = _line_map(node)         # before construction: merge keys rewrite the nodes
-        return loader.construct_document(node), lines
+        try:
+            return loader.construct_document(node), lines
+        except (ValueError, TypeError, OverflowError) as e:    # '!!int 12x', '2001-13-01'
+            bad = _unconstructible(_LOADER(""), node)
+            raise _Refused(f"cannot read value {bad.value!r}: {e}", bad.start_mark) from None
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         pos = getattr(e, "position", None)      # a ReaderError: a character YAML forbids
         line = mark.line + 1 if mark else text[:pos].count("\n") + 1 if pos is not None else 1
         problem = getattr(e, "problem", None) or str(e)
         raise UserError(f"malformed YAML: {problem}", f"{path}:{line}") from None
+    except UnicodeError:    # lone surrogates: only from text handed to parse() directly
+        k = next((i for i, ch in enumerate(text) if 0xD800 <= ord(ch) <= 0xDFFF), len(text))
+        raise UserError("malformed YAML: not valid Unicode text", f"{path}:"
+                        f"{text[:k].count(chr(10)) + 1}") from None
     except _Refused as e:
         raise UserError(f"refused YAML: {e}", f"{path}:{e.mark.line + 1}") from None
     except _Duplicate as e:

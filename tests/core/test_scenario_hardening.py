@@ -50,6 +50,10 @@ BAD_YAML = {
                              r"s\.yaml:\d+: refused YAML: aliases nest more than 64"),
     "control character": (GOOD.replace("name: demo", "name: de\x07mo"),
                           r"s\.yaml:1: malformed YAML"),
+    "impossible date": (GOOD.replace("name: demo", "name: 2001-13-01"),
+                        r"s\.yaml:1: refused YAML: cannot read value '2001-13-01': month"),
+    "explicit tag": (GOOD.replace("{k: 3.0}", "{k: !!float abc}"),
+                     r"s\.yaml:10: refused YAML: cannot read value 'abc'"),
 }
 
 
