@@ -1,6 +1,6 @@
 """The ``cosim`` command: a thin layer over the library.
 
-Exit status: 0 success, 1 failed expectations (``cosim test``), 2 bad input
+Exit status: 0 success, 1 failed expectations (``run``, ``test``), 2 bad input
 (a located message, no traceback), 3 a component failed during the run,
 4 a remote component was lost, 130 interrupted. ``COSIM_DEBUG=1`` shows
 tracebacks of internal errors.

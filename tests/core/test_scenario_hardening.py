@@ -328,9 +328,13 @@ CLI = ("import sys; sys.path.insert(0, sys.argv[1]); import hostile_components; 
        "from cosim.cli import main; sys.exit(main(sys.argv[2:]))")
 
 
-@pytest.mark.parametrize("group", [False, True], ids=["master", "process group"])
-def test_sigint_gives_130_interrupted_with_the_recording_flushed(tmp_path, group):
-    p = write(tmp_path, LONG)
+@pytest.mark.parametrize("group, remote", [(False, False), (True, False), (True, True)],
+                         ids=["master", "process group", "process group, remote"])
+def test_sigint_gives_130_interrupted_with_the_recording_flushed(tmp_path, group, remote):
+    """Remote: g runs in a `cosim serve` child (loopback), which gets the SIGINT too."""
+    text = LONG.replace("{k: 0.5}}", "{k: 0.5}, remote: true}") if remote else LONG
+    assert text != LONG or not remote
+    p = write(tmp_path, text)
     out = tmp_path / "o"
     # the master spends its time inside slow.do_step (a 2 ms sleep): SIGINT lands there
     here = os.path.dirname(__file__)
