@@ -114,20 +114,15 @@ def _scenario_files(paths: list[str]) -> list[Path]:
 
 
 def cmd_test(args) -> int:
-    import yaml
-    from .scenario import run_scenario
+    from .scenario import load, run_scenario
     rows, failed, results = [], 0, []
     files = _scenario_files(args.paths)
     tmp = tempfile.mkdtemp(prefix="cosim-test-")
     for f in files:
-        try:
-            has_expect = bool((yaml.safe_load(f.read_text()) or {}).get("expect"))
-        except yaml.YAMLError:
-            has_expect = True  # let the loader report it
-        if not has_expect:
-            continue
         out = Path(args.output or tmp) / f.stem
         try:
+            if not load(f)[0].expect:
+                continue
             s = run_scenario(f, out, plot=False)
         except UserError as e:
             rows.append((f.name, "(scenario)", "", "", f"ERROR {e}"))

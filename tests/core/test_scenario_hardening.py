@@ -362,3 +362,18 @@ def test_sigint_gives_130_interrupted_with_the_recording_flushed(tmp_path, group
     assert meta["status"] == "interrupted" and meta["rows"] >= 60
     from cosim.observers import read_recording
     assert len(read_recording(out)) == meta["rows"]
+
+
+def test_cosim_test_reports_unreadable_files_as_errors(tmp_path, capsys):
+    """Before: `cosim test` read each file with yaml.safe_load itself (exit 70 on latin-1,
+    AttributeError on a top-level list)."""
+    write(tmp_path, GOOD, "good.yaml")
+    write(tmp_path, GOOD.replace("name: demo", "name: d\xe9mo").encode("latin-1"), "latin.yaml")
+    write(tmp_path, "- a\n- b\n", "list.yaml")
+    rc = main(["test", str(tmp_path), "--json"])
+    captured = capsys.readouterr()
+    report = json.loads(captured.out)
+    assert "internal error" not in captured.err
+    assert rc == 1 and report["failures"] == 2
+    errors = sorted(r["error"] for r in report["scenarios"] if "status" not in r)
+    assert "latin.yaml:1: not UTF-8 text" in errors[0] and "list.yaml:1: a scenario must be" in errors[1]
