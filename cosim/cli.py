@@ -19,8 +19,28 @@ from pathlib import Path
 
 from . import __version__
 from .errors import UserError
+from .timebase import MAX_SECONDS
 
 PLUGINS = ("cosim.fmi.cli", "cosim.bus.cli", "cosim.analysis.cli")
+
+
+def _number(low: float, high: float, what: str, integer: bool = False):
+    """An argparse type: a finite number in [low, high] (argparse exits 2 naming the option)."""
+    def parse(text: str):
+        try:
+            v = int(text) if integer else float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        if not low <= v <= high:    # also refuses nan and inf
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
+        return v
+    return parse
+
+
+SECONDS = _number(-MAX_SECONDS, MAX_SECONDS, "a time in s (finite, |t| <= 9.2e9)")
+STEP = _number(1e-9, MAX_SECONDS, "a duration in s (finite, >= 1 ns)")
+SPEED = _number(1e-300, 1e6, "a speed factor > 0 (at most 1e6)")
+COUNT = _number(1, 2**31, "a whole number >= 1", integer=True)
 
 
 class Progress:
@@ -182,18 +202,18 @@ def parser() -> argparse.ArgumentParser:
     r = sub.add_parser("run", help="run a scenario")
     r.add_argument("scenario")
     r.add_argument("-o", "--output", help="results directory (default results/<name>)")
-    r.add_argument("--until", type=float, help="stop early at this time (s)")
+    r.add_argument("--until", type=SECONDS, help="stop early at this time (s)")
     r.add_argument("--json", action="store_true", help="print the summary as JSON")
     r.add_argument("--no-plot", action="store_true", help="skip the figure")
-    r.add_argument("--real-time", nargs="?", type=float, const=1.0, metavar="SPEED",
+    r.add_argument("--real-time", nargs="?", type=SPEED, const=1.0, metavar="SPEED",
                    help="pace to the wall clock (SPEED x real time, default 1)")
-    r.add_argument("--watchdog", type=float, metavar="SECONDS",
+    r.add_argument("--watchdog", type=STEP, metavar="SECONDS",
                    help="with --real-time: stop (safe state, exit 3) when a step starts "
                         "this late")
     r.add_argument("--telemetry", metavar="ENDPOINT",
                    help="publish outputs live on Zenoh, listening on ENDPOINT "
                         "(e.g. tcp/127.0.0.1:7450)")
-    r.add_argument("--telemetry-decimation", type=int, default=10, metavar="N",
+    r.add_argument("--telemetry-decimation", type=COUNT, default=10, metavar="N",
                    help="publish every N-th step (default 10)")
     r.set_defaults(func=cmd_run)
 

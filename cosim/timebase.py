@@ -10,6 +10,7 @@ from __future__ import annotations
 from fractions import Fraction
 
 NS_PER_S = 1_000_000_000
+MAX_SECONDS = (2**63 - 1) / NS_PER_S    # s, ~292 years: the int64 ns range (FMI, libcosim)
 
 
 def to_ns(seconds: float | int | str) -> int:

@@ -49,6 +49,8 @@ def run_scenario(path: str | os.PathLike, out_dir: str | os.PathLike | None = No
     build, as far as the disk lets them.
     """
     sc, src = load(path)
+    if until is not None and not sc.start < until:
+        raise UserError(f"{until} s must be after the scenario's start ({sc.start} s)", "--until")
     out = Path(out_dir) if out_dir else default_output(path, sc.name)
     _writable(out)
     ex = build(sc, src, clock=clock)

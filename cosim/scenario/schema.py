@@ -16,8 +16,8 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validat
 from ..events import parse_condition
 from ..errors import UserError
 from ..metrics import METRICS
+from ..timebase import MAX_SECONDS
 
-MAX_SECONDS = (2**63 - 1) / 1e9     # s, ~292 years: the int64 nanosecond range
 
 
 def _seconds(v: float) -> float:

@@ -377,3 +377,22 @@ def test_cosim_test_reports_unreadable_files_as_errors(tmp_path, capsys):
     assert rc == 1 and report["failures"] == 2
     errors = sorted(r["error"] for r in report["scenarios"] if "status" not in r)
     assert "latin.yaml:1: not UTF-8 text" in errors[0] and "list.yaml:1: a scenario must be" in errors[1]
+
+
+@pytest.mark.parametrize("option", ["--until nan", "--until inf", "--until 1e300",
+                                    "--real-time nan", "--real-time 0", "--real-time -1",
+                                    "--watchdog nan", "--watchdog -0.1",
+                                    "--telemetry-decimation 0"])
+def test_non_finite_or_absurd_run_options_are_refused(tmp_path, capsys, option):
+    """Before: --until nan/inf and --real-time 0 exited 70; --watchdog -1 was accepted."""
+    p = write(tmp_path, GOOD)
+    with pytest.raises(SystemExit) as e:
+        main(["run", str(p), "-o", str(tmp_path / "o"), *option.split()])
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and f"argument {option.split()[0]}: expected" in err, err
+
+
+def test_until_before_start_is_refused(tmp_path, capsys):
+    p = write(tmp_path, GOOD)
+    rc, err = exit_and_error(capsys, ["run", str(p), "-o", str(tmp_path / "o"), "--until", "-1"])
+    assert rc == 2 and "error: --until: -1.0 s must be after the scenario's start" in err
