@@ -24,7 +24,7 @@ from .timebase import MAX_SECONDS
 PLUGINS = ("cosim.fmi.cli", "cosim.bus.cli", "cosim.analysis.cli")
 
 
-def _number(low: float, high: float, what: str, integer: bool = False):
+def number_option(low: float, high: float, what: str, integer: bool = False):
     """An argparse type: a finite number in [low, high] (argparse exits 2 naming the option)."""
     def parse(text: str):
         try:
@@ -37,10 +37,10 @@ def _number(low: float, high: float, what: str, integer: bool = False):
     return parse
 
 
-SECONDS = _number(-MAX_SECONDS, MAX_SECONDS, "a time in s (finite, |t| <= 9.2e9)")
-STEP = _number(1e-9, MAX_SECONDS, "a duration in s (finite, >= 1 ns)")
-SPEED = _number(1e-300, 1e6, "a speed factor > 0 (at most 1e6)")
-COUNT = _number(1, 2**31, "a whole number >= 1", integer=True)
+SECONDS = number_option(-MAX_SECONDS, MAX_SECONDS, "a time in s (finite, |t| <= 9.2e9)")
+STEP = number_option(1e-9, MAX_SECONDS, "a duration in s (finite, >= 1 ns)")
+SPEED = number_option(1e-300, 1e6, "a speed factor > 0 (at most 1e6)")
+COUNT = number_option(1, 2**31, "a whole number >= 1", integer=True)
 
 
 class Progress:

@@ -118,8 +118,9 @@ class MemoryRecorder:
         pass
 
     def frame(self):
+        """The samples as a DataFrame (no rows, only ``time``, if the run never started)."""
         import pandas as pd
-        return pd.DataFrame(self.rows, columns=self.sampler.columns)
+        return pd.DataFrame(self.rows, columns=getattr(self.sampler, "columns", ["time"]))
 
 
 class Recorder(MemoryRecorder):

@@ -15,7 +15,12 @@ import sys
 
 import numpy as np
 
+from cosim.cli import COUNT, SECONDS, number_option
 from cosim.errors import UserError
+
+PERCENT = number_option(0.0, 1e6, "a percentage >= 0")
+FRACTION = number_option(0.0, 1.0, "a fraction in [0, 1]")
+NONNEGATIVE = number_option(0.0, 1e300, "a finite number >= 0")
 
 
 def _floats(text: str, name: str, n: int | None = None) -> list[float]:
@@ -25,6 +30,8 @@ def _floats(text: str, name: str, n: int | None = None) -> list[float]:
         raise UserError(f"expected comma-separated numbers, got {text!r}", name) from None
     if n is not None and len(vals) != n:
         raise UserError(f"expected {n} comma-separated numbers, got {len(vals)}", name)
+    if not np.all(np.isfinite(vals)):
+        raise UserError(f"expected finite numbers, got {text!r}", name)
     return vals
 
 
@@ -39,6 +46,8 @@ def _assignments(text: str, name: str) -> dict:
             if not sep or not key.strip():
                 raise ValueError
             out[key.strip()] = float(val)
+            if not np.isfinite(out[key.strip()]):
+                raise ValueError
         except ValueError:
             raise UserError(f"expected NAME=NUMBER, got {part.strip()!r}", name) from None
     return out
@@ -78,6 +87,8 @@ def _complex_pairs(text: str, name: str) -> list[complex]:
             continue
         try:
             out.append(complex(part))
+            if not np.isfinite(out[-1]):
+                raise ValueError
         except ValueError:
             raise UserError(f"not a number or complex pole: {part!r}", name) from None
     return out
@@ -339,7 +350,7 @@ def register(subparsers) -> None:
                    help="kalman: force-ring noise std [N] (default 0.05)")
     q.add_argument("--sample-time", type=float, default=1e-3,
                    help="kalman: sample time of that noise [s] (default 1e-3)")
-    q.add_argument("--measurement-noise", type=float,
+    q.add_argument("--measurement-noise", type=NONNEGATIVE,
                    help="kalman: force-noise intensity [N^2 s] (default noise-std^2 sample-time)")
     q.add_argument("--out", help="write the gains as JSON")
     q.set_defaults(func=_tune_observer)
@@ -348,21 +359,21 @@ def register(subparsers) -> None:
                        help="optimize the force controller's gains on a scenario")
     q.add_argument("scenario", metavar="SCENARIO.yaml")
     q.add_argument("--objective", choices=["itae", "settling"], default="itae")
-    q.add_argument("--overshoot", type=float, default=20.0,
+    q.add_argument("--overshoot", type=PERCENT, default=20.0,
                    help="overshoot bound [%% of the step] (default 20)")
     q.add_argument("--start", help="start from these gains instead of the scenario's "
                    "(the 'before'), e.g. kp=11,ki=3,kd=0.02")
-    q.add_argument("--max-saturation", type=float,
+    q.add_argument("--max-saturation", type=FRACTION,
                    help="bound on the time share (0..1) at the output limit (default: none)")
     q.add_argument("--gains", help="controller parameters to tune, e.g. kp,ki,kd or "
                    "kp,tu_filter (default kp, and ki/kd where the scenario's value is > 0)")
-    q.add_argument("--budget", type=int, default=40, help="scenario runs allowed")
+    q.add_argument("--budget", type=COUNT, default=40, help="scenario runs allowed")
     q.add_argument("--method", choices=["nelder-mead", "de"], default="nelder-mead")
     q.add_argument("--controller", help="controller component (default: the one with kp, ki, kd)")
     q.add_argument("--signal", help="measured force signal (default from the scenario's expect:)")
     q.add_argument("--reference", help="reference signal (default from expect:)")
     q.add_argument("--window", help="time window t0,t1 [s] for the metrics")
-    q.add_argument("--stop", type=float, help="shorter stop time [s] for the runs")
+    q.add_argument("--stop", type=SECONDS, help="shorter stop time [s] for the runs")
     q.add_argument("--out", help="write tuned gains + metrics (YAML or JSON by suffix)")
     q.add_argument("--seed", type=int, default=0)
     q.set_defaults(func=_tune_controller)

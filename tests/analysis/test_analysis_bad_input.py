@@ -2,6 +2,7 @@
 or an 'internal error' (exit 70)."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -200,3 +201,27 @@ def test_lqr_pid_refuses_a_zero_integral_weight(capsys):
         lqr_pid.design(motor_params.DATASHEET, q=(0.0, 1e-6, 0.0), r=1e-3)
     rc, err = _run(capsys, ["tune", "lqr-pid", "--q", "0,1e-6,0", "--r", "1e-3"])
     assert rc == 2 and "--q: the integral state needs a weight > 0" in err
+
+
+@pytest.mark.parametrize("argv", [
+    "tune observer --method kalman --measurement-noise -1",
+    "tune observer --method kalman --measurement-noise nan",
+    "tune controller S --stop 1e300", "tune controller S --stop nan",
+    "tune controller S --overshoot nan", "tune controller S --max-saturation 2"])
+def test_tool_options_refuse_non_finite_and_absurd_numbers(capsys, argv):
+    """Before: accepted (exit 0 with NaN gains) or exit 70 (--stop 1e300)."""
+    scenario = str(Path(__file__).resolve().parents[2] / "scenarios" / "case1_steps.yaml")
+    args = [scenario if a == "S" else a for a in argv.split()]
+    with pytest.raises(SystemExit) as e:
+        cli.main(args)
+    assert e.value.code == 2 and f"argument {args[-2]}: expected" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, option", [
+    ("tune observer --method kalman --process-noise nan,1,1,1", "--process-noise"),
+    ("tune controller S --window nan,1", "--window"),
+    ("tune controller S --start kp=inf", "--start")])
+def test_number_lists_refuse_non_finite_entries(capsys, argv, option):
+    scenario = str(Path(__file__).resolve().parents[2] / "scenarios" / "case1_steps.yaml")
+    rc, err = _run(capsys, [scenario if a == "S" else a for a in argv.split()])
+    assert rc == 2 and f"error: {option}: expected" in err, err
