@@ -2,6 +2,9 @@
 
 Errors name the file, the line and the key path (``components.ctrl.parameters.kp``)
 and say what was expected; they are raised as :class:`cosim.errors.UserError`.
+Hostile files are refused, located, before they cost time or memory: bytes that
+are not UTF-8, nesting deeper than MAX_DEPTH, recursive aliases and aliases
+expanding beyond MAX_NODES values (checked on the node graph, never expanded).
 """
 
 from __future__ import annotations
@@ -126,8 +129,9 @@ def _check_expansion(root, alias_marks: dict) -> None:
                 cn, ch = walk(child, depth + 1)
                 n, h = n + cn, max(h, ch + 1)
                 if n > MAX_NODES:
-                    raise _Refused(f"aliases expand to more than {MAX_NODES} values; "
-                                   "refusing to expand them", mark_of(child))
+                    raise _Refused(f"aliases expand to more than {MAX_NODES} values; refusing "
+                                   "to expand them" if alias_marks else f"more than {MAX_NODES} "
+                                   "values; put large tables in a data file", mark_of(child))
             busy.discard(key)
             memo[key] = (n, h)
         n, h = memo[key]
