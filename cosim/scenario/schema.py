@@ -188,6 +188,13 @@ class Scenario(_Spec):
     expect: list[ExpectSpec] = Field(default_factory=list)
     plot: PlotSpec | None = None
 
+    @field_validator("name")
+    @classmethod
+    def _plain_name(cls, v):
+        if v is not None and (not v.strip() or v.strip(".") == "" or any(c in v for c in "/\\\0")):
+            raise ValueError(f"give a plain name (it names the results folder), got {v!r}")
+        return v
+
     @field_validator("real_time", mode="before")
     @classmethod
     def _speed(cls, v):

@@ -396,3 +396,11 @@ def test_until_before_start_is_refused(tmp_path, capsys):
     p = write(tmp_path, GOOD)
     rc, err = exit_and_error(capsys, ["run", str(p), "-o", str(tmp_path / "o"), "--until", "-1"])
     assert rc == 2 and "error: --until: -1.0 s must be after the scenario's start" in err
+
+
+@pytest.mark.parametrize("name", ["'../../elsewhere'", "a/b", "'..'", "''"])
+def test_scenario_name_must_be_a_plain_folder_name(tmp_path, capsys, name):
+    """The name is the default results folder: before, '../../x' wrote outside results/."""
+    p = write(tmp_path, GOOD.replace("name: demo", f"name: {name}"))
+    rc, err = exit_and_error(capsys, ["validate", str(p)])
+    assert rc == 2 and "s.yaml:1: name: give a plain name" in err, err
