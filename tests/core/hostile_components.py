@@ -1,4 +1,9 @@
-"""Component types for the hardening tests (registered on import, also in a subprocess)."""
+"""Component types for the hardening tests.
+
+Not registered on import (other modules parametrize over every registered type
+at collection): :func:`registered` does it for a test module, ``register_all``
+for a subprocess.
+"""
 
 import time
 
@@ -6,10 +11,24 @@ from cosim.component import NativeComponent, Real, String
 from cosim.registry import _types, register
 
 
+TYPES: list = []
+
+
 def _register(cls):
-    if cls.type_name not in _types:
-        register(cls)
+    TYPES.append(cls)
     return cls
+
+
+def register_all() -> None:
+    for cls in TYPES:
+        if cls.type_name not in _types:
+            register(cls)
+
+
+def unregister_all() -> None:
+    for cls in TYPES:
+        if _types.get(cls.type_name) is cls:
+            del _types[cls.type_name]
 
 
 @_register

@@ -18,9 +18,17 @@ import time
 
 import pytest
 
-import hostile_components  # noqa: F401 - registers the test_* component types
+import hostile_components
 from cosim.cli import main
 from test_scenario import GOOD, assert_refused_located, write
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _test_types():
+    """The test_* component types, registered for this module's tests only."""
+    hostile_components.register_all()
+    yield
+    hostile_components.unregister_all()
 
 
 def exit_and_error(capsys, argv):
@@ -325,7 +333,7 @@ record:
   chunk_rows: 20
 """
 CLI = ("import sys; sys.path.insert(0, sys.argv[1]); import hostile_components; "
-       "from cosim.cli import main; sys.exit(main(sys.argv[2:]))")
+       "hostile_components.register_all(); from cosim.cli import main; sys.exit(main(sys.argv[2:]))")
 
 
 @pytest.mark.parametrize("group, remote", [(False, False), (True, False), (True, True)],
