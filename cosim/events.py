@@ -15,7 +15,7 @@ import operator
 import re
 from dataclasses import dataclass, field
 
-from .component import Causality, Variability
+from .component import Causality, Variability, VarType
 from .errors import UserError
 from .timebase import to_ns
 
@@ -60,6 +60,9 @@ class Event:
 
     def bind(self, system) -> None:
         comp_name, var = system.variable(self.target)
+        if var.type != VarType.REAL:    # set/add/ramp are Real arithmetic
+            raise UserError(f"event target {self.target} is {var.type.value}; events change "
+                            "Real variables")
         if var.causality not in (Causality.PARAMETER, Causality.INPUT):
             raise UserError(f"event target {self.target} is {var.causality.value}; "
                             "events change parameters or inputs")
@@ -74,7 +77,10 @@ class Event:
         self._vr = [var.vr]
         if self._cond:
             cname, cvar = system.variable(self._cond[0])
-            self._ccomp = system.component(cname)
+            if cvar.type == VarType.STRING:
+                raise UserError(f"condition '{self.when}': {self._cond[0]} is a String variable; "
+                                "a condition compares a number")
+            self._cget = system.component(cname)._getter(cvar.type)   # vrs are per type
             self._cvr = [cvar.vr]
         self._at_ns = None if self.at is None else to_ns(self.at)
         self._start_ns = None
@@ -83,7 +89,7 @@ class Event:
         if self._at_ns is not None:
             return t_ns >= self._at_ns
         _, op, x = self._cond
-        return _OPS[op](self._ccomp.get_real(self._cvr)[0], x)
+        return _OPS[op](float(self._cget(self._cvr)[0]), x)
 
     def apply(self, t_ns: int) -> None:
         if self._start_ns is None:

@@ -7,7 +7,7 @@ for a subprocess.
 
 import time
 
-from cosim.component import NativeComponent, Real, String
+from cosim.component import Integer, NativeComponent, Real, String
 from cosim.registry import _types, register
 
 
@@ -75,3 +75,15 @@ class Slow(NativeComponent):
     def step(self, t, dt):
         time.sleep(0.002)
         self.y = self.u
+
+
+@_register
+class Counter(NativeComponent):
+    """n = number of steps done (Integer output), limit an Integer parameter."""
+    type_name = "test_counter"
+    variables = [Integer("limit", "parameter", 10), Integer("n", "output", 0),
+                 Real("x", "output", 0.0)]
+
+    def step(self, t, dt):
+        self.n += 1
+        self.x = float(self.n)

@@ -412,3 +412,30 @@ def test_scenario_name_must_be_a_plain_folder_name(tmp_path, capsys, name):
     p = write(tmp_path, GOOD.replace("name: demo", f"name: {name}"))
     rc, err = exit_and_error(capsys, ["validate", str(p)])
     assert rc == 2 and "s.yaml:1: name: give a plain name" in err, err
+
+
+COUNT = """\
+stop: 1.0
+base_step: 0.1
+components:
+  c: {type: test_counter}
+  g: {type: gain}
+record:
+  variables: [c.n, g.k]
+events:
+  - {when: "c.n >= 3", target: g.k, set: 7.0}
+"""
+
+
+def test_event_conditions_read_integer_variables_and_targets_must_be_real(tmp_path, capsys):
+    """A condition read an Integer through get_real (FMI 2 value references are per type:
+    another variable); a set on an Integer target wrote a float through set_real."""
+    p = write(tmp_path, COUNT)
+    assert main(["run", str(p), "-o", str(tmp_path / "o")]) == 0
+    from cosim.observers import read_recording
+    df = read_recording(tmp_path / "o")
+    k = df["g.k"].to_numpy()
+    assert list(k) == [1.0] * 4 + [7.0] * 7    # c.n = 3 at 0.3 s: set at the step from 0.3 s
+    p = write(tmp_path, COUNT.replace("target: g.k", "target: c.limit"))
+    rc, err = exit_and_error(capsys, ["validate", str(p)])
+    assert rc == 2 and "s.yaml:9: events[0]: event target c.limit is Integer" in err, err
