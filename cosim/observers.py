@@ -24,11 +24,39 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from . import __version__
-from .component import Causality, VarType
+from .component import Causality, ComponentError, VarType
 from .errors import UserError
 from .master.compiled import compile_sample
 
 RECORDING = "recording"
+
+
+class RecordingError(ComponentError):
+    """The recording cannot be written (disk full, directory gone): the run stops
+    as for a failed component (safe state, exit 3), keeping what is on disk."""
+
+
+def expand(system, requested: Sequence[str] | None) -> tuple[list[str], list[str]]:
+    """(refs to record, String outputs skipped) for ``requested`` names.
+
+    ``None`` means every output of every component, ``"comp.*"`` every output of
+    one; both skip String outputs (a recording holds numbers). A String variable
+    named explicitly, an unknown component or any other wildcard is a UserError.
+    """
+    pattern = [f"{n}.*" for n in system.entries] if requested is None else list(requested)
+    refs, skipped = [], []
+    for r in pattern:
+        if r.endswith(".*") and "*" not in r[:-2]:
+            for v in system.component(r[:-2]).description.outputs:
+                (skipped if v.type == VarType.STRING else refs).append(f"{r[:-2]}.{v.name}")
+            continue
+        if "*" in r:
+            raise UserError(f"'{r}': the only wildcard is 'component.*' (every output of one "
+                            "component)")
+        if system.variable(r)[1].type == VarType.STRING:
+            raise UserError(f"cannot record String variable {r} (a recording holds numbers)")
+        refs.append(r)
+    return list(dict.fromkeys(refs)), list(dict.fromkeys(skipped))
 
 
 class Sampler:
@@ -38,26 +66,12 @@ class Sampler:
         self.requested = list(variables) if variables else None
 
     def bind(self, system) -> None:
-        if self.requested is None:
-            refs = [f"{n}.{v.name}" for n, e in system.entries.items()
-                    for v in e.component.description.outputs]
-        else:
-            refs = []
-            for r in self.requested:
-                if r.endswith(".*"):
-                    comp = r[:-2]
-                    refs += [f"{comp}.{v.name}" for v in
-                             system.component(comp).description.outputs]
-                else:
-                    refs.append(r)
-        refs = list(dict.fromkeys(refs))
+        refs, self.skipped = expand(system, self.requested)
         groups: dict = {}
         self.names: list[str] = []
         self.units: dict[str, str] = {}
         for r in refs:
             cname, var = system.variable(r)
-            if var.type == VarType.STRING:
-                raise UserError(f"cannot record String variable {r}")
             # grouped by type: FMI 2 value references are unique only within a type
             groups.setdefault((cname, var.type), []).append((var.vr, r))
             self.names.append(r)
@@ -97,8 +111,9 @@ class MemoryRecorder:
         pass
 
     def frame(self):
+        """The samples as a DataFrame (no rows, only ``time``, if the run never started)."""
         import pandas as pd
-        return pd.DataFrame(self.rows, columns=self.sampler.columns)
+        return pd.DataFrame(self.rows, columns=getattr(self.sampler, "columns", ["time"]))
 
 
 class Recorder(MemoryRecorder):
@@ -121,6 +136,8 @@ class Recorder(MemoryRecorder):
         self.metadata = dict(metadata or {})
         self.parts = 0
         self.rows_written = 0
+        self.started = False    # start() ran: columns known, metadata "running"
+        self.closed = False     # metadata holds the final status
 
     @property
     def path(self) -> Path:
@@ -157,14 +174,19 @@ class Recorder(MemoryRecorder):
             "units": {"time": "s", **self.sampler.units},
             "status": "running",
         })
-        self._write_metadata()
-        if self.format == "parquet":   # warm up now: the first write costs ~0.4 s (imports,
-            import pyarrow as pa       # lazy init), which would stall a live loop mid-run
-            import pyarrow.parquet as pq
-            pq.write_table(pa.table({"time": pa.array([0.0])}), pa.BufferOutputStream())
-        if self.format == "csv":
-            with open(self.path, "w") as f:
-                f.write(",".join(self.sampler.columns) + "\n")
+        self.started = True
+        try:
+            self._write_metadata()
+            if self.format == "parquet":   # warm up now: the first write costs ~0.4 s (imports,
+                import pyarrow as pa       # lazy init), which would stall a live loop mid-run
+                import pyarrow.parquet as pq
+                pq.write_table(pa.table({"time": pa.array([0.0])}), pa.BufferOutputStream())
+            if self.format == "csv":
+                with open(self.path, "w") as f:
+                    f.write(",".join(self.sampler.columns) + "\n")
+        except OSError as e:
+            raise RecordingError(f"cannot write the recording in {self.directory}: "
+                                 f"{e.strerror or e}") from e
 
     def observe(self, t_ns: int) -> None:
         if self._count % self.decimation == 0:
@@ -176,10 +198,20 @@ class Recorder(MemoryRecorder):
         self._count += 1
 
     def flush(self) -> None:
-        """Write the rows held in memory as one chunk."""
+        """Write the rows held in memory as one chunk (kept in memory if that fails)."""
         self._last_flush = time.perf_counter()
         if not self.rows:
             return
+        try:
+            self._write_chunk()
+        except OSError as e:
+            raise RecordingError(f"cannot write the recording in {self.directory}: "
+                                 f"{e.strerror or e}") from e
+        self.parts += 1
+        self.rows_written += len(self.rows)
+        self.rows = []
+
+    def _write_chunk(self) -> None:
         if self.format == "csv":
             with open(self.path, "a") as f:
                 for row in self.rows:
@@ -194,9 +226,6 @@ class Recorder(MemoryRecorder):
             tmp = self.parts_dir / f".part-{self.parts:05d}.tmp"
             pq.write_table(table, tmp)
             os.replace(tmp, self.parts_dir / f"part-{self.parts:05d}.parquet")
-        self.parts += 1
-        self.rows_written += len(self.rows)
-        self.rows = []
 
     @property
     def faults_path(self) -> Path:
@@ -210,20 +239,35 @@ class Recorder(MemoryRecorder):
         self.flush()
 
     def stop(self, result) -> None:
-        self.flush()
-        if self.format == "parquet":
-            self._consolidate()
-        self.metadata.update({
-            "faults": getattr(result, "faults", []),
-            "realtime": getattr(result, "realtime", None),
-            "status": getattr(result, "status", "unknown"),
-            "error": getattr(result, "error", None),
-            "t_end": getattr(result, "t_end", None),
-            "macro_steps": getattr(result, "steps", None),
-            "wall_time": time.time() - self._wall0,
-            "rows": self.rows_written,
-        })
-        self._write_metadata()
+        problem = None
+        try:
+            self.flush()
+            if self.format == "parquet":
+                self._consolidate()
+        except (OSError, RecordingError) as e:
+            problem = str(e)
+        self.close(getattr(result, "status", "unknown"), getattr(result, "error", None),
+                   t_end=getattr(result, "t_end", None),
+                   macro_steps=getattr(result, "steps", None),
+                   faults=getattr(result, "faults", []),
+                   realtime=getattr(result, "realtime", None),
+                   **({"recording_error": problem} if problem else {}))
+        if problem:
+            raise RecordingError(problem)
+
+    def close(self, status: str, error: str | None = None, **more) -> None:
+        """Write the final ``metadata.json`` (also for a run that never started)."""
+        wall0 = getattr(self, "_wall0", None)
+        self.metadata.update({"status": status, "error": error, **more,
+                              "wall_time": None if wall0 is None else time.time() - wall0,
+                              "rows": self.rows_written})
+        self.closed = True
+        try:
+            self.directory.mkdir(parents=True, exist_ok=True)
+            self._write_metadata()
+        except OSError as e:
+            raise RecordingError(f"cannot write {self.directory / 'metadata.json'}: "
+                                 f"{e.strerror or e}") from e
 
     def _consolidate(self) -> None:
         import pyarrow as pa

@@ -57,6 +57,29 @@ class RunResult:
                 **({"realtime": self.realtime} if self.realtime is not None else {})}
 
 
+def _interrupted(e: BaseException) -> bool:
+    """Whether a KeyboardInterrupt (SIGINT) is among the causes of ``e``."""
+    seen = set()
+    while e is not None and id(e) not in seen:
+        if isinstance(e, KeyboardInterrupt):
+            return True
+        seen.add(id(e))
+        e = e.__cause__ or e.__context__
+    return False
+
+
+def _culprit(e: BaseException) -> str | None:
+    """Name of the innermost component whose method raised ``e`` (from its traceback)."""
+    from ..component import Component
+    name, tb = None, e.__traceback__
+    while tb is not None:
+        obj = tb.tb_frame.f_locals.get("self")
+        if isinstance(obj, Component):
+            name = getattr(obj, "name", name)
+        tb = tb.tb_next
+    return name
+
+
 class Execution:
     """Runs a :class:`System` (libcosim: *execution* with an *algorithm*).
 
@@ -217,7 +240,13 @@ class Execution:
         unexpected: BaseException | None = None
         try:
             if not hasattr(self, "_step"):
-                self.initialize()
+                try:
+                    self.initialize()
+                except (ComponentError, UserError):
+                    raise
+                except Exception as e:  # noqa: BLE001 - a component's own error: name it
+                    raise ComponentError(f"initialization: {type(e).__name__}: {e}",
+                                         _culprit(e), self.start_ns / 1e9) from e
                 for obs in self.observers:
                     obs.start(self)
                 started = True
@@ -228,9 +257,12 @@ class Execution:
             if not self.end_requests:
                 self._loop(stop_ns, progress, wall0)
         except ComponentError as e:
-            status, error = getattr(e, "status", "failed"), str(e)
-            code = getattr(e, "exit_code", 3)
-            log.error("%s", e)
+            if _interrupted(e):     # Ctrl-C inside a component call: not its failure
+                status, error, code = "interrupted", "interrupted by user", 130
+            else:
+                status, error = getattr(e, "status", "failed"), str(e)
+                code = getattr(e, "exit_code", 3)
+                log.error("%s", e)
         except KeyboardInterrupt:
             status, error, code = "interrupted", "interrupted by user", 130
         except BaseException as e:  # bad input found late, or a bug: clean up, then re-raise
@@ -259,6 +291,11 @@ class Execution:
         if unexpected is not None:
             raise unexpected
         return result
+
+    def close(self, result: RunResult) -> None:
+        """End a run stopped early at ``until``: stop observers, terminate and free components."""
+        if self.time_ns < self.stop_ns and hasattr(self, "_step"):
+            self._finish(result, True)
 
     def _loop(self, stop_ns: int, progress, wall0: float) -> None:
         step, observers, events = self._step, self.observers, self.events

@@ -2,6 +2,9 @@
 
 Errors name the file, the line and the key path (``components.ctrl.parameters.kp``)
 and say what was expected; they are raised as :class:`cosim.errors.UserError`.
+Hostile files are refused, located, before they cost time or memory: bytes that
+are not UTF-8, nesting deeper than MAX_DEPTH, recursive aliases and aliases
+expanding beyond MAX_NODES values (checked on the node graph, never expanded).
 """
 
 from __future__ import annotations
@@ -49,6 +52,8 @@ def _line_map(node, prefix=(), out=None) -> dict[tuple, int]:
     if isinstance(node, yaml.MappingNode):
         seen: dict = {}
         for k, v in node.value:
+            if not isinstance(k, yaml.ScalarNode):
+                continue    # a list or mapping as a key: construction refuses it, located
             key = k.value
             if key in seen:
                 dotted = ".".join(str(x) for x in prefix + (key,))
@@ -64,23 +69,148 @@ def _line_map(node, prefix=(), out=None) -> dict[tuple, int]:
     return out
 
 
-def parse(text: str, path: str | Path = "<scenario>", model=Scenario) -> tuple[Scenario, Source]:
-    """Validate YAML ``text`` as ``model`` (default: a scenario)."""
-    path = Path(path)
+MAX_DEPTH = 64          # nesting levels of mappings and sequences, aliases expanded
+MAX_NODES = 200_000     # YAML values after alias expansion (a few hundred bytes of nested
+                        # aliases expand to gigabytes: refused, never expanded)
+
+
+class _Refused(Exception):
+    """YAML that is well formed but refused (too deep, recursive, aliases too big)."""
+
+    def __init__(self, message: str, mark):
+        super().__init__(message)
+        self.mark = mark
+
+
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)    # libyaml when installed
+
+
+def _scan(text: str) -> dict[tuple, object]:
+    """Refuse nesting deeper than MAX_DEPTH from the event stream, before composing
+    (the composer recurses); returns {(line, column) of an anchored node: mark of its
+    first alias}, to locate alias problems."""
+    depth, anchored, alias_at = 0, {}, {}
+    for ev in yaml.parse(text, Loader=_LOADER):
+        if isinstance(ev, (yaml.MappingStartEvent, yaml.SequenceStartEvent)):
+            depth += 1
+            if depth > MAX_DEPTH:
+                raise _Refused(f"nested more than {MAX_DEPTH} levels deep", ev.start_mark)
+        elif isinstance(ev, (yaml.MappingEndEvent, yaml.SequenceEndEvent)):
+            depth -= 1
+        if isinstance(ev, yaml.AliasEvent):
+            if ev.anchor in anchored:
+                alias_at.setdefault(anchored[ev.anchor], ev.start_mark)
+        elif getattr(ev, "anchor", None) is not None:
+            anchored[ev.anchor] = (ev.start_mark.line, ev.start_mark.column)
+    return alias_at
+
+
+def _check_expansion(root, alias_marks: dict) -> None:
+    """Refuse recursive aliases and aliases that expand too deep or too big (located)."""
+    memo: dict[int, tuple[int, int]] = {}     # id(node) -> (values, height) when expanded
+    busy: set[int] = set()
+
+    def mark_of(node):      # the first alias to an anchored node, else the node itself
+        return alias_marks.get((node.start_mark.line, node.start_mark.column), node.start_mark)
+
+    def walk(node, depth: int) -> tuple[int, int]:
+        key = id(node)
+        if key in busy:
+            raise _Refused("an alias refers to a node that contains it (recursive)",
+                           mark_of(node))
+        if key not in memo:
+            if depth > MAX_DEPTH:
+                raise _Refused(f"aliases nest more than {MAX_DEPTH} levels deep", mark_of(node))
+            busy.add(key)
+            n, h = 1, 0
+            children = ([x for kv in node.value for x in kv] if isinstance(node, yaml.MappingNode)
+                        else node.value if isinstance(node, yaml.SequenceNode) else ())
+            for child in children:
+                cn, ch = walk(child, depth + 1)
+                n, h = n + cn, max(h, ch + 1)
+                if n > MAX_NODES:
+                    raise _Refused(f"aliases expand to more than {MAX_NODES} values; refusing "
+                                   "to expand them" if alias_marks else f"more than {MAX_NODES} "
+                                   "values; put large tables in a data file", mark_of(child))
+            busy.discard(key)
+            memo[key] = (n, h)
+        n, h = memo[key]
+        if depth + h > MAX_DEPTH:
+            raise _Refused(f"aliases nest more than {MAX_DEPTH} levels deep", mark_of(node))
+        return n, h
+
+    walk(root, 0)
+
+
+def _unconstructible(loader, root):
+    """The first scalar node under ``root`` that the constructor cannot turn into a value."""
+    stack = [root]
+    while stack:
+        node = stack.pop()
+        if isinstance(node, yaml.ScalarNode):
+            try:
+                loader.construct_object(node)
+            except (ValueError, TypeError, OverflowError, yaml.YAMLError):
+                return node
+        elif isinstance(node, yaml.MappingNode):
+            stack += [x for kv in reversed(node.value) for x in reversed(kv)]
+        else:
+            stack += reversed(node.value)
+    return root
+
+
+def _compose(text: str, path: Path) -> tuple[object, dict[tuple, int]]:
+    """(data, line of each key path) of a YAML document; depth and aliases bounded."""
+    loader = None
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
-        data = yaml.safe_load(text)
+        alias_marks = _scan(text)
+        loader = _LOADER(text)
+        node = loader.get_single_node()
+        if node is None:
+            return None, {}
+        _check_expansion(node, alias_marks)
+        lines = _line_map(node)         # before construction: merge keys rewrite the nodes
+        try:
+            return loader.construct_document(node), lines
+        except (ValueError, TypeError, OverflowError) as e:    # '!!int 12x', '2001-13-01'
+            bad = _unconstructible(_LOADER(""), node)
+            raise _Refused(f"cannot read value {bad.value!r}: {e}", bad.start_mark) from None
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
-        line = f":{mark.line + 1}" if mark else ""
+        pos = getattr(e, "position", None)      # a ReaderError: a character YAML forbids
+        line = mark.line + 1 if mark else text[:pos].count("\n") + 1 if pos is not None else 1
         problem = getattr(e, "problem", None) or str(e)
-        raise UserError(f"malformed YAML: {problem}", f"{path}{line}") from None
-    if not isinstance(data, dict):
-        raise UserError("a scenario must be a mapping (key: value lines)", f"{path}:1")
-    try:
-        lines = _line_map(node) if node is not None else {}
+        raise UserError(f"malformed YAML: {problem}", f"{path}:{line}") from None
+    except UnicodeError:    # lone surrogates: only from text handed to parse() directly
+        k = next((i for i, ch in enumerate(text) if 0xD800 <= ord(ch) <= 0xDFFF), len(text))
+        raise UserError("malformed YAML: not valid Unicode text", f"{path}:"
+                        f"{text[:k].count(chr(10)) + 1}") from None
+    except _Refused as e:
+        raise UserError(f"refused YAML: {e}", f"{path}:{e.mark.line + 1}") from None
     except _Duplicate as e:
         raise UserError(str(e), f"{path}:{e.line}") from None
+    finally:
+        if loader is not None:
+            loader.dispose()
+
+
+def decode(data: bytes, path: str | Path) -> str:
+    """File bytes as text: UTF-8 (a BOM is allowed); elsewhere a located error."""
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        line = data[:e.start].count(b"\n") + 1
+        raise UserError(f"not UTF-8 text (byte 0x{data[e.start]:02x} at offset {e.start}); "
+                        "save the file as UTF-8", f"{path}:{line}") from None
+
+
+def parse(text: str, path: str | Path = "<scenario>", model=Scenario) -> tuple[Scenario, Source]:
+    """A scenario (or another ``model``) from YAML text; ``path`` names it in errors and
+    resolves relative paths."""
+    path = Path(path)
+    data, lines = _compose(text, path)
+    if not isinstance(data, dict):
+        raise UserError("a scenario must be a mapping (key: value lines)", f"{path}:1")
     src = Source(path, text, lines)
     try:
         scenario = model.model_validate(data)
@@ -107,9 +237,9 @@ def validation_error(e: ValidationError, src: Source, prefix: tuple = ()) -> Use
 def load(path: str | Path, model=Scenario, what: str = "scenario") -> tuple[Scenario, Source]:
     path = Path(path)
     try:
-        text = path.read_text()
+        data = path.read_bytes()
     except FileNotFoundError:
         raise UserError(f"{what} file {path} does not exist") from None
     except OSError as e:
         raise UserError(f"cannot read {what} file {path}: {e.strerror}") from None
-    return parse(text, path, model)
+    return parse(decode(data, path), path, model)

@@ -37,7 +37,7 @@ plot:
 
 def write(tmp_path, text, name="s.yaml"):
     p = tmp_path / name
-    p.write_text(textwrap.dedent(text))
+    p.write_bytes(text if isinstance(text, bytes) else textwrap.dedent(text).encode())
     return p
 
 
@@ -95,7 +95,7 @@ BAD = {
     "step not a multiple": (GOOD.replace("    type: gain\n", "    type: gain\n    step: 0.015\n"),
                             r"s\.yaml:10: components\.g\.step: step 0\.015 s is not a multiple"),
     "unknown plot signal": (GOOD.replace("signals: [ref.y, g.y]", "signals: [ref.y, g.yy]"),
-                            r"s\.yaml:22: plot\.panels\[0\]: 'gain' has no variable 'yy'"),
+                            r"s\.yaml:22: plot\.panels\[0\]\.signals\[1\]: 'gain' has no variable 'yy'"),
     "duplicate key": (GOOD.replace("{k: 3.0}", "{k: 3.0, k: 4.0}"),
                       r"s\.yaml:10: key 'components\.g\.parameters\.k' given twice"),
     "parameter out of range": (GOOD.replace("period: 1.0", "period: -1.0"),
@@ -105,15 +105,24 @@ BAD = {
 }
 
 
+def assert_refused_located(tmp_path, capsys, text, pattern) -> str:
+    """validate and run both exit 2 with the same located message matching ``pattern``."""
+    import re
+    p = write(tmp_path, text)
+    errors = []
+    for argv in (["validate", str(p)], ["run", str(p), "-o", str(tmp_path / "o")]):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert err.startswith("error: ") and "Traceback" not in err, err
+        assert re.search(pattern, err), err
+        errors.append(err)
+    assert errors[0] == errors[1]       # validate sees what run sees
+    return errors[0]
+
+
 @pytest.mark.parametrize("case", list(BAD))
 def test_bad_scenarios_exit_2_with_location(tmp_path, capsys, case):
-    text, pattern = BAD[case]
-    p = write(tmp_path, text)
-    assert main(["run", str(p), "-o", str(tmp_path / "o")]) == 2
-    err = capsys.readouterr().err
-    assert err.startswith("error: ")
-    import re
-    assert re.search(pattern, err), err
+    assert_refused_located(tmp_path, capsys, *BAD[case])
 
 
 UNITS = """\
