@@ -98,6 +98,7 @@ class Execution:
     """
 
     compiled: bool = True
+    finished = False        # observers stopped and components freed (the run is over)
 
     def __init__(self, system: System, algorithm: str = "gauss-seidel",
                  base_step: float | str = 1e-3, start: float | str = 0.0,
@@ -294,7 +295,7 @@ class Execution:
 
     def close(self, result: RunResult) -> None:
         """End a run stopped early at ``until``: stop observers, terminate and free components."""
-        if self.time_ns < self.stop_ns and hasattr(self, "_step"):
+        if hasattr(self, "_step") and not self.finished:
             self._finish(result, True)
 
     def _loop(self, stop_ns: int, progress, wall0: float) -> None:
@@ -360,6 +361,7 @@ class Execution:
                 raise ComponentError(f"event {ev}: {e}", None, t_ns / 1e9) from e
 
     def _finish(self, result: RunResult, started: bool) -> None:
+        self.finished = True
         if result.status != "completed":
             for e in self.system.entries.values():
                 try:
