@@ -235,13 +235,13 @@ def test_estop_from_a_third_process_sends_both_sides_safe(tmp_path, bridge):
 
 
 def test_a_command_beyond_the_bridges_limit_is_refused_and_stops_the_run(tmp_path, bridge):
-    """docs/hil_recipe.md step 2: a 3 V command against a 2 V limit."""
+    """docs/hil_recipe.md step 2: a 3 V command against a 2 V limit (the run stops at ~1 s)."""
     rig = tmp_path / "rig.yaml"
     rig.write_text(RIG.read_text().replace("u: {min: -10.0, max: 10.0}",
                                            "u: {min: -2.0, max: 2.0}"))
     run = "limit1"
     proc, ep = bridge(run, rig)
-    path = scenario_on(tmp_path, ep, run, stop=4.0, extra="""\
+    path = scenario_on(tmp_path, ep, run, stop=6.0, extra="""\
 events:
   - {at: 1.0, target: ctrl.enable, set: 0}
   - {at: 1.0, target: ctrl.u_manual, set: 3.0}
