@@ -1,0 +1,82 @@
+"""Froude scaling between a model-scale test and the full-scale structure.
+
+Froude similitude keeps gravity-to-inertia forces equal (Fr = U / sqrt(g L) the same at
+both scales, g the same), with a length scale ``scale`` = lambda = L_full / L_model and
+a density ratio ``rho_ratio`` = rho_full / rho_model (sea water over basin water, e.g.
+1025 / 1000 = 1.025; 1 for the same fluid).  A quantity of SI dimension
+m^a kg^b s^c scales as::
+
+    full = model * lambda^a * (rho_ratio lambda^3)^b * lambda^(c/2)
+
+so length lambda, time and velocity sqrt(lambda), acceleration 1, mass and force
+rho_ratio lambda^3, moment rho_ratio lambda^4, power rho_ratio lambda^3.5, stiffness
+(N/m) rho_ratio lambda^2, frequency 1/sqrt(lambda); angles are not scaled.  Units are
+read by :mod:`cosim.units` (prefixes convert, e.g. ``kN``), so any declared unit of a
+component variable can be scaled.  This module is the one place for these relations.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from . import units
+
+_M, _KG, _S, _A, _K, _RAD = range(6)
+
+
+@dataclass(frozen=True)
+class Froude:
+    """Froude map for length scale ``scale`` (lambda > 0) and ``rho_ratio``."""
+
+    scale: float
+    rho_ratio: float = 1.0
+
+    def __post_init__(self):
+        for key in ("scale", "rho_ratio"):
+            v = getattr(self, key)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"{key} must be a finite number > 0, got {v!r}")
+
+    def factor(self, unit: str) -> float:
+        """full-scale value / model-scale value for a quantity in ``unit`` (SI-based
+        dimension; the unit's own prefix cancels).  ValueError for units with electric
+        current or temperature, which Froude similitude does not scale."""
+        try:
+            dims = units.parse(unit)[0]
+        except units.UnitError as e:
+            raise ValueError(str(e)) from None
+        if dims[_A] or dims[_K]:
+            raise ValueError(f"unit '{unit}': Froude scaling covers length, mass, time "
+                             "and angle only")
+        lam = float(self.scale)
+        return (lam ** dims[_M] * (self.rho_ratio * lam ** 3) ** dims[_KG]
+                * lam ** (dims[_S] / 2.0))
+
+    def to_full(self, value: float, unit: str) -> float:
+        """Model-scale ``value`` in ``unit`` -> full-scale value in the same unit."""
+        return value * self.factor(unit)
+
+    def to_model(self, value: float, unit: str) -> float:
+        """Full-scale ``value`` in ``unit`` -> model-scale value in the same unit."""
+        return value / self.factor(unit)
+
+    @property
+    def length(self) -> float:
+        return self.factor("m")
+
+    @property
+    def time(self) -> float:
+        return self.factor("s")
+
+    @property
+    def velocity(self) -> float:
+        return self.factor("m/s")
+
+    @property
+    def force(self) -> float:
+        return self.factor("N")
+
+    def full_step_ns(self, dt_ns: int) -> int:
+        """A model-scale step [integer ns] as a full-scale step [integer ns, rounded]."""
+        return int(round(dt_ns * self.time))
