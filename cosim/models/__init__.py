@@ -11,3 +11,4 @@ positive winch command winds line in and raises the tension.
 """
 
 from . import controller, mooring, observer, sensor, vessel, wave, winch  # noqa: F401
+from . import catenary_mooring, moordyn_mooring  # noqa: F401
