@@ -103,7 +103,7 @@ def read(path, key: str = "file") -> LineFile:
         if section in ("POINTS", "CONNECTION PROPERTIES"):
             points[int(float(body[0]))] = (body[1].lower(),
                                            tuple(float(v) for v in body[2:5]), no)
-        else:
+        elif section in ("LINES", "LINE PROPERTIES"):
             n_lines += 1
             for end in body[2:4]:
                 if _number(end):
