@@ -41,6 +41,7 @@ class LineFile:
     path: str
     fairleads: list[tuple[float, float, float]] = field(default_factory=list)
     fairlead_ids: list[int] = field(default_factory=list)
+    fairlead_lines: list[int] = field(default_factory=list)
     n_lines: int = 0
     text: str = ""
 
@@ -73,7 +74,7 @@ def read(path, key: str = "file") -> LineFile:
     section, header_rows = None, 0
     names: list[str] = []
     points: dict[int, tuple[str, tuple[float, float, float], int]] = {}
-    lines_at: dict[int, int] = {}
+    lines_at: dict[int, list[int]] = {}
     n_lines = 0
     for no, line in enumerate(text.splitlines(), 1):
         m = _HEADER.match(line)
@@ -107,7 +108,7 @@ def read(path, key: str = "file") -> LineFile:
             n_lines += 1
             for end in body[2:4]:
                 if _number(end):
-                    lines_at[int(float(end))] = lines_at.get(int(float(end)), 0) + 1
+                    lines_at.setdefault(int(float(end)), []).append(int(float(body[0])))
     if n_lines == 0:
         raise ValueError(f"{where}: no mooring line (a '--- LINES ---' table with at "
                          "least one row is needed)")
@@ -115,12 +116,14 @@ def read(path, key: str = "file") -> LineFile:
     for pid in sorted(points):
         kind, pos, no = points[pid]
         if kind.startswith(_COUPLED):
-            if lines_at.get(pid, 0) != 1:
+            attached = lines_at.get(pid, [])
+            if len(attached) != 1:
                 raise ValueError(f"{where}:{no}: coupled point {pid} carries "
-                                 f"{lines_at.get(pid, 0)} lines; cosim needs exactly one "
+                                 f"{len(attached)} lines; cosim needs exactly one "
                                  "per fairlead")
             out.fairleads.append(pos)
             out.fairlead_ids.append(pid)
+            out.fairlead_lines.append(attached[0])
     if not out.fairleads:
         raise ValueError(f"{where}: no coupled point (attachment 'Coupled' or 'Vessel'): "
                          "nothing for the vessel to move")

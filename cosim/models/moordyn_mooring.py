@@ -153,6 +153,13 @@ class MoorDynMooring(ScaledMooring):
                                  f"{self._said() or e}", self.name, self.time) from None
         return self._split(forces)
 
+    def _break(self, i):
+        import moordyn
+
+        with self._console:
+            moordyn.BreakLine(self._md, moordyn.GetPoint(self._md, self._lines.fairlead_ids[i]),
+                              moordyn.GetLine(self._md, self._lines.fairlead_lines[i]))
+
     def get_state(self):
         raise ComponentError("moordyn_mooring cannot save its state", self.name)
 

@@ -10,7 +10,15 @@ is moved rigidly by ``scale * (surge, 0, heave)``.  Forces go out at model scale
 * ``f_ref`` [N]: the lines' vertical pull on the vessel, *down* positive (tension
   positive, like ``lookup_mooring.f_ref``, which it can replace);
 * ``fx`` [N]: their horizontal pull along +x;
-* ``T1`` .. ``T8`` [N]: each fairlead's line tension (0 for absent lines).
+* ``T1`` .. ``T8`` [N]: the line tension at each coupled point of the file, in point-ID
+  order (0 for absent or broken lines).
+
+Line break: setting the tunable parameter ``break_line`` to k (a scenario event, at a
+time or on a condition such as ``mooring.T3 > 8``) breaks the line at fairlead k at the
+start of the next step: its tension is 0 from then on and the run goes on with the
+others (the motion is prescribed, so the remaining lines keep their own tensions; the
+resultant ``fx``/``f_ref`` loses the broken line's share).  Broken lines stay broken;
+``lines_broken`` counts them.
 
 Time is scaled too: a model-scale step dt is a full-scale step dt * sqrt(scale).  The
 outputs after a step are those at the step's end for the pose read at that step
@@ -22,7 +30,7 @@ from __future__ import annotations
 
 import math
 
-from ..component import NativeComponent, Real, String
+from ..component import ComponentError, NativeComponent, Real, String
 from ..scaling import Froude
 from . import linefile
 
@@ -40,9 +48,12 @@ def scaled_mooring_variables(kind: str):
         Real("heave", "input", 0.0, "m", "vessel heave, up positive from the rest pose "
              "(model scale)"),
         Real("surge", "input", 0.0, "m", "vessel surge along the file's +x (model scale)"),
+        Real("break_line", "parameter", 0.0, "1", "set to k (1..8) to break the line at "
+             "fairlead k; 0: none", variability="tunable"),
         Real("f_ref", "output", 0.0, "N", "vertical pull of the lines on the vessel, down "
              "positive (model scale)"),
         Real("fx", "output", 0.0, "N", "horizontal pull along +x (model scale)"),
+        Real("lines_broken", "output", 0.0, "1", "number of broken lines"),
     ] + [Real(f"T{i + 1}", "output", 0.0, "N", f"fairlead tension of line {i + 1} "
               "(model scale)") for i in range(N_TENSIONS)]
 
@@ -63,7 +74,22 @@ class ScaledMooring(NativeComponent):
         except ValueError as e:
             raise ValueError(str(e)) from None
         self._lines = linefile.read(self.file)
+        self._broken: set[int] = set()
+        self._check_break()
         self._open()
+
+    def _check_break(self) -> int:
+        """The fairlead index (0-based) ``break_line`` asks to break now, or -1."""
+        k = self.break_line
+        n = len(self._lines.fairleads)
+        if k == 0:
+            return -1
+        if k != int(k) or not 1 <= k <= n:
+            raise ValueError(f"break_line must be 0 or a fairlead number 1..{n}, got {k}")
+        return -1 if int(k) - 1 in self._broken else int(k) - 1
+
+    def _break(self, i: int) -> None:
+        """Detach the line at fairlead i (0-based) in the line code."""
 
     def _open(self):
         """Load the line file into the line code (errors: ValueError naming the file)."""
@@ -88,10 +114,19 @@ class ScaledMooring(NativeComponent):
             self._publish(self._start(pose))
 
     def step(self, t, dt):
+        try:
+            i = self._check_break()
+        except ValueError as e:
+            raise ComponentError(str(e), self.name, t) from None
+        if i >= 0:
+            self._break(i)
+            self._broken.add(i)
+            self.lines_broken = float(len(self._broken))
         new = self._positions()
         dt_full = dt * self._froude.time
         vel = [tuple((b - a) / dt_full for a, b in zip(p0, p1))
                for p0, p1 in zip(self._pose, new)]
         forces = self._advance(self._pose, vel, t * self._froude.time, dt_full)
+        forces = [(0.0, 0.0, 0.0) if i in self._broken else f for i, f in enumerate(forces)]
         self._pose = new
         self._publish(forces)
