@@ -38,18 +38,17 @@ class CatenaryMooring(ScaledMooring):
 
     def _forces(self, pose):
         lines = self._ms.lineList
-        for p, r in zip(self._points, pose):
-            p.setPosition(list(r))
+        for k, p in enumerate(self._points):
+            p.setPosition(list(pose[3 * k:3 * k + 3]))
             for i in p.attached:
                 lines[i - 1].staticSolve()
-        return [tuple(float(c) for c in p.getForces(lines_only=True)) for p in self._points]
+        return [float(c) for p in self._points for c in p.getForces(lines_only=True)]
 
     def _start(self, pose):
         return self._forces(pose)
 
     def _advance(self, start, vel, t_full, dt_full):
-        return self._forces([tuple(a + v * dt_full for a, v in zip(p, w))
-                             for p, w in zip(start, vel)])
+        return self._forces([a + v * dt_full for a, v in zip(start, vel)])
 
     def get_state(self):
         from ..component import ComponentError

@@ -39,6 +39,7 @@ class QuietConsole:
 
     def __init__(self):
         self._cap = tempfile.TemporaryFile()
+        self._fd = self._cap.fileno()
         self._saved = None
 
     def __enter__(self):
@@ -46,19 +47,21 @@ class QuietConsole:
         sys.stderr.flush()
         _LIBC.fflush(None)
         self._saved = (os.dup(1), os.dup(2))
-        os.dup2(self._cap.fileno(), 1)
-        os.dup2(self._cap.fileno(), 2)
+        os.dup2(self._fd, 1)
+        os.dup2(self._fd, 2)
         return self
 
     def __exit__(self, *exc):
         _LIBC.fflush(None)
-        for fd, saved in zip((1, 2), self._saved):
-            os.dup2(saved, fd)
-            os.close(saved)
+        out, err = self._saved
+        os.dup2(out, 1)
+        os.dup2(err, 2)
+        os.close(out)
+        os.close(err)
         self._saved = None
-        if self._cap.tell() > _TRIM:
-            self._cap.seek(0)
-            self._cap.truncate()
+        if exc[0] is None and os.lseek(self._fd, 0, os.SEEK_CUR) > _TRIM:
+            os.ftruncate(self._fd, 0)
+            os.lseek(self._fd, 0, os.SEEK_SET)
         return False
 
     def errors(self, replace=()) -> str:
@@ -123,7 +126,7 @@ class MoorDynMooring(ScaledMooring):
         if not self._fresh:
             self._create()
         self._fresh = False
-        x = [c for p in pose for c in p]
+        x = list(pose)
         try:
             with self._console:
                 rc = moordyn.Init(self._md, x, [0.0] * len(x))
@@ -134,24 +137,18 @@ class MoorDynMooring(ScaledMooring):
         if rc != 0:
             raise ComponentError(f"MoorDyn could not find the initial equilibrium: "
                                  f"{self._said()}", self.name, 0.0)
-        return [tuple(f) for f in forces]
-
-    @staticmethod
-    def _split(forces):
-        return [tuple(forces[i:i + 3]) for i in range(0, len(forces), 3)]
+        return [c for f in forces for c in f]
 
     def _advance(self, start, vel, t_full, dt_full):
         import moordyn
 
-        x = [c for p in start for c in p]
-        v = [c for p in vel for c in p]
         try:
             with self._console:
-                forces = moordyn.Step(self._md, x, v, t_full, dt_full)
+                forces = moordyn.Step(self._md, start, vel, t_full, dt_full)
         except RuntimeError as e:
             raise ComponentError(f"MoorDyn failed at full-scale t = {t_full:.3f} s: "
                                  f"{self._said() or e}", self.name, self.time) from None
-        return self._split(forces)
+        return forces
 
     def _break(self, i):
         import moordyn

@@ -35,6 +35,7 @@ from ..scaling import Froude
 from . import linefile
 
 N_TENSIONS = linefile.MAX_FAIRLEADS
+_T = [f"T{i + 1}" for i in range(N_TENSIONS)]
 
 
 def scaled_mooring_variables(kind: str):
@@ -62,18 +63,18 @@ class ScaledMooring(NativeComponent):
     """Full-scale line model behind model-scale motion in / force out.
 
     Subclasses implement ``_start(positions)`` (equilibrium at the start pose) and
-    ``_advance(start, velocity, t_full, dt_full)``; both return the full-scale force
-    [N] of the lines on each fairlead as (fx, fy, fz), MoorDyn axes (z up)."""
+    ``_advance(start, velocity, t_full, dt_full)``.  Positions [m], velocities [m/s]
+    and the returned full-scale forces [N] of the lines on the fairleads are flat
+    sequences (x1, y1, z1, x2, ...) in MoorDyn axes (z up), as MoorDyn takes them."""
 
     def check_parameters(self):
         if not self.file:
             raise ValueError("file: a MoorDyn v2 line file is required "
                              "(e.g. scenarios/mooring/fpso_line.txt)")
-        try:
-            self._froude = Froude(self.scale, self.rho_ratio)
-        except ValueError as e:
-            raise ValueError(str(e)) from None
+        froude = Froude(self.scale, self.rho_ratio)
+        self._lam, self._tfac, self._kf = froude.length, froude.time, 1.0 / froude.force
         self._lines = linefile.read(self.file)
+        self._base = [c for p in self._lines.fairleads for c in p]
         self._broken: set[int] = set()
         self._check_break()
         self._open()
@@ -95,17 +96,20 @@ class ScaledMooring(NativeComponent):
         """Load the line file into the line code (errors: ValueError naming the file)."""
 
     def _positions(self):
-        lam = self._froude.length
-        dx, dz = self.surge * lam, self.heave * lam
-        return [(x + dx, y, z + dz) for x, y, z in self._lines.fairleads]
+        d = (self.surge * self._lam, 0.0, self.heave * self._lam) * len(self._lines.fairleads)
+        return [b + e for b, e in zip(self._base, d)]
 
     def _publish(self, forces):
-        k = 1.0 / self._froude.force
-        self.fx = k * sum(f[0] for f in forces)
-        self.f_ref = -k * sum(f[2] for f in forces)
+        if self._broken:
+            forces = list(forces)
+            for i in self._broken:
+                forces[3 * i:3 * i + 3] = (0.0, 0.0, 0.0)
+        k = self._kf
+        self.fx = k * sum(forces[0::3])
+        self.f_ref = -k * sum(forces[2::3])
+        n = len(forces) // 3
         for i in range(N_TENSIONS):
-            setattr(self, f"T{i + 1}",
-                    k * math.sqrt(sum(c * c for c in forces[i])) if i < len(forces) else 0.0)
+            setattr(self, _T[i], k * math.hypot(*forces[3 * i:3 * i + 3]) if i < n else 0.0)
 
     def initialize(self):
         pose = self._positions()
@@ -123,10 +127,9 @@ class ScaledMooring(NativeComponent):
             self._broken.add(i)
             self.lines_broken = float(len(self._broken))
         new = self._positions()
-        dt_full = dt * self._froude.time
-        vel = [tuple((b - a) / dt_full for a, b in zip(p0, p1))
-               for p0, p1 in zip(self._pose, new)]
-        forces = self._advance(self._pose, vel, t * self._froude.time, dt_full)
-        forces = [(0.0, 0.0, 0.0) if i in self._broken else f for i, f in enumerate(forces)]
+        dt_full = dt * self._tfac
+        inv = 1.0 / dt_full
+        vel = [(b - a) * inv for a, b in zip(self._pose, new)]
+        forces = self._advance(self._pose, vel, t * self._tfac, dt_full)
         self._pose = new
         self._publish(forces)
