@@ -20,7 +20,7 @@ from pathlib import Path
 from . import __version__
 from .errors import UserError
 
-PLUGINS = ("cosim.fmi.cli", "cosim.bus.cli", "cosim.analysis.cli")
+PLUGINS = ("cosim.fmi.cli", "cosim.bus.cli", "cosim.analysis.cli", "cosim.models.mooring_cli")
 
 
 class Progress:
