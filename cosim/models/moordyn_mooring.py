@@ -91,7 +91,7 @@ class MoorDynMooring(ScaledMooring):
     def _open(self):
         import moordyn  # noqa: F401  (a clear ImportError now, not mid-run)
 
-        self._md = None
+        self.free()      # parameters checked again (an FMU's exit_initialization_mode)
         self._console = QuietConsole()
         self._dir = tempfile.mkdtemp(prefix="cosim-moordyn-")
         self._input = str(Path(self._dir) / "lines.txt")
@@ -172,8 +172,10 @@ class MoorDynMooring(ScaledMooring):
         self._close()
 
     def free(self):
-        self._close()
-        shutil.rmtree(getattr(self, "_dir", ""), ignore_errors=True)
         if getattr(self, "_console", None) is not None:
+            self._close()
             self._console.close()
             self._console = None
+        if getattr(self, "_dir", None):
+            shutil.rmtree(self._dir, ignore_errors=True)
+            self._dir = None

@@ -68,11 +68,11 @@ class ScaledMooring(NativeComponent):
     sequences (x1, y1, z1, x2, ...) in MoorDyn axes (z up), as MoorDyn takes them."""
 
     def check_parameters(self):
-        if not self.file:
-            raise ValueError("file: a MoorDyn v2 line file is required "
-                             "(e.g. scenarios/mooring/fpso_line.txt)")
         froude = Froude(self.scale, self.rho_ratio)
         self._lam, self._tfac, self._kf = froude.length, froude.time, 1.0 / froude.force
+        self._lines = self._pose = None
+        if not self.file:   # set later (an exported FMU's start value): initialize() checks
+            return
         self._lines = linefile.read(self.file)
         self._base = [c for p in self._lines.fairleads for c in p]
         self._broken: set[int] = set()
@@ -112,8 +112,11 @@ class ScaledMooring(NativeComponent):
             setattr(self, _T[i], k * math.hypot(*forces[3 * i:3 * i + 3]) if i < n else 0.0)
 
     def initialize(self):
+        if self._lines is None:
+            raise ValueError("file: a MoorDyn v2 line file is required "
+                             "(e.g. scenarios/mooring/fpso_line.txt)")
         pose = self._positions()
-        if getattr(self, "_pose", None) != pose:
+        if self._pose != pose:
             self._pose = pose
             self._publish(self._start(pose))
 
