@@ -53,5 +53,6 @@ def test_exported_fmu_matches_in_process(tmp_path):
     c.free()
     assert len(r) == 51
     # fmpy's communication times are sums of floats: equal to rounding, not bit for bit
-    assert [(row["f_ref"], row["T1"]) for row in r] == pytest.approx(ref, rel=1e-12)
+    got = [float(v) for row in r for v in (row["f_ref"], row["T1"])]
+    assert got == pytest.approx([v for pair in ref for v in pair], rel=1e-12)
     assert ref[-1][0] != ref[0][0]
