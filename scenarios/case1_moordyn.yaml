@@ -13,15 +13,18 @@ description: >
   Expectations: the tracking error is about 0.3 N RMS, three times case1_lookup's:
   the P-only controller (kp = 7 V/N) leaves the spring's heave disturbance k1 z
   uncorrected, and the live line's force is not in phase with the heave as the table's
-  is.  The limits hold that measured behaviour (0.296 N RMS, 0.427 N max on an idle
-  machine, deterministic) with a margin; retuning the loop for the live line is open.
+  is.  The limits hold that measured behaviour (0.296 N RMS, 0.427 N max,
+  deterministic) with a margin; retuning the loop for the live line is open.  The
+  lookup table made by 'cosim mooring table' for this motion runs alongside (not in
+  the loop): 0.040 N RMS from the live line here, 1.22 N for the irregular heave of
+  case1_moordyn_irregular.yaml.
 
   Rig and gains as case1_lookup.yaml (kp = 7 V/N, observer omega_o = 60 rad/s).
 start: 0.0
 stop: 20.0
 base_step: 0.001
 algorithm: gauss-seidel
-order: [wave, mooring, winch, vessel, ring, observer, ctrl]
+order: [wave, mooring, table, winch, vessel, ring, observer, ctrl]
 components:
   wave:
     type: wave_sine
@@ -29,6 +32,9 @@ components:
   mooring:
     type: moordyn_mooring
     parameters: {file: mooring/fpso_line.txt, scale: 70.0, rho_ratio: 1.025}
+  table:      # not in the loop: the table 'cosim mooring table' made for this motion
+    type: lookup_mooring
+    parameters: {file: ../cosim/models/data/mooring_table_moordyn_1to70.csv}
   winch:
     type: motor_winch
     # 4.98 N at the start (the line's vertical pull at rest):
@@ -55,15 +61,18 @@ connections:
   - vessel.T -> ring.f
   - ring.f_meas -> observer.f_meas
   - wave.heave -> mooring.heave
+  - wave.heave -> table.heave
+  - wave.heave_rate -> table.heave_rate
   - mooring.f_ref -> ctrl.f_ref
   - observer.f_hat -> ctrl.f_fb
   - ctrl.u -> winch.u
   - ctrl.u -> observer.u
 record:
-  variables: [mooring.f_ref, mooring.T1, mooring.fx, wave.heave, vessel.T, ring.f_meas, observer.f_hat, wave.z, ctrl.u, winch.speed, winch.i]
+  variables: [table.f_ref, mooring.f_ref, mooring.T1, mooring.fx, wave.heave, vessel.T, ring.f_meas, observer.f_hat, wave.z, ctrl.u, winch.speed, winch.i]
 expect:
   - {name: "tracking RMS", metric: rms_error, signal: vessel.T, reference: mooring.f_ref, window: [2, 20], max: 0.35}
   - {name: "tracking max", metric: max_error, signal: vessel.T, reference: mooring.f_ref, window: [2, 20], max: 0.5}
+  - {name: "table error vs live line (RMS)", metric: rms_error, signal: table.f_ref, reference: mooring.f_ref, window: [2, 20], max: 0.06}
   - {name: "live line force swings up", metric: max, signal: mooring.f_ref, window: [2, 20], min: 6.4}
   - {name: "live line force swings down", metric: min, signal: mooring.f_ref, window: [2, 20], max: 3.5}
   - {name: "line never pushes", metric: min, signal: vessel.T, min: 0.0}

@@ -25,7 +25,9 @@ import json
 import math
 import os
 import platform
+import shutil
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -52,12 +54,14 @@ def bare(scale: float, n: int) -> float:
     f = Froude(scale)
     pts = linefile.read(SPREAD).fairleads
     dt = DT * f.time
+    tmp = tempfile.mkdtemp(prefix="bench-moordyn-")   # MoorDyn writes <name>.out there
+    src = shutil.copy(SPREAD, tmp)
     devnull = os.open(os.devnull, os.O_WRONLY)
     saved = os.dup(1), os.dup(2)
     os.dup2(devnull, 1)
     os.dup2(devnull, 2)
     try:
-        md = moordyn.Create(str(SPREAD))
+        md = moordyn.Create(src)
         moordyn.Init(md, [c for p in pts for c in p], [0.0] * 3 * len(pts))
         t0 = time.perf_counter()
         z0 = 0.0
@@ -75,6 +79,7 @@ def bare(scale: float, n: int) -> float:
         os.dup2(saved[1], 2)
         for fd in (*saved, devnull):
             os.close(fd)
+        shutil.rmtree(tmp, ignore_errors=True)
     return wall
 
 
