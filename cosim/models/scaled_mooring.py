@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 
 from ..component import ComponentError, NativeComponent, Real, String
+from ..errors import UserError
 from ..scaling import Froude
 from . import linefile
 
@@ -112,9 +113,9 @@ class ScaledMooring(NativeComponent):
             setattr(self, _T[i], k * math.hypot(*forces[3 * i:3 * i + 3]) if i < n else 0.0)
 
     def initialize(self):
-        if self._lines is None:
-            raise ValueError("file: a MoorDyn v2 line file is required "
-                             "(e.g. scenarios/mooring/fpso_line.txt)")
+        if self._lines is None:   # bad input, found only now: a located UserError
+            raise UserError("a MoorDyn v2 line file is required (e.g. "
+                            "scenarios/mooring/fpso_line.txt)", f"{self.name}.file")
         pose = self._positions()
         if self._pose != pose:
             self._pose = pose

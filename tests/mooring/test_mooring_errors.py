@@ -97,3 +97,15 @@ def test_moordyn_failure_mid_run_stops_cleanly_with_the_recording(tmp_path):
     df = read_recording(tmp_path / "out")
     assert df["time"].max() == pytest.approx(0.5, abs=0.011)
     assert (df["mooring.f_ref"][df["time"] < 0.5] > 4.0).all()
+
+
+@pytest.mark.parametrize("typ", ["moordyn_mooring", "catenary_mooring"])
+def test_no_line_file_is_bad_input_at_initialization(tmp_path, typ):
+    """Without ``file`` the type can be created (an exported FMU gets it as a start
+    value) but not initialized: a UserError naming the component's parameter."""
+    path = tmp_path / "s.yaml"
+    path.write_text(f"name: s\nstop: 0.1\nbase_step: 0.01\ncomponents:\n"
+                    f"  m: {{type: {typ}}}\n")
+    with pytest.raises(UserError) as e:
+        run_scenario(path, tmp_path / "out", plot=False)
+    assert e.value.where == "m.file" and "line file is required" in e.value.message
