@@ -3,7 +3,9 @@
 Types: ``wave_sine`` (oscillator), ``heave_vessel`` (spring, mass and the elastic
 tension-only line), ``motor_winch`` (drive, motor, gearhead, pulley), ``force_ring``
 (sensor), ``force_observer`` (Luenberger observer), ``force_controller`` (PID),
-``lookup_mooring`` (hysteretic force table).  :mod:`cosim.models.monolithic` is an
+``lookup_mooring`` (hysteretic force table), ``moordyn_mooring`` (MoorDyn dynamic lines)
+and ``catenary_mooring`` (MoorPy quasi-static lines), both at full scale behind a Froude
+interface (:mod:`cosim.models.scaled_mooring`).  :mod:`cosim.models.monolithic` is an
 independent single-ODE model of the same rig used as the fidelity oracle.
 
 Sign convention of the rig: positions positive *down* from the roof; tensions positive;
