@@ -56,7 +56,7 @@ def scaled_mooring_variables(kind: str):
              "positive (model scale)"),
         Real("fx", "output", 0.0, "N", "horizontal pull along +x (model scale)"),
         Real("lines_broken", "output", 0.0, "1", "number of broken lines"),
-    ] + [Real(f"T{i + 1}", "output", 0.0, "N", f"fairlead tension of line {i + 1} "
+    ] + [Real(f"T{i + 1}", "output", 0.0, "N", f"tension of the line at fairlead {i + 1} "
               "(model scale)") for i in range(N_TENSIONS)]
 
 
