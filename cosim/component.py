@@ -174,6 +174,11 @@ class Component:
 
     name: str
     description: ModelDescription
+    #: True when outputs with direct feed-through reflect inputs as soon as they are
+    #: set, before ``do_step`` (FMI: get after set); False when they are computed in
+    #: ``do_step`` (native components). Where a sampled component's feed-through
+    #: outputs are read (docs/design.md, "Sampled-data components").
+    feedthrough_at_inputs: bool = False
 
     # lifecycle -----------------------------------------------------------
     def setup_experiment(self, start: float = 0.0, stop: float | None = None,

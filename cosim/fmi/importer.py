@@ -275,6 +275,8 @@ class FmuComponent(Component):
     unpacked once into a temporary directory that :meth:`free` removes.
     """
 
+    feedthrough_at_inputs = True    # FMI: outputs with direct feed-through after set
+
     def __init__(self, path: str | os.PathLike, name: str,
                  parameters: Mapping[str, Any] | None = None, *,
                  logging_on: bool | None = None):

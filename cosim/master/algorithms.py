@@ -18,6 +18,16 @@ outputs of a component with k > 1 are published when the master reaches the
 component's time (read before its next step), so no component sees the future.
 Extrapolation ``linear`` extrapolates held outputs of slower components from
 their last two published values.
+
+Sampled-data components (``delays``, a digital controller stepping every k base
+steps) do not publish causally: at a sample instant (n % k == 0) they step
+first, before the other components, with their inputs as they are at t; their
+feed-through outputs (``Variable.depends_on`` not empty) are read before the
+step (``Component.feedthrough_at_inputs``, FMUs) or after it (native) and are
+seen by the others from t + m h (m = computation delay in base steps, 0..k),
+held until the next sample's are; never extrapolated. Their other outputs
+publish as a slower component's do. With sampled components, every slower
+component's held outputs are published at the start of the macro step.
 """
 
 from __future__ import annotations
@@ -48,26 +58,44 @@ class Plan:
     sources: list = field(default_factory=list)  # cache key -> (component index, type, vrs)
     targets: list = field(default_factory=list)  # per component: [(type, vrs, srcs)],
     #   srcs: [(cache key, position in the key's values, gain, offset, source is held)]
+    # sampled-data components
+    delays: list = field(default_factory=list)   # per component: delay in base steps | None
+    at_inputs: list = field(default_factory=list)  # per component: feedthrough_at_inputs
+    early_reads: list = field(default_factory=list)  # per component: [(cache key, reader)]
+    early: list = field(default_factory=list)    # cache key -> sampled feed-through outputs
+    pending: list = field(default_factory=list)  # cache key -> values computed, not yet seen
+    delayed: list = field(default_factory=list)  # [(cache key, m, k)]: released at n = m + j k
 
 
 def compile_plan(system, order: list[str], base_ns: int, step_ns: dict[str, int],
-                 extrapolation: str = "none") -> Plan:
-    """Resolve the system's connections into per-component batched reads and writes."""
+                 extrapolation: str = "none", delays: dict[str, int] | None = None) -> Plan:
+    """Resolve the system's connections into per-component batched reads and writes.
+
+    ``delays``: the sampled-data components, name -> computation delay in base steps.
+    """
+    delays = delays or {}
     index = {n: i for i, n in enumerate(order)}
     comps = [system.entries[n].component for n in order]
     ratios = [step_ns[n] // base_ns for n in order]
-    # outputs each source must publish, grouped by type
-    published: dict[tuple[int, VarType], list[int]] = {}
+    sampled = [delays.get(n) for n in order]
+
+    def early(c) -> bool:   # a sampled component's feed-through output
+        return sampled[index[c.src]] is not None and c.src_var.depends_on != ()
+
+    # outputs each source must publish, grouped by type (and by early / held)
+    published: dict[tuple[int, VarType, bool], list[int]] = {}
     for c in system.connections:
-        key = (index[c.src], c.src_var.type)
+        key = (index[c.src], c.src_var.type, early(c))
         vrs = published.setdefault(key, [])
         if c.src_var.vr not in vrs:
             vrs.append(c.src_var.vr)
     keys = {k: i for i, k in enumerate(published)}
     cache: list = [None] * len(keys)
     reads: list[list] = [[] for _ in comps]
-    for (ci, vtype), vrs in published.items():
-        reads[ci].append((keys[(ci, vtype)], comps[ci].reader(vtype, tuple(vrs))))
+    early_reads: list[list] = [[] for _ in comps]
+    for (ci, vtype, e), vrs in published.items():
+        (early_reads if e else reads)[ci].append(
+            (keys[(ci, vtype, e)], comps[ci].reader(vtype, tuple(vrs))))
     cache_time = [0] * len(keys)
     cache_prev: list = [None] * len(keys)
 
@@ -80,16 +108,20 @@ def compile_plan(system, order: list[str], base_ns: int, step_ns: dict[str, int]
         vrs = tuple(c.dst_var.vr for c in conns)
         srcs = []
         for c in conns:
-            k = keys[(index[c.src], c.src_var.type)]
-            srcs.append((k, published[(index[c.src], c.src_var.type)].index(c.src_var.vr),
-                         c.gain, c.offset, ratios[index[c.src]] > 1))
+            src = (index[c.src], c.src_var.type, early(c))
+            srcs.append((keys[src], published[src].index(c.src_var.vr), c.gain, c.offset,
+                         ratios[src[0]] > 1 and sampled[src[0]] is None))
         gather = _make_gather(srcs, cache, cache_time, cache_prev, extrapolation)
         writes[di].append((comps[di].writer(vtype, vrs), gather))
         targets[di].append((vtype, vrs, srcs))
     return Plan(comps, list(order), ratios, [step_ns[n] / 1e9 for n in order], reads, writes,
                 cache, cache_time, cache_prev, base_ns,
                 [hasattr(c, "do_step_begin") and hasattr(c, "do_step_end") for c in comps],
-                [(ci, vtype, tuple(vrs)) for (ci, vtype), vrs in published.items()], targets)
+                [(ci, vtype, tuple(vrs)) for (ci, vtype, _), vrs in published.items()], targets,
+                sampled, [bool(c.feedthrough_at_inputs) for c in comps], early_reads,
+                [e for (_, _, e) in published], [None] * len(keys),
+                [(keys[(ci, vt, e)], sampled[ci], ratios[ci]) for (ci, vt, e) in published
+                 if e and sampled[ci]])
 
 
 def _make_gather(srcs, cache, cache_time, cache_prev, extrapolation):
@@ -131,6 +163,21 @@ def publish(plan: Plan, i: int, t_ns: int, linear: bool) -> None:
         plan.cache_time[key] = t_ns
 
 
+def sample(plan: Plan, i: int, now: bool = False) -> None:
+    """Read sampled component i's feed-through outputs: seen at once if ``now`` or
+    without computation delay, else kept until :func:`release`."""
+    dest = plan.cache if now or not plan.delays[i] else plan.pending
+    for key, read in plan.early_reads[i]:
+        dest[key] = read()
+
+
+def release(plan: Plan, n: int) -> None:
+    """Make the delayed sampled outputs due at macro step n visible."""
+    for key, m, k in plan.delayed:
+        if n >= m and not (n - m) % k:
+            plan.cache[key] = plan.pending[key]
+
+
 def make_stepper(plan: Plan, algorithm: str, extrapolation: str = "none",
                  compiled: bool = True) -> Callable[[int, int], None]:
     """The function ``step(n, t_ns)`` doing macro step n from t_ns to t_ns + h.
@@ -150,7 +197,31 @@ def make_stepper(plan: Plan, algorithm: str, extrapolation: str = "none",
                      plan.writes, plan.reads))
     cache_time = plan.cache_time
 
-    if algorithm == "gauss-seidel" and not multirate and not linear:
+    sampled = [it for it in items if plan.delays[it[0]] is not None]
+    front = bool(sampled)      # held outputs published first, sampled components step first
+    delayed = bool(plan.delayed)
+    held = [it for it in items if it[2] > 1 or plan.delays[it[0]] is not None]
+    rest = [it for it in items if plan.delays[it[0]] is None]
+
+    def sample_phase(n: int, t_ns: int, t: float) -> None:
+        """Release delayed outputs, publish held ones, step the due sampled components."""
+        if delayed:
+            release(plan, n)
+        if n:
+            for i, comp, k, dt, writes, reads in held:
+                if not n % k:
+                    publish(plan, i, t_ns, linear)
+        due = [it for it in sampled if not n % it[2]]
+        for i, comp, k, dt, writes, reads in due:
+            for write, gather in writes:
+                write(gather(t_ns))
+            if algorithm == "gauss-seidel":
+                _sample_step(plan, i, comp, t_ns, t, dt)
+        if algorithm == "jacobi":
+            for i, comp, k, dt, writes, reads in due:
+                _sample_step(plan, i, comp, t_ns, t, dt)
+
+    if algorithm == "gauss-seidel" and not multirate and not linear and not front:
         def step(n: int, t_ns: int) -> None:
             t = t_ns / 1e9
             t1 = t_ns + plan.base_ns
@@ -169,10 +240,12 @@ def make_stepper(plan: Plan, algorithm: str, extrapolation: str = "none",
     if algorithm == "gauss-seidel":
         def step(n: int, t_ns: int) -> None:
             t = t_ns / 1e9
-            for i, comp, k, dt, writes, reads in items:
+            if front:
+                sample_phase(n, t_ns, t)
+            for i, comp, k, dt, writes, reads in rest:
                 if n % k:
                     continue
-                if k > 1 and n:
+                if k > 1 and n and not front:
                     publish(plan, i, t_ns, linear)
                 for write, gather in writes:
                     write(gather(t_ns))
@@ -188,9 +261,11 @@ def make_stepper(plan: Plan, algorithm: str, extrapolation: str = "none",
 
     def step(n: int, t_ns: int) -> None:  # Jacobi
         t = t_ns / 1e9
-        due = [it for it in items if not n % it[2]]
+        if front:
+            sample_phase(n, t_ns, t)
+        due = [it for it in rest if not n % it[2]]
         for i, comp, k, dt, writes, reads in due:
-            if k > 1 and n:
+            if k > 1 and n and not front:
                 publish(plan, i, t_ns, linear)
         for i, comp, k, dt, writes, reads in due:
             for write, gather in writes:
@@ -213,3 +288,16 @@ def make_stepper(plan: Plan, algorithm: str, extrapolation: str = "none",
             if k == 1:
                 publish(plan, i, t_ns + plan.base_ns, linear)
     return step
+
+
+def _sample_step(plan: Plan, i: int, comp, t_ns: int, t: float, dt: float) -> None:
+    """Step sampled component i (inputs already set), reading its feed-through outputs
+    before the step if they reflect the inputs at once, else after it."""
+    if plan.at_inputs[i]:
+        sample(plan, i)
+    try:
+        comp.do_step(t, dt)
+    except BaseException as e:  # noqa: BLE001
+        raise _fail(plan, i, t_ns, e) from e
+    if not plan.at_inputs[i]:
+        sample(plan, i)

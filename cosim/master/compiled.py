@@ -15,6 +15,9 @@ with the loops unrolled and the indirections resolved:
   is set through its prepared writer; an input group with linear extrapolation
   keeps the plan's gather;
 * a component with step ``k h`` has its lines under ``if not n % k:``;
+* sampled-data components (``plan.delays``) as in the generic loops: delayed
+  outputs released first (``C[k] = PEND[k]`` under ``if n >= m and not (n - m) % k:``),
+  every held output published, the due sampled components stepped, then the rest;
 * Jacobi begins every concurrent step (``do_step_begin``, remote components)
   before the in-process components step, so remote physics overlaps local
   physics (the generic loop goes in component order; the results are the same,
@@ -61,11 +64,18 @@ def compile_stepper(plan, algorithm: str, fail: Callable,
                       zip(plan.targets[i], extrapolated[i]) if x for src in srcs}
     # sources: a store read directly (single-rate sources only: a held output must
     # not be seen before the master reaches its time) or the cache
-    readers = {k: read for reads in plan.reads for k, read in reads}
+    readers = {k: read for reads in plan.reads + plan.early_reads for k, read in reads}
     direct_src: dict[int, tuple[str, tuple[str, ...]]] = {}
     publish: list[list[int]] = [[] for _ in comps]
+    delays = plan.delays
+    early: list[list[int]] = [[] for _ in comps]
     for k, (ci, vtype, vrs) in enumerate(plan.sources):
-        s = None if ratios[ci] > 1 or k in through_gather else store(comps[ci], vtype, vrs)
+        if plan.early[k]:
+            early[ci].append(k)
+            ns[f"R{k}"] = readers[k]
+            continue
+        s = (None if ratios[ci] > 1 or delays[ci] is not None or k in through_gather
+             else store(comps[ci], vtype, vrs))
         if s is None:
             publish[ci].append(k)
             ns[f"R{k}"] = readers[k]
@@ -120,6 +130,12 @@ def compile_stepper(plan, algorithm: str, fail: Callable,
     body: list[str] = []
     blame: dict[int, int] = {}     # body line -> component index
 
+    def held_publish(i: int) -> list[str]:
+        """A slower component's outputs, published when the master reaches its time."""
+        if (ratios[i] == 1 and delays[i] is None) or not publish[i]:
+            return []
+        return ["if n:"] + ["    " + x for x in publishes(i, "t_ns")]
+
     def due(i: int, lines: list[str], call: str | None = None) -> None:
         """``lines`` (and the component's ``call``) where component i is due."""
         pad = ""
@@ -131,38 +147,59 @@ def compile_stepper(plan, algorithm: str, fail: Callable,
             blame[len(body)] = i
             body.append(pad + call)
 
-    def held_publish(i: int) -> list[str]:
-        """A slower component's outputs, published when the master reaches its time."""
-        if ratios[i] == 1 or not publish[i]:
-            return []
-        return ["if n:"] + ["    " + x for x in publishes(i, "t_ns")]
+    def sample_step(i: int) -> None:
+        """Step sampled component i, reading its feed-through outputs (before or after)."""
+        dest = "PEND" if delays[i] else "C"
+        reads = [f"{dest}[{k}] = R{k}()" for k in early[i]]
+        due(i, reads if plan.at_inputs[i] else [], f"O{i}.do_step(t, DT{i})")
+        if not plan.at_inputs[i]:
+            due(i, reads)
 
     n_comps = range(len(comps))
     for i in n_comps:
         ns[f"O{i}"], ns[f"DT{i}"], ns[f"K{i}"] = comps[i], plan.dts[i], ratios[i]
     after = "t_ns + BASE"
-    ns["BASE"] = plan.base_ns
-    if algorithm == "gauss-seidel":
+    ns["BASE"], ns["PEND"] = plan.base_ns, plan.pending
+    sampled = [i for i in n_comps if delays[i] is not None]
+    rest = [i for i in n_comps if delays[i] is None]
+    if sampled:    # as algorithms.make_stepper's sample_phase
+        for key, m, k in plan.delayed:
+            body.append(f"if n >= {m} and not (n - {m}) % {k}:")
+            body.append(f"    C[{key}] = PEND[{key}]")
         for i in n_comps:
-            due(i, held_publish(i) + writes(i), f"O{i}.do_step(t, DT{i})")
+            due(i, held_publish(i))
+        for i in sampled:
+            due(i, writes(i))
+            if algorithm == "gauss-seidel":
+                sample_step(i)
+        if algorithm == "jacobi":
+            for i in sampled:
+                sample_step(i)
+
+    def own_held(i: int) -> list[str]:
+        return [] if sampled else held_publish(i)
+
+    if algorithm == "gauss-seidel":
+        for i in rest:
+            due(i, own_held(i) + writes(i), f"O{i}.do_step(t, DT{i})")
             if ratios[i] == 1:
                 body.extend(publishes(i, after))
     else:
-        for i in n_comps:
-            due(i, held_publish(i))
-        for i in n_comps:
+        for i in rest:
+            due(i, own_held(i))
+        for i in rest:
             due(i, writes(i))
         # every concurrent (remote) step is in flight before the in-process ones run
-        for i in n_comps:
+        for i in rest:
             if plan.async_mask[i]:
                 due(i, [], f"O{i}.do_step_begin(t, DT{i})")
-        for i in n_comps:
+        for i in rest:
             if not plan.async_mask[i]:
                 due(i, [], f"O{i}.do_step(t, DT{i})")
-        for i in n_comps:
+        for i in rest:
             if plan.async_mask[i]:
                 due(i, [], f"O{i}.do_step_end()")
-        for i in n_comps:
+        for i in rest:
             if ratios[i] == 1:
                 body.extend(publishes(i, after))
 

@@ -21,7 +21,7 @@ from ..component import ComponentError, VarType
 from ..errors import UserError
 from ..safety import Limit, LimitMonitor, Supervisor
 from ..timebase import to_ns
-from .algorithms import ALGORITHMS, compile_plan, make_stepper, publish
+from .algorithms import ALGORITHMS, compile_plan, make_stepper, publish, sample
 from .clock import SimulationClock
 from .system import System
 
@@ -112,6 +112,7 @@ class Execution:
                 raise UserError(f"step of '{name}' ({e.step} s) must be a positive multiple "
                                 f"of base_step ({base_step} s)")
             self.step_ns[name] = ns
+        self.delays = {n: self._delay(n, e) for n, e in system.entries.items() if e.sampled}
         self.supervisor = supervisor or Supervisor()
         self.supervisor.attach(self)
         self.order = self._order(order)
@@ -137,6 +138,18 @@ class Execution:
         if loose:
             self.warnings.append(f"{len(loose)} input(s) not connected, keeping their start "
                                  f"values: {', '.join(loose)}")
+
+    def _delay(self, name: str, entry) -> int:
+        """A sampled component's computation delay in base steps (0 .. its step)."""
+        k = self.step_ns[name] // self.base_ns
+        if entry.computation_delay == "sample":
+            return k
+        ns = to_ns(entry.computation_delay)
+        if ns % self.base_ns or ns > k * self.base_ns:
+            raise UserError(f"computation delay of '{name}' ({entry.computation_delay} s) must "
+                            f"be a multiple of base_step ({self.base_ns / 1e9} s) and at most "
+                            f"its step ({k * self.base_ns / 1e9} s)")
+        return ns // self.base_ns
 
     def _order(self, order: list[str] | None) -> list[str]:
         default = self.system.step_order()
@@ -200,9 +213,10 @@ class Execution:
         for c in comps:
             c.exit_initialization_mode()
         self.plan = compile_plan(self.system, self.order, self.base_ns, self.step_ns,
-                                 self.extrapolation)
+                                 self.extrapolation, self.delays)
         for i in range(len(self.plan.comps)):
             publish(self.plan, i, self.start_ns, False)
+            sample(self.plan, i, True)
         self._step = make_stepper(self.plan, self.algorithm, self.extrapolation,
                                   compiled=self.compiled)
 

@@ -50,6 +50,8 @@ class Entry:
     name: str
     component: Component
     step: float | None  # s; None = the base step
+    sampled: bool = False       # sample-and-hold at its own step (docs/design.md)
+    computation_delay: float | str = 0.0   # s, or "sample" (one of its steps); sampled only
 
 
 class System:
@@ -61,16 +63,29 @@ class System:
         self._by_dst: dict[tuple[str, str], Connection] = {}
 
     # building --------------------------------------------------------------
-    def add(self, name: str, component: Component, step: float | None = None) -> Component:
-        """Add a component under ``name``; ``step`` (s) is its own step, a multiple of the base step."""
+    def add(self, name: str, component: Component, step: float | None = None, *,
+            sampled: bool = False, computation_delay: float | str = 0.0) -> Component:
+        """Add a component under ``name``; ``step`` (s) is its own step, a multiple of the base step.
+
+        ``sampled``: a sampled-data component (a digital controller): it reads its
+        inputs at its sample instant t and its feed-through outputs are seen from
+        t + ``computation_delay`` (s, a multiple of the base step, at most its step;
+        or ``"sample"``: one of its steps), held until the next sample's are.
+        """
         if not name.isidentifier():
             raise UserError(f"component name '{name}' must be an identifier (letters, digits, _)")
         if name in self.entries:
             raise UserError(f"component '{name}' added twice")
         if step is not None and not step > 0:
             raise UserError(f"step of '{name}' must be > 0 s, got {step}")
+        if computation_delay != 0.0 and not sampled:
+            raise UserError(f"'{name}': a computation delay needs a sampled component")
+        if computation_delay != "sample" and (
+                isinstance(computation_delay, (str, bool)) or not 0 <= computation_delay < 1e9):
+            raise UserError(f"computation delay of '{name}' must be a time >= 0 s or "
+                            f"'sample', got {computation_delay!r}")
         component.name = name
-        self.entries[name] = Entry(name, component, step)
+        self.entries[name] = Entry(name, component, step, bool(sampled), computation_delay)
         return component
 
     def component(self, name: str) -> Component:

@@ -228,6 +228,34 @@ def test_multirate_and_extrapolation_bit_identical(algorithm, extrapolation, ste
 
 
 @pytest.mark.parametrize("algorithm", ALGS)
+@pytest.mark.parametrize("delays", [(0.0, 0.0), ("sample", 0.003), (0.004, "sample")])
+def test_sampled_rig_bit_identical(algorithm, delays):
+    # observer and controller sampled at 10 / 5 ms (computation delays as given), the
+    # ring a slower causal component, the wave at the base rate; held and linear inputs
+    def build():
+        s = rig_system()
+        for (name, step), delay in zip((("observer", 0.01), ("ctrl", 0.005)), delays):
+            e = s.entries[name]
+            e.step, e.sampled, e.computation_delay = step, True, delay
+        s.entries["ring"].step = 0.003
+        return s
+    for extrapolation in ("none", "linear"):
+        frames, sources = [], []
+        for compiled in (False, True):
+            ex = Execution(build(), algorithm, base_step=0.001, stop=0.3,
+                           extrapolation=extrapolation)
+            ex.compiled = compiled
+            rec = MemoryRecorder()
+            ex.add_observer(rec)
+            assert ex.run().status == "completed"
+            frames.append(rec.frame().to_numpy(dtype=np.float64))
+            sources.append(getattr(ex._step, "source", None))
+        assert frames[0].shape == frames[1].shape and frames[0].shape[0] == 301
+        assert frames[0].tobytes() == frames[1].tobytes()
+        assert ("PEND[" in sources[1]) == (delays != (0.0, 0.0))
+
+
+@pytest.mark.parametrize("algorithm", ALGS)
 def test_multirate_rig_with_extrapolation_bit_identical(algorithm):
     def build():
         s = rig_system()

@@ -1,0 +1,201 @@
+"""Sampled-data components (sample-and-hold, computation delay) against the z domain.
+
+Oracle: a first-order plant x' = -a x + b u (stepped exactly for a held u) under a
+discrete proportional controller u[n] = kp (r - x[n - d]) at sample time T has the
+closed-form response of its z-domain closed loop (Phi = exp(-a T),
+Gamma = (1 - Phi) b / a):
+  d = 0: x[n] = x_inf + (x0 - x_inf) lam^n,          lam = Phi - Gamma kp
+  d = 1: x[n] = x_inf + A z1^n + B z2^n,  z1, z2 the roots of z^2 - Phi z + Gamma kp,
+         x[0] = x0, x[1] = Phi x0 + Gamma u_start
+and between samples x(nT + s) = exp(-a s) x[n] + (1 - exp(-a s)) b / a u_held.
+"""
+
+import numpy as np
+import pytest
+
+from cosim.component import NativeComponent, Real
+from cosim.errors import UserError
+from cosim.master import Execution, System
+from cosim.observers import MemoryRecorder
+
+A, B, KP, R, X0 = 5.0, 2.0, 20.0, 1.0, 0.2
+H, K = 0.001, 10
+T = K * H
+
+
+class Plant(NativeComponent):
+    type_name = "test_sd_plant"
+    variables = [Real("u", "input", 0.0), Real("x", "output", X0)]
+
+    def step(self, t, dt):
+        e = np.exp(-A * dt)
+        self.x = e * self.x + (1.0 - e) * B / A * self.u
+
+
+class PCtrl(NativeComponent):
+    """u = kp (r - y), computed in its step (feed-through: u depends on y)."""
+    type_name = "test_sd_pctrl"
+    variables = [Real("y", "input", 0.0), Real("u", "output", 0.0, depends_on=("y",)),
+                 Real("steps", "output", 0.0)]
+
+    def step(self, t, dt):
+        self.u = KP * (R - self.y)
+        self.steps += 1
+
+
+class PCtrlAtInputs(PCtrl):
+    """The same controller the FMI way: u follows y as soon as y is set."""
+    type_name = "test_sd_pctrl_fmi"
+    feedthrough_at_inputs = True
+
+    def writer(self, vtype, vrs):
+        set_y = super().writer(vtype, vrs)
+
+        def write(values):
+            set_y(values)
+            self.u = KP * (R - self.y)
+        return write
+
+    def step(self, t, dt):
+        self.steps += 1
+
+
+def run(algorithm="gauss-seidel", order=("plant", "ctrl"), sampled=True, delay=0.0,
+        compiled=True, ctrl=PCtrl, k=K, stop=0.4, extrapolation="none"):
+    s = System()
+    s.add("plant", Plant("plant"))
+    s.add("ctrl", ctrl("ctrl"), step=k * H, sampled=sampled, computation_delay=delay)
+    s.connect("plant.x", "ctrl.y")
+    s.connect("ctrl.u", "plant.u")
+    ex = Execution(s, algorithm, base_step=H, stop=stop, order=list(order),
+                   extrapolation=extrapolation)
+    ex.compiled = compiled
+    rec = MemoryRecorder(["plant.x", "ctrl.u"])
+    ex.add_observer(rec)
+    assert ex.run().status == "completed"
+    f = rec.frame()
+    return f["time"].to_numpy(), f["plant.x"].to_numpy()
+
+
+def closed_form(times, delay_samples):
+    phi = np.exp(-A * T)
+    gam = (1.0 - phi) * B / A
+    x_inf = gam * KP * R / (1.0 - phi + gam * KP)
+    n = np.arange(int(round(times[-1] / T)) + 2)
+    if delay_samples == 0:
+        xs = x_inf + (X0 - x_inf) * (phi - gam * KP) ** n
+        us = KP * (R - xs)
+    else:
+        z1, z2 = np.roots([1.0, -phi, gam * KP]).astype(complex)
+        e0, e1 = X0 - x_inf, phi * X0 + gam * 0.0 - x_inf
+        b = (e1 - z1 * e0) / (z2 - z1)
+        xs = (x_inf + (e0 - b) * z1 ** n + b * z2 ** n).real
+        us = np.concatenate([[0.0], KP * (R - xs[:-1])])
+    idx = np.round(times / H).astype(int)
+    ns, js = idx // K, idx % K
+    e = np.exp(-A * js * H)
+    return e * xs[ns] + (1.0 - e) * B / A * us[ns]
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+@pytest.mark.parametrize("order", [("plant", "ctrl"), ("ctrl", "plant")])
+@pytest.mark.parametrize("algorithm", ["jacobi", "gauss-seidel"])
+def test_zero_delay_reproduces_the_z_domain_response(algorithm, order, compiled):
+    t, x = run(algorithm, order, delay=0.0, compiled=compiled)
+    assert len(t) == 401
+    np.testing.assert_allclose(x, closed_form(t, 0), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+@pytest.mark.parametrize("order", [("plant", "ctrl"), ("ctrl", "plant")])
+@pytest.mark.parametrize("algorithm", ["jacobi", "gauss-seidel"])
+def test_one_sample_delay_reproduces_the_delayed_z_domain_response(algorithm, order, compiled):
+    t, x = run(algorithm, order, delay="sample", compiled=compiled)
+    np.testing.assert_allclose(x, closed_form(t, 1), rtol=0, atol=1e-12)
+    t2, x2 = run(algorithm, order, delay=T, compiled=compiled)     # the same, as a time
+    assert x2.tobytes() == x.tobytes()
+
+
+@pytest.mark.parametrize("ctrl", [PCtrl, PCtrlAtInputs])
+def test_a_wrongly_present_delay_differs(ctrl):
+    t, x = run(delay="sample", ctrl=ctrl)
+    assert np.max(np.abs(x - closed_form(t, 0))) > 0.05
+    t, x = run(delay=0.0, ctrl=ctrl)
+    assert np.max(np.abs(x - closed_form(t, 1))) > 0.05
+    np.testing.assert_allclose(x, closed_form(t, 0), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("algorithm", ["jacobi", "gauss-seidel"])
+def test_feedthrough_at_inputs_is_read_before_the_step(algorithm):
+    # an FMI-like controller (output follows its input when set) gives the same loop
+    for delay, d in ((0.0, 0), ("sample", 1)):
+        for compiled in (True, False):
+            t, x = run(algorithm, delay=delay, ctrl=PCtrlAtInputs, compiled=compiled)
+            np.testing.assert_allclose(x, closed_form(t, d), rtol=0, atol=1e-12)
+
+
+def test_the_causal_default_is_one_sample_of_delay():
+    # today's multi-rate publish (not sampled), controller first in the order
+    for algorithm in ("jacobi", "gauss-seidel"):
+        t, x = run(algorithm, ("ctrl", "plant"), sampled=False)
+        np.testing.assert_allclose(x, closed_form(t, 1), rtol=0, atol=1e-12)
+
+
+def test_fixed_delay_matches_the_modified_z_transform():
+    # delay D = m h, 0 < m < K: u[n] applies from nT + D; at the samples
+    # x[n+1] = Phi x[n] + Ga u[n-1] + Gb u[n] (modified z-transform), u[-1] = 0
+    m = 3
+    t, x = run(delay=m * H)
+    d = T - m * H
+    ga = np.exp(-A * d) * (1 - np.exp(-A * m * H)) * B / A
+    gb = (1 - np.exp(-A * d)) * B / A
+    xs, u_prev = [X0], 0.0
+    for _ in range(int(round(0.4 / T))):
+        u = KP * (R - xs[-1])
+        xs.append(np.exp(-A * T) * xs[-1] + ga * u_prev + gb * u)
+        u_prev = u
+    at_samples = x[::K]
+    np.testing.assert_allclose(at_samples, xs, rtol=0, atol=1e-12)
+    assert np.max(np.abs(x - closed_form(t, 0))) > 0.01     # not the zero-delay loop
+    for compiled in (False,):
+        assert run(delay=m * H, compiled=compiled)[1].tobytes() == x.tobytes()
+
+
+def test_linear_extrapolation_does_not_touch_sampled_outputs():
+    t, x = run(extrapolation="linear")
+    np.testing.assert_allclose(x, closed_form(t, 0), rtol=0, atol=1e-12)
+
+
+def test_sample_and_hold_error_converges_at_first_order():
+    # against the single-rate 1 kHz loop (itself a hold of h), the error of a T = k h
+    # sample-and-hold controller is first order in the hold's excess T - h
+    _, ref = run(k=1, stop=0.36)
+    errs = []
+    ks = (2, 3, 5, 9)
+    for k in ks:
+        _, x = run(k=k, stop=0.36)
+        errs.append(np.max(np.abs(x - ref)))
+    order = np.polyfit(np.log([(k - 1) * H for k in ks]), np.log(errs), 1)[0]
+    assert 0.9 < order < 1.15, (errs, order)
+    assert all(e1 < e2 for e1, e2 in zip(errs, errs[1:]))
+
+
+@pytest.mark.parametrize("kwargs, text", [
+    ({"computation_delay": 0.0015}, "multiple of base_step"),
+    ({"computation_delay": 0.02}, "at most its step"),
+])
+def test_bad_delay_is_a_located_error(kwargs, text):
+    s = System()
+    s.add("plant", Plant("plant"))
+    s.add("ctrl", PCtrl("ctrl"), step=T, sampled=True, **kwargs)
+    with pytest.raises(UserError, match=text):
+        Execution(s, base_step=H, stop=0.1)
+
+
+@pytest.mark.parametrize("kwargs", [{"computation_delay": -0.001, "sampled": True},
+                                    {"computation_delay": float("nan"), "sampled": True},
+                                    {"computation_delay": "one", "sampled": True},
+                                    {"computation_delay": 0.001}])
+def test_bad_delay_rejected_when_added(kwargs):
+    with pytest.raises(UserError, match="ctrl"):
+        System().add("ctrl", PCtrl("ctrl"), step=T, **kwargs)
