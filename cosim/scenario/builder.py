@@ -199,7 +199,9 @@ def build(scenario: Scenario, src: Source, run_id: str | None = None,
         for name, spec in scenario.components.items():
             try:
                 comp = make_component(name, spec, base, src, run_id)
-                system.add(name, comp, spec.step)
+                system.add(name, comp, spec.step, sampled=spec.sampled,
+                           computation_delay=(0.0 if spec.computation_delay is None
+                                              else spec.computation_delay))
             except UserError as e:
                 raise UserError(e.message, e.where or src.where("components", name)) from None
         for i, item in enumerate(scenario.connections):
@@ -218,7 +220,10 @@ def build(scenario: Scenario, src: Source, run_id: str | None = None,
                            init_iterations=scenario.init_iterations,
                            supervisor=supervisor, limits=limits)
         except UserError as e:
-            key = ("order",) if "order" in e.message else ("components", "master") if (
+            delayed = [n for n in scenario.components if e.message.startswith(
+                f"computation delay of '{n}'")]
+            key = ("components", delayed[0], "computation_delay") if delayed else (
+                "order",) if "order" in e.message else ("components", "master") if (
                 "reserved" in e.message) else (
                 ("connections",) if "loop" in e.message else
                 ("components",) if "step of" in e.message else ("base_step",))

@@ -17,6 +17,8 @@ class ComponentSpec(_Spec):
     fmu: str | None = None
     parameters: dict[str, Any] = Field(default_factory=dict)
     step: float | None = None
+    sampled: bool = False                     # sample-and-hold at its step (a digital controller)
+    computation_delay: Union[float, Literal["sample"], None] = None   # s, or one step; sampled only
     remote: Union[bool, dict[str, Any], None] = None
     proxy: dict[str, Any] | None = None       # a device behind a bridge (cosim.device)
 
@@ -31,6 +33,11 @@ class ComponentSpec(_Spec):
             raise ValueError("give exactly one of 'type' (a component type) or 'fmu' (a path)")
         if self.step is not None and not self.step > 0:
             raise ValueError(f"step must be > 0 s, got {self.step}")
+        d = self.computation_delay
+        if d is not None and not self.sampled:
+            raise ValueError("computation_delay needs sampled: true")
+        if d is not None and d != "sample" and not 0 <= d < 1e9:
+            raise ValueError(f"computation_delay must be a finite time >= 0 s or 'sample', got {d}")
         return self
 
 
