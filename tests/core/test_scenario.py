@@ -94,6 +94,19 @@ BAD = {
                        r"s\.yaml:18: expect\[0\]\.metric: Input should be 'settling_time'"),
     "step not a multiple": (GOOD.replace("    type: gain\n", "    type: gain\n    step: 0.015\n"),
                             r"s\.yaml:10: components\.g\.step: step 0\.015 s is not a multiple"),
+    "delay without sampled": (GOOD.replace("    type: gain\n", "    type: gain\n    step: 0.05\n"
+                                           "    computation_delay: 0.01\n"),
+                              r"s\.yaml:8: components\.g: .*computation_delay needs sampled: true"),
+    "negative delay": (GOOD.replace("    type: gain\n", "    type: gain\n    sampled: true\n"
+                                    "    computation_delay: -0.01\n"),
+                       r"s\.yaml:8: components\.g: .*finite time >= 0 s or 'sample'"),
+    "infinite delay": (GOOD.replace("    type: gain\n", "    type: gain\n    sampled: true\n"
+                                    "    computation_delay: .inf\n"),
+                       r"s\.yaml:8: components\.g: .*finite time >= 0 s or 'sample'"),
+    "delay longer than the step": (
+        GOOD.replace("    type: gain\n", "    type: gain\n    step: 0.05\n    sampled: true\n"
+                     "    computation_delay: 0.06\n"),
+        r"s\.yaml:12: components\.g\.computation_delay: computation delay of 'g' .*at most its step"),
     "unknown plot signal": (GOOD.replace("signals: [ref.y, g.y]", "signals: [ref.y, g.yy]"),
                             r"s\.yaml:22: plot\.panels\[0\]: 'gain' has no variable 'yy'"),
     "duplicate key": (GOOD.replace("{k: 3.0}", "{k: 3.0, k: 4.0}"),
