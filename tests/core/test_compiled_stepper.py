@@ -240,19 +240,25 @@ def test_sampled_rig_bit_identical(algorithm, delays):
         s.entries["ring"].step = 0.003
         return s
     for extrapolation in ("none", "linear"):
-        frames, sources = [], []
-        for compiled in (False, True):
-            ex = Execution(build(), algorithm, base_step=0.001, stop=0.3,
-                           extrapolation=extrapolation)
-            ex.compiled = compiled
-            rec = MemoryRecorder()
-            ex.add_observer(rec)
-            assert ex.run().status == "completed"
-            frames.append(rec.frame().to_numpy(dtype=np.float64))
-            sources.append(getattr(ex._step, "source", None))
+        frames, sources = both_steppers(build, algorithm, extrapolation)
         assert frames[0].shape == frames[1].shape and frames[0].shape[0] == 301
         assert frames[0].tobytes() == frames[1].tobytes()
         assert ("PEND[" in sources[1]) == (delays != (0.0, 0.0))
+
+
+def both_steppers(build, algorithm, extrapolation):
+    """Recordings (float arrays) and stepper sources of 0.3 s, generic then compiled."""
+    frames, sources = [], []
+    for compiled in (False, True):
+        ex = Execution(build(), algorithm, base_step=0.001, stop=0.3,
+                       extrapolation=extrapolation)
+        ex.compiled = compiled
+        rec = MemoryRecorder()
+        ex.add_observer(rec)
+        assert ex.run().status == "completed"
+        frames.append(rec.frame().to_numpy(dtype=np.float64))
+        sources.append(getattr(ex._step, "source", None))
+    return frames, sources
 
 
 @pytest.mark.parametrize("algorithm", ALGS)
@@ -263,19 +269,12 @@ def test_multirate_rig_with_extrapolation_bit_identical(algorithm):
             s.entries[name].step = step
         return s
     for extrapolation in ("none", "linear"):
-        frames = []
-        for compiled in (False, True):
-            ex = Execution(build(), algorithm, base_step=0.001, stop=0.3,
-                           extrapolation=extrapolation)
-            ex.compiled = compiled
-            rec = MemoryRecorder()
-            ex.add_observer(rec)
-            assert ex.run().status == "completed"
-            frames.append(rec.frame().to_numpy(dtype=np.float64))
+        frames, _ = both_steppers(build, algorithm, extrapolation)
         assert frames[0].tobytes() == frames[1].tobytes(), extrapolation
 
 
-@pytest.mark.parametrize("name,until", [("case1_steps", 8.05), ("case2_mass", 1.0)])
+@pytest.mark.parametrize("name,until", [("case1_steps", 8.05), ("case2_mass", 1.0),
+                                        ("case1_100hz", 8.05), ("case2_100hz", 1.0)])
 def test_scenarios_record_bit_identical(name, until, tmp_path, monkeypatch):
     """Whole scenarios through both steppers (noise, lookup tables, an event at 8 s)."""
     from pathlib import Path
