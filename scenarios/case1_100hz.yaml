@@ -4,13 +4,16 @@ description: >
   target at 100 Hz (step 0.01 s, sampled: sample at t, output held from t, no
   computation delay), the winch, line, oscillator and force ring at 1 kHz.  Reference,
   plant and noise as in case1_steps.yaml (a 5 N +- 1 N, 4 s sine held every 2, 0.5,
-  0.25, 0.1, 0.05, 0.01 s).  The 1 kHz gains carry over: kp = 7 V/N, ki = kd = 0,
-  observer omega_o = 60 rad/s (lower omega_o or kp settle slower: swept 5..8 V/N and
-  10..100 rad/s).  The 1.4 N steps settle (2 % band, true tension) in 0.147 s, the
-  study's 0.15 s.  What 100 Hz costs: the observer now injects one noisy sample per
-  10 ms (omega_o h = 0.6), so its estimate carries about 13 mN of noise instead of
-  4 mN; the 0.3-0.8 N steps of the 0.25 s hold then never stay inside a 5 % band
-  (14 mN) and are judged by RMS error; the 0.5 s-hold steps settle in 0.23 s.
+  0.25, 0.1, 0.05, 0.01 s).  The 1 kHz gains nearly carry over (kp = 7 V/N settles
+  in 0.147 s); swept kp 5..8 V/N and omega_o 10..100 rad/s with the scenario's own
+  expectations: kp = 7.5 V/N, ki = kd = 0, observer omega_o = 60 rad/s (kp = 8
+  rings on the 0.5 s-hold steps).  The 1.4 N steps settle (2 % band, true tension)
+  in 0.139 s, the study's rig 0.15 s.  What 100 Hz costs: the observer injects one
+  noisy sample per 10 ms (omega_o h = 0.6), so its estimate carries 14 mN of noise
+  instead of 3 mN and the tension 8 mN instead of 2 mN (standard deviations of
+  f_hat - T and of T, 6.5-7.9 s); the 0.3-0.8 N steps of the 0.25 s hold then never
+  stay inside a 5 % band (14 mN) and are judged by RMS error; the 0.5 s-hold steps
+  settle in 0.22 s.
 start: 0.0
 stop: 28.0
 base_step: 0.001
@@ -42,7 +45,7 @@ components:
     type: force_controller
     step: 0.01
     sampled: true
-    parameters: {kp: 7.0, ki: 0.0, kd: 0.0}
+    parameters: {kp: 7.5, ki: 0.0, kd: 0.0}
 connections:
   - wave.z -> vessel.z_osc
   - wave.z -> observer.z_meas
