@@ -275,7 +275,7 @@ class FmuComponent(Component):
     unpacked once into a temporary directory that :meth:`free` removes.
     """
 
-    feedthrough_at_inputs = True    # FMI: outputs with direct feed-through after set
+    feedthrough_at_inputs = True    # FMI: outputs with direct feed-through valid after set
 
     def __init__(self, path: str | os.PathLike, name: str,
                  parameters: Mapping[str, Any] | None = None, *,
@@ -290,6 +290,9 @@ class FmuComponent(Component):
         self.description, self.fmpy_md = read_description(self.path)
         md = self.fmpy_md
         self.fmi3 = md.fmiVersion.startswith("3")
+        # pythonfmu's FMUs (cosim's exporter too) compute their outputs only in doStep
+        if (md.generationTool or "").startswith("PythonFMU"):
+            self.feedthrough_at_inputs = False
         self._types = _FMI3_TYPES if self.fmi3 else _FMI2_TYPES
         self._fmi_type_of = {v.valueReference: v.type for v in md.modelVariables}
         self._fmpy_var = {v.name: v for v in md.modelVariables}

@@ -6,7 +6,7 @@ closed-form response of its z-domain closed loop (Phi = exp(-a T),
 Gamma = (1 - Phi) b / a):
   d = 0: x[n] = x_inf + (x0 - x_inf) lam^n,          lam = Phi - Gamma kp
   d = 1: x[n] = x_inf + A z1^n + B z2^n,  z1, z2 the roots of z^2 - Phi z + Gamma kp,
-         x[0] = x0, x[1] = Phi x0 + Gamma u_start
+         x[0] = x0, x[1] = Phi x0 + Gamma u_start (u before the first sample)
 and between samples x(nT + s) = exp(-a s) x[n] + (1 - exp(-a s)) b / a u_held.
 """
 
@@ -61,23 +61,26 @@ class PCtrlAtInputs(PCtrl):
 
 
 def run(algorithm="gauss-seidel", order=("plant", "ctrl"), sampled=True, delay=0.0,
-        compiled=True, ctrl=PCtrl, k=K, stop=0.4, extrapolation="none"):
+        compiled=True, ctrl=PCtrl, k=K, stop=0.4, extrapolation="none",
+        ports=("y", "u"), feed=(1.0, 0.0)):
+    """The loop; ``ctrl(name)`` makes the controller, ``ports`` its input and output,
+    ``feed`` the gain and offset of the connection into it."""
     s = System()
     s.add("plant", Plant("plant"))
     s.add("ctrl", ctrl("ctrl"), step=k * H, sampled=sampled, computation_delay=delay)
-    s.connect("plant.x", "ctrl.y")
-    s.connect("ctrl.u", "plant.u")
+    s.connect("plant.x", f"ctrl.{ports[0]}", *feed)
+    s.connect(f"ctrl.{ports[1]}", "plant.u")
     ex = Execution(s, algorithm, base_step=H, stop=stop, order=list(order),
                    extrapolation=extrapolation)
     ex.compiled = compiled
-    rec = MemoryRecorder(["plant.x", "ctrl.u"])
+    rec = MemoryRecorder(["plant.x"])
     ex.add_observer(rec)
     assert ex.run().status == "completed"
     f = rec.frame()
     return f["time"].to_numpy(), f["plant.x"].to_numpy()
 
 
-def closed_form(times, delay_samples):
+def closed_form(times, delay_samples, u_start=0.0):
     phi = np.exp(-A * T)
     gam = (1.0 - phi) * B / A
     x_inf = gam * KP * R / (1.0 - phi + gam * KP)
@@ -87,10 +90,10 @@ def closed_form(times, delay_samples):
         us = KP * (R - xs)
     else:
         z1, z2 = np.roots([1.0, -phi, gam * KP]).astype(complex)
-        e0, e1 = X0 - x_inf, phi * X0 + gam * 0.0 - x_inf
+        e0, e1 = X0 - x_inf, phi * X0 + gam * u_start - x_inf
         b = (e1 - z1 * e0) / (z2 - z1)
         xs = (x_inf + (e0 - b) * z1 ** n + b * z2 ** n).real
-        us = np.concatenate([[0.0], KP * (R - xs[:-1])])
+        us = np.concatenate([[u_start], KP * (R - xs[:-1])])
     idx = np.round(times / H).astype(int)
     ns, js = idx // K, idx % K
     e = np.exp(-A * js * H)
@@ -132,6 +135,23 @@ def test_feedthrough_at_inputs_is_read_before_the_step(algorithm):
         for compiled in (True, False):
             t, x = run(algorithm, delay=delay, ctrl=PCtrlAtInputs, compiled=compiled)
             np.testing.assert_allclose(x, closed_form(t, d), rtol=0, atol=1e-12)
+
+
+def test_an_exported_fmu_controller_is_read_after_its_step(tmp_path):
+    # cosim's exported FMUs (pythonfmu) compute outputs in doStep only: read after it
+    export = pytest.importorskip("cosim.fmi.export")
+    from cosim.fmi import FmuComponent
+    path = export.export_fmu("gain", tmp_path / "gain.fmu")
+    made = []
+
+    def ctrl(name):   # u = KP (R - x): the gain block behind a connection -x + R
+        made.append(FmuComponent(path, name, {"k": KP}))
+        return made[-1]
+    for delay, d in ((0.0, 0), ("sample", 1)):
+        t, x = run(delay=delay, ctrl=ctrl, ports=("u", "y"), feed=(-1.0, R), stop=0.2)
+        # its output follows its input at initialization: u before the first sample
+        np.testing.assert_allclose(x, closed_form(t, d, KP * (R - X0)), rtol=0, atol=1e-12)
+    assert made and not any(c.feedthrough_at_inputs for c in made)
 
 
 def test_the_causal_default_is_one_sample_of_delay():
