@@ -4,21 +4,24 @@ description: >
   target at 100 Hz (step 0.01 s, sampled: sample at t, output held from t, no
   computation delay), the winch, line, oscillator and force ring at 1 kHz.  Reference,
   plant and noise as in case1_steps.yaml (a 5 N +- 1 N, 4 s sine held every 2, 0.5,
-  0.25, 0.1, 0.05, 0.01 s).  The 1 kHz gains nearly carry over (kp = 7 V/N settles
-  in 0.147 s); swept kp 5..8 V/N and omega_o 10..100 rad/s with the scenario's own
-  expectations: kp = 7.5 V/N, ki = kd = 0, observer omega_o = 60 rad/s (kp = 8
-  rings on the 0.5 s-hold steps).  The 1.4 N steps settle (2 % band, true tension)
-  in 0.139 s, the study's rig 0.15 s.  What 100 Hz costs: the observer injects one
-  noisy sample per 10 ms (omega_o h = 0.6), so its estimate carries 14 mN of noise
-  instead of 3 mN and the tension 8 mN instead of 2 mN (standard deviations of
-  f_hat - T and of T, 6.5-7.9 s); the 0.3-0.8 N steps of the 0.25 s hold then never
-  stay inside a 5 % band (14 mN) and are judged by RMS error; the 0.5 s-hold steps
-  settle in 0.22 s.
+  0.25, 0.1, 0.05, 0.01 s).  In each sample the controller runs first (it uses the
+  observer's estimate for t, predicted in the previous sample), then the observer
+  (its model copy is driven over [t, t + 10 ms] by the command just computed, the one
+  the winch gets); in the other order the copy would run one command behind.
+  Gains: the 1 kHz kp = 7 V/N and omega_o = 60 rad/s settle the 1.4 N steps in
+  0.168 s here; swept kp 5..8 V/N, omega_o 20..100 rad/s against this file's
+  expectations: kp = 5.5 V/N, ki = kd = 0, omega_o = 30 rad/s.  The 1.4 N steps
+  settle (2 % band, true tension) in 0.117 s (the study's rig: 0.15 s), the 0.5 s
+  hold's steps (5 %) in 0.091 s.  What 100 Hz costs: the observer injects one noisy
+  sample per 10 ms, so its estimate carries 8.6 mN of noise instead of 3.2 mN and the
+  tension 6.8 mN instead of 2.0 mN (standard deviations of f_hat - T and of T,
+  6.5-7.9 s); the 0.08-0.4 N steps of the 0.25 s hold then do not all stay inside a
+  5 % band (4-19 mN) and are judged by RMS error.
 start: 0.0
 stop: 28.0
 base_step: 0.001
 algorithm: gauss-seidel
-order: [wave, ref, winch, vessel, ring, observer, ctrl]
+order: [wave, ref, winch, vessel, ring, ctrl, observer]
 components:
   wave:
     type: wave_sine
@@ -40,12 +43,12 @@ components:
     type: force_observer
     step: 0.01
     sampled: true
-    parameters: {parameter_set: datasheet, m: 0.0, k1: 50.0, x0: 0.8, y0: 0.3, omega_o: 60.0}
+    parameters: {parameter_set: datasheet, m: 0.0, k1: 50.0, x0: 0.8, y0: 0.3, omega_o: 30.0}
   ctrl:
     type: force_controller
     step: 0.01
     sampled: true
-    parameters: {kp: 7.5, ki: 0.0, kd: 0.0}
+    parameters: {kp: 5.5, ki: 0.0, kd: 0.0}
 connections:
   - wave.z -> vessel.z_osc
   - wave.z -> observer.z_meas
@@ -68,11 +71,11 @@ record:
   variables: [ref.y, vessel.T, ring.f_meas, observer.f_hat, wave.z, ctrl.u, winch.speed, winch.i]
 expect:
   - {name: "settling, 2 s hold (study: 0.15 s)", metric: settling_time, signal: vessel.T, reference: ref.y, window: [1.5, 7.99], band: 0.02, max: 0.15}
-  - {name: "settling, 0.5 s hold", metric: settling_time, signal: vessel.T, reference: ref.y, window: [8.2, 11.99], band: 0.05, max: 0.25}
-  - {name: "tracking, 0.25 s hold", metric: rms_error, signal: vessel.T, reference: ref.y, window: [12.1, 15.99], max: 0.12}
+  - {name: "settling, 0.5 s hold", metric: settling_time, signal: vessel.T, reference: ref.y, window: [8.2, 11.99], band: 0.05, max: 0.15}
+  - {name: "tracking, 0.25 s hold", metric: rms_error, signal: vessel.T, reference: ref.y, window: [12.1, 15.99], max: 0.1}
   - {name: "tracking, 0.1 s hold", metric: rms_error, signal: vessel.T, reference: ref.y, window: [16.5, 19.99], max: 0.1}
   - {name: "tracking, 0.05 s hold", metric: rms_error, signal: vessel.T, reference: ref.y, window: [20.5, 23.99], max: 0.06}
-  - {name: "tracking, 0.01 s hold", metric: rms_error, signal: vessel.T, reference: ref.y, window: [24.5, 28.0], max: 0.045}
+  - {name: "tracking, 0.01 s hold", metric: rms_error, signal: vessel.T, reference: ref.y, window: [24.5, 28.0], max: 0.04}
   - {name: "line never pushes", metric: min, signal: vessel.T, min: 0.0}
 plot:
   title: "Case 1: piecewise-constant reference (ZOH of a sine at 2, 0.5, 0.25, 0.1, 0.05, 0.01 s)"

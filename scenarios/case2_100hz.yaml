@@ -2,17 +2,19 @@ name: case2_100hz
 description: >
   Case 2 as the study ran it: force controller and observer a digital target at
   100 Hz (step 0.01 s, sampled: sample at t, output held from t, no computation
-  delay), mass, line, winch and force ring at 1 kHz.  Plant, references and heave as in
-  case2_mass.yaml.  Gains: the 1 kHz kp = 3 V/N lets the line go slack at 100 Hz (on
-  the downward steps, min tension 0.46 N; kp = 3.5: slack), so kp = 2.5 V/N, ki = kd =
-  0, output low-pass 50 ms, observer omega_o = 2 rad/s, heave-velocity feedforward
-  10.386 V/(m/s) as at 1 kHz.  The piecewise-constant steps settle (5 % band) in
-  0.50 s and the bias step in 1.02 s, against the study's rig's 0.95 s and 1.2 s.
+  delay; the controller first in each sample, then the observer, as in
+  case1_100hz.yaml), mass, line, winch and force ring at 1 kHz.  Plant, references
+  and heave as in case2_mass.yaml.  Gains: the 1 kHz kp = 3 V/N brings the line to
+  0.29 N on the downward steps at 100 Hz (kp = 2.75: 0.76 N), so kp = 2.5 V/N (min
+  tension 1.2 N), ki = kd = 0, output low-pass 50 ms, observer omega_o = 2 rad/s,
+  heave-velocity feedforward 10.386 V/(m/s) as at 1 kHz.  The piecewise-constant
+  steps settle (5 % band) in 0.51 s and the bias step in 0.72 s, against the study's
+  rig's 0.95 s and 1.2 s.
 start: 0.0
 stop: 26.0
 base_step: 0.001
 algorithm: gauss-seidel
-order: [wave, ffg, zoh, osc, ref, winch, vessel, ring, observer, ctrl, net]
+order: [wave, ffg, zoh, osc, ref, winch, vessel, ring, ctrl, observer, net]
 components:
   wave:
     type: wave_sine
