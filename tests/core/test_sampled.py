@@ -219,3 +219,40 @@ def test_bad_delay_is_a_located_error(kwargs, text):
 def test_bad_delay_rejected_when_added(kwargs):
     with pytest.raises(UserError, match="ctrl"):
         System().add("ctrl", PCtrl("ctrl"), step=T, **kwargs)
+
+
+def copy_drift(order, step):
+    """Max |(l_hat - l_hat0) - (l_w - l_w0)| (m) and the stroke of l_w over 2 s of the rig
+    with the observer's injection off (K = 0: a pure model copy of the winch driven by u),
+    observer and controller sampled at ``step``."""
+    from cosim.models.rig import ORDER, rig_system
+    s = rig_system({"observer": {"K1": 0.0, "K2": 0.0, "K3": 0.0, "K4": 0.0},
+                    "ring": {"noise_std": 0.0}, "wave": {"amplitude": 0.0}},
+                   ref=("sine", {"bias": 5.0, "amplitude": 1.0, "period": 2.0}))
+    for name in ("observer", "ctrl"):
+        e = s.entries[name]
+        e.step, e.sampled = step, True
+    names = [n for n in ORDER if n not in order] + list(order)
+    ex = Execution(s, base_step=H, stop=2.0, order=names)
+    rec = MemoryRecorder(["winch.l_w", "observer.l_hat"])
+    ex.add_observer(rec)
+    assert ex.run().status == "completed"
+    f = rec.frame()
+    # the copy's outputs, computed in its step from t to t + step, are its state at
+    # t + step (a prediction, shown from t): compare them at the sample instants
+    k = int(round(step / H))
+    l_w, l_hat = f["winch.l_w"].to_numpy()[::k], f["observer.l_hat"].to_numpy()[::k]
+    return np.max(np.abs((l_hat - l_hat[0]) - (l_w - l_w[0]))), np.ptp(l_w)
+
+
+def test_force_observer_model_copy_at_10_ms_follows_the_winch():
+    # the copy integrates the drive kernel over its own 10 ms step with the command the
+    # winch holds over the same 10 ms: it follows the 1 kHz winch as it does at 1 kHz
+    # (tests/models/test_models_observer.py: < 2e-5 m)
+    drift, stroke = copy_drift(("ctrl", "observer"), 0.01)
+    assert stroke > 0.05 and drift < 2e-5
+    drift_1k, _ = copy_drift(("ctrl", "observer"), H)
+    assert drift_1k < 2e-5
+    # observer before the controller: the copy runs one command behind the winch
+    behind, _ = copy_drift(("observer", "ctrl"), 0.01)
+    assert behind > 20 * drift
