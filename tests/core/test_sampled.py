@@ -256,3 +256,26 @@ def test_force_observer_model_copy_at_10_ms_follows_the_winch():
     # observer before the controller: the copy runs one command behind the winch
     behind, _ = copy_drift(("observer", "ctrl"), 0.01)
     assert behind > 20 * drift
+
+
+def test_force_observer_one_10_ms_step_is_ten_1_ms_steps():
+    # injection off, inputs held over each 10 ms: the drive kernel integrates exactly
+    from cosim import registry
+
+    def observer():
+        o = registry.create("force_observer", "o", {"K1": 0.0, "K2": 0.0, "K3": 0.0, "K4": 0.0})
+        o.setup_experiment(0.0)
+        o.enter_initialization_mode()
+        o.set({"f_meas": 5.0, "z_meas": 0.5, "u": 0.0})
+        o.exit_initialization_mode()
+        return o
+    a, b = observer(), observer()
+    for n, u in enumerate([0.5, 2.0, -3.0, 8.0, -8.0, 1.0] * 5):   # includes the 2.2 A limit
+        a.set({"u": u})
+        b.set({"u": u})
+        a.do_step(n * T, T)
+        for j in range(K):
+            b.do_step(n * T + j * H, H)
+    for name in ("l_hat", "w_hat", "i_hat", "f_hat"):
+        assert abs(getattr(a, name) - getattr(b, name)) < 1e-9 * max(1.0, abs(getattr(b, name)))
+    assert abs(b.l_hat) > 0.05 and abs(b.i_hat) > 2.0
