@@ -270,7 +270,7 @@ def test_force_observer_one_10_ms_step_is_ten_1_ms_steps():
         o.exit_initialization_mode()
         return o
     a, b = observer(), observer()
-    for n, u in enumerate([0.5, 2.0, -3.0, 8.0, -8.0, 1.0] * 5):   # includes the 2.2 A limit
+    for n, u in enumerate([0.5, 2.0, -3.0, 8.0, -8.0, 1.0] * 5):   # up to +-8 V
         a.set({"u": u})
         b.set({"u": u})
         a.do_step(n * T, T)
