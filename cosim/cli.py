@@ -1,6 +1,6 @@
 """The ``cosim`` command: a thin layer over the library.
 
-Exit status: 0 success, 1 failed expectations (``cosim test``), 2 bad input
+Exit status: 0 success, 1 failed expectations (``run``, ``test``), 2 bad input
 (a located message, no traceback), 3 a component failed during the run,
 4 a remote component or device was lost, 5 a safety stop (fault, limit, e-stop),
 130 interrupted. ``COSIM_DEBUG=1`` shows
@@ -20,8 +20,28 @@ from pathlib import Path
 
 from . import __version__
 from .errors import UserError
+from .timebase import MAX_SECONDS
 
 PLUGINS = ("cosim.fmi.cli", "cosim.bus.cli", "cosim.device.cli", "cosim.analysis.cli")
+
+
+def number_option(low: float, high: float, what: str, integer: bool = False):
+    """An argparse type: a finite number in [low, high] (argparse exits 2 naming the option)."""
+    def parse(text: str):
+        try:
+            v = int(text) if integer else float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        if not low <= v <= high:    # also refuses nan and inf
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
+        return v
+    return parse
+
+
+SECONDS = number_option(-MAX_SECONDS, MAX_SECONDS, "a time in s (finite, |t| <= 9.2e9)")
+STEP = number_option(1e-9, MAX_SECONDS, "a duration in s (finite, >= 1 ns)")
+SPEED = number_option(1e-300, 1e6, "a speed factor > 0 (at most 1e6)")
+COUNT = number_option(1, 2**31, "a whole number >= 1", integer=True)
 
 
 class Progress:
@@ -104,20 +124,13 @@ def cmd_run(args) -> int:
 
 
 def cmd_validate(args) -> int:
-    from .scenario import build, load
-    sc, src = load(args.scenario)
-    ex = build(sc, src)
-    try:
-        for ref in [e.signal for e in sc.expect] + [e.reference for e in sc.expect
-                                                    if isinstance(e.reference, str)]:
-            ex.system.variable(ref)
-    finally:
-        for e in ex.system.entries.values():
-            e.component.free()
-    for w in ex.warnings:
+    from .scenario import validate
+    report = validate(args.scenario)
+    for w in report["warnings"]:
         print(f"warning: {w}")
-    print(f"{args.scenario}: ok ({len(sc.components)} components, "
-          f"{len(sc.connections)} connections, {ex.algorithm}, order {' -> '.join(ex.order)})")
+    print(f"{args.scenario}: ok ({report['components']} components, "
+          f"{report['connections']} connections, {report['algorithm']}, "
+          f"order {' -> '.join(report['order'])})")
     return 0
 
 
@@ -135,20 +148,15 @@ def _scenario_files(paths: list[str]) -> list[Path]:
 
 
 def cmd_test(args) -> int:
-    import yaml
-    from .scenario import run_scenario
+    from .scenario import load, run_scenario
     rows, failed, results = [], 0, []
     files = _scenario_files(args.paths)
     tmp = tempfile.mkdtemp(prefix="cosim-test-")
     for f in files:
-        try:
-            has_expect = bool((yaml.safe_load(f.read_text()) or {}).get("expect"))
-        except yaml.YAMLError:
-            has_expect = True  # let the loader report it
-        if not has_expect:
-            continue
         out = Path(args.output or tmp) / f.stem
         try:
+            if not load(f)[0].expect:
+                continue
             s = run_scenario(f, out, plot=False)
         except UserError as e:
             rows.append((f.name, "(scenario)", "", "", f"ERROR {e}"))
@@ -233,13 +241,13 @@ def parser() -> argparse.ArgumentParser:
     r = sub.add_parser("run", help="run a scenario")
     r.add_argument("scenario")
     r.add_argument("-o", "--output", help="results directory (default results/<name>)")
-    r.add_argument("--until", type=float, help="stop early at this time (s)")
+    r.add_argument("--until", type=SECONDS, help="stop early at this time (s)")
     r.add_argument("--json", action="store_true", help="print the summary as JSON")
     r.add_argument("--no-plot", action="store_true", help="skip the figure")
-    r.add_argument("--real-time", nargs="?", type=_seconds, const=1.0, metavar="SPEED",
+    r.add_argument("--real-time", nargs="?", type=SPEED, const=1.0, metavar="SPEED",
                    help="pace to the wall clock (SPEED x real time, default 1); the options "
                         "below override the scenario's realtime: block and also turn it on")
-    r.add_argument("--watchdog", type=_seconds, metavar="SECONDS",
+    r.add_argument("--watchdog", type=STEP, metavar="SECONDS",
                    help="real time: stop (safe state, exit 5) when a step starts this late")
     r.add_argument("--overrun", choices=("catch-up", "skip", "abort"),
                    help="real time: what a missed deadline does (default catch-up)")
@@ -255,7 +263,7 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--telemetry", metavar="ENDPOINT",
                    help="publish outputs live on Zenoh, listening on ENDPOINT "
                         "(e.g. tcp/127.0.0.1:7450)")
-    r.add_argument("--telemetry-decimation", type=int, default=10, metavar="N",
+    r.add_argument("--telemetry-decimation", type=COUNT, default=10, metavar="N",
                    help="publish every N-th step (default 10)")
     r.set_defaults(func=cmd_run)
 

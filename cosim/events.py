@@ -10,26 +10,28 @@ step, so changing it would silently do nothing).
 
 from __future__ import annotations
 
+import math
 import operator
 import re
 from dataclasses import dataclass, field
 
-from .component import Causality, Variability
+from .component import Causality, Variability, VarType
 from .errors import UserError
 from .timebase import to_ns
 
 ACTIONS = ("set", "add", "ramp")
 _OPS = {">": operator.gt, "<": operator.lt, ">=": operator.ge, "<=": operator.le,
         "==": operator.eq, "!=": operator.ne}
-_COND = re.compile(r"^\s*([A-Za-z_]\w*\.[\w.]+)\s*(>=|<=|==|!=|>|<)\s*([-+0-9.eE]+)\s*$")
+_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+_COND = re.compile(rf"^\s*([A-Za-z_]\w*\.[\w.]+)\s*(>=|<=|==|!=|>|<)\s*({_NUMBER})\s*$")
 
 
 def parse_condition(text: str) -> tuple[str, str, float]:
     """``"a.y > 0.1"`` -> ``("a.y", ">", 0.1)``."""
     m = _COND.match(text)
-    if not m:
+    if not m or not math.isfinite(float(m.group(3))):
         raise UserError(f"condition '{text}' is not of the form 'component.variable OP number' "
-                        f"with OP one of {', '.join(_OPS)}")
+                        f"(a finite decimal number) with OP one of {', '.join(_OPS)}")
     return m.group(1), m.group(2), float(m.group(3))
 
 
@@ -50,7 +52,7 @@ class Event:
             raise UserError(f"event on {self.target}: give exactly one of 'at' or 'when'")
         if self.action == "ramp" and not self.duration > 0:
             raise UserError(f"ramp on {self.target} needs duration > 0 s")
-        self._cond = parse_condition(self.when) if self.when else None
+        self._cond = parse_condition(self.when) if self.when is not None else None
 
     def __str__(self) -> str:
         trig = f"at {self.at} s" if self.at is not None else f"when {self.when}"
@@ -58,6 +60,9 @@ class Event:
 
     def bind(self, system) -> None:
         comp_name, var = system.variable(self.target)
+        if var.type != VarType.REAL:    # set/add/ramp are Real arithmetic
+            raise UserError(f"event target {self.target} is {var.type.value}; events change "
+                            "Real variables")
         if var.causality not in (Causality.PARAMETER, Causality.INPUT):
             raise UserError(f"event target {self.target} is {var.causality.value}; "
                             "events change parameters or inputs")
@@ -72,7 +77,10 @@ class Event:
         self._vr = [var.vr]
         if self._cond:
             cname, cvar = system.variable(self._cond[0])
-            self._ccomp = system.component(cname)
+            if cvar.type == VarType.STRING:
+                raise UserError(f"condition '{self.when}': {self._cond[0]} is a String variable; "
+                                "a condition compares a number")
+            self._cget = system.component(cname)._getter(cvar.type)   # vrs are per type
             self._cvr = [cvar.vr]
         self._at_ns = None if self.at is None else to_ns(self.at)
         self._start_ns = None
@@ -81,7 +89,7 @@ class Event:
         if self._at_ns is not None:
             return t_ns >= self._at_ns
         _, op, x = self._cond
-        return _OPS[op](self._ccomp.get_real(self._cvr)[0], x)
+        return _OPS[op](float(self._cget(self._cvr)[0]), x)
 
     def apply(self, t_ns: int) -> None:
         if self._start_ns is None:

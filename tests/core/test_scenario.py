@@ -37,7 +37,7 @@ plot:
 
 def write(tmp_path, text, name="s.yaml"):
     p = tmp_path / name
-    p.write_text(textwrap.dedent(text))
+    p.write_bytes(text if isinstance(text, bytes) else textwrap.dedent(text).encode())
     return p
 
 
@@ -99,16 +99,16 @@ BAD = {
                               r"s\.yaml:8: components\.g: .*computation_delay needs sampled: true"),
     "negative delay": (GOOD.replace("    type: gain\n", "    type: gain\n    sampled: true\n"
                                     "    computation_delay: -0.01\n"),
-                       r"s\.yaml:8: components\.g: .*finite time >= 0 s or 'sample'"),
+                       r"s\.yaml:\d+: components\.g\.computation_delay: .*finite time >= 0 s or 'sample'"),
     "infinite delay": (GOOD.replace("    type: gain\n", "    type: gain\n    sampled: true\n"
                                     "    computation_delay: .inf\n"),
-                       r"s\.yaml:8: components\.g: .*finite time >= 0 s or 'sample'"),
+                       r"s\.yaml:\d+: components\.g\.computation_delay: .*finite time >= 0 s or 'sample'"),
     "delay longer than the step": (
         GOOD.replace("    type: gain\n", "    type: gain\n    step: 0.05\n    sampled: true\n"
                      "    computation_delay: 0.06\n"),
         r"s\.yaml:12: components\.g\.computation_delay: computation delay of 'g' .*at most its step"),
     "unknown plot signal": (GOOD.replace("signals: [ref.y, g.y]", "signals: [ref.y, g.yy]"),
-                            r"s\.yaml:22: plot\.panels\[0\]: 'gain' has no variable 'yy'"),
+                            r"s\.yaml:22: plot\.panels\[0\]\.signals\[1\]: 'gain' has no variable 'yy'"),
     "duplicate key": (GOOD.replace("{k: 3.0}", "{k: 3.0, k: 4.0}"),
                       r"s\.yaml:10: key 'components\.g\.parameters\.k' given twice"),
     "parameter out of range": (GOOD.replace("period: 1.0", "period: -1.0"),
@@ -118,15 +118,24 @@ BAD = {
 }
 
 
+def assert_refused_located(tmp_path, capsys, text, pattern) -> str:
+    """validate and run both exit 2 with the same located message matching ``pattern``."""
+    import re
+    p = write(tmp_path, text)
+    errors = []
+    for argv in (["validate", str(p)], ["run", str(p), "-o", str(tmp_path / "o")]):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert err.startswith("error: ") and "Traceback" not in err, err
+        assert re.search(pattern, err), err
+        errors.append(err)
+    assert errors[0] == errors[1]       # validate sees what run sees
+    return errors[0]
+
+
 @pytest.mark.parametrize("case", list(BAD))
 def test_bad_scenarios_exit_2_with_location(tmp_path, capsys, case):
-    text, pattern = BAD[case]
-    p = write(tmp_path, text)
-    assert main(["run", str(p), "-o", str(tmp_path / "o")]) == 2
-    err = capsys.readouterr().err
-    assert err.startswith("error: ")
-    import re
-    assert re.search(pattern, err), err
+    assert_refused_located(tmp_path, capsys, *BAD[case])
 
 
 UNITS = """\
