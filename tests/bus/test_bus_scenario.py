@@ -19,11 +19,13 @@ TYPES = {"wave": "wave_sine", "ref": "constant", "winch": "motor_winch", "vessel
 PARAMS = {"wave": {"amplitude": 0.057, "period": 1.55}, "ref": {"value": 5.0}}
 
 
-def rig_yaml(path, algorithm, remote=None, stop=0.3, events=()):
-    """The rig loop as a scenario; ``remote(name) -> remote spec`` or None for in-process."""
+def rig_yaml(path, algorithm, remote=None, stop=0.3, events=(), extra=None):
+    """The rig loop as a scenario; ``remote(name) -> remote spec`` or None for in-process;
+    ``extra``: more keys per component."""
     comps = {}
     for name in ORDER:
-        spec = {"type": TYPES[name], "parameters": PARAMS.get(name, {})}
+        spec = {"type": TYPES[name], "parameters": PARAMS.get(name, {}),
+                **(extra or {}).get(name, {})}
         if remote is not None:
             spec["remote"] = remote(name)
         comps[name] = spec
@@ -56,6 +58,20 @@ def test_jacobi_every_component_spawned_is_bit_identical(tmp_path):
     local = _run(tmp_path, "local", "jacobi")
     remote = _run(tmp_path, "remote", "jacobi", remote=lambda n: True)
     _same_bits(local, remote)
+
+
+@pytest.mark.parametrize("algorithm", ["jacobi", "gauss-seidel"])
+def test_sampled_remote_controller_and_observer_are_bit_identical(tmp_path, algorithm):
+    # a 10 ms digital target (sampled, one with a computation delay) served over the bus
+    extra = {"ctrl": {"step": 0.01, "sampled": True},
+             "observer": {"step": 0.01, "sampled": True, "computation_delay": 0.002}}
+    remote = {"ctrl": True, "observer": True}
+    local = _run(tmp_path, "local", algorithm, extra=extra)
+    spread = _run(tmp_path, "remote", algorithm, remote=remote.get, extra=extra)
+    _same_bits(local, spread)
+    causal = _run(tmp_path, "causal", algorithm,
+                  extra={n: {"step": 0.01} for n in ("ctrl", "observer")})
+    assert not local["ctrl.u"].equals(causal["ctrl.u"])
 
 
 def test_gauss_seidel_every_component_on_a_router_is_bit_identical(tmp_path, serve):
