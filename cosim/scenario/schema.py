@@ -45,6 +45,18 @@ Duration = Annotated[float, AfterValidator(_seconds), AfterValidator(_duration)]
 Window = tuple[Seconds, Seconds]
 
 
+def _delay(v: Any) -> Any:
+    """A computation delay: a time >= 0 s or ``"sample"`` (one step of the component)."""
+    if v == "sample":
+        return v
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 <= v <= MAX_SECONDS:
+        raise ValueError(f"a computation delay is a finite time >= 0 s or 'sample', got {v!r}")
+    return float(v)
+
+
+Delay = Annotated[Any, AfterValidator(_delay)]
+
+
 def _finite_value(value: Any) -> Any:
     """A parameter value with no NaN or infinite number in it (also inside lists)."""
     stack = [value]
@@ -76,6 +88,8 @@ class ComponentSpec(_Spec):
     fmu: str | None = None
     parameters: dict[str, Parameter] = Field(default_factory=dict)
     step: Step | None = None
+    sampled: bool = False                     # sample-and-hold at its step (a digital controller)
+    computation_delay: Delay = None           # s, or 'sample' (one step); sampled only
     remote: Union[bool, dict[str, Any], None] = None
     proxy: dict[str, Any] | None = None       # a device behind a bridge (cosim.device)
 
@@ -95,6 +109,8 @@ class ComponentSpec(_Spec):
             return self
         if (self.type is None) == (self.fmu is None):
             raise ValueError("give exactly one of 'type' (a component type) or 'fmu' (a path)")
+        if self.computation_delay is not None and not self.sampled:
+            raise ValueError("computation_delay needs sampled: true")
         return self
 
 
