@@ -26,6 +26,25 @@ PLUGINS = ("cosim.fmi.cli", "cosim.bus.cli", "cosim.device.cli", "cosim.analysis
            "cosim.models.mooring_cli")
 
 
+def number_option(low: float, high: float, what: str, integer: bool = False):
+    """An argparse type: a finite number in [low, high] (argparse exits 2 naming the option)."""
+    def parse(text: str):
+        try:
+            v = int(text) if integer else float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        if not low <= v <= high:    # also refuses nan and inf
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
+        return v
+    return parse
+
+
+SECONDS = number_option(-MAX_SECONDS, MAX_SECONDS, "a time in s (finite, |t| <= 9.2e9)")
+STEP = number_option(1e-9, MAX_SECONDS, "a duration in s (finite, >= 1 ns)")
+SPEED = number_option(1e-300, 1e6, "a speed factor > 0 (at most 1e6)")
+COUNT = number_option(1, 2**31, "a whole number >= 1", integer=True)
+
+
 class Progress:
     """A one-line progress bar on stderr, only when it is a terminal."""
 
