@@ -230,9 +230,10 @@ def test_a_sample_of_mutated_scenarios_never_runs_into_an_internal_error(corpus,
         try:
             sc, _ = load(path)
             until = min(0.02, sc.start + 20 * sc.base_step)    # a few steps only
-            if sc.real_time:        # paced runs are the real-time tests' business
+            if sc.real_time or sc.realtime:   # paced runs are the real-time tests' business
                 data = yaml.load(path.read_text(), Loader=LOADER)
                 data["real_time"] = False
+                data.pop("realtime", None)
                 path.write_text(yaml.dump(data, Dumper=DUMPER, sort_keys=False))
         except UserError:
             pass
@@ -242,5 +243,6 @@ def test_a_sample_of_mutated_scenarios_never_runs_into_an_internal_error(corpus,
         assert rc != 70 and "internal error" not in err, f"{path.name} ({how}): {err}"
         assert not (validated and rc == 2), f"validated, then refused: {path.name} ({how}): {err}"
         codes[rc] = codes.get(rc, 0) + 1
-    assert set(codes) <= {0, 1, 2, 3}, codes
+    # 5: a mutated value tripped one of the scenario's safety limits (a safe stop)
+    assert set(codes) <= {0, 1, 2, 3, 5}, codes
     assert codes.get(0, 0) >= N_RUNS // 2, codes      # most of the sample really ran
