@@ -186,6 +186,13 @@ class Component:
     def exit_initialization_mode(self) -> None:
         pass
 
+    def prepare_step(self, dt: float) -> None:
+        """Hint after ``exit_initialization_mode``: ``do_step`` will take steps of ``dt`` [s].
+
+        A component may precompute for that step size here (a real-time run must not
+        spend its first deadlines on it); the default does nothing.
+        """
+
     def do_step(self, t: float, dt: float) -> None:
         raise NotImplementedError
 

@@ -165,6 +165,8 @@ def render_vars_h(spec: FmuSpec) -> str:
              f'#define MODEL_GUID "{spec.guid}"',
              f"#define N_VARS {len(vs)}", f"#define N_STATES {spec.n_states}",
              f"#define N_STRINGS {len(strings)}", "#define STRING_SIZE 256", ""]
+    if spec.default_step:     # the DefaultExperiment step: a model may precompute for it
+        lines[-1:-1] = [f"#define DEFAULT_STEP {_c_double(float(spec.default_step))}"]
     for v in vs:
         unit = f"  /* {v.unit} */" if v.unit else ""
         lines.append(f"#define VR_{_c_ident(v.name)} {v.vr}{unit}")

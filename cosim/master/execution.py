@@ -199,6 +199,8 @@ class Execution:
                                      f"iterations (last change {change:.3g})")
         for c in comps:
             c.exit_initialization_mode()
+        for name, e in self.system.entries.items():
+            e.component.prepare_step(self.step_ns[name] / 1e9)
         self.plan = compile_plan(self.system, self.order, self.base_ns, self.step_ns,
                                  self.extrapolation)
         for i in range(len(self.plan.comps)):

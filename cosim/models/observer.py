@@ -126,6 +126,10 @@ class ForceObserver(NativeComponent):
                                  int(self.init_from_measurement), self.l_start)
         self.__dict__.update(zip(OUTPUTS, k.out))
 
+    def prepare_step(self, dt):
+        """Build the drive's exact-step tables for steps of dt [s] now, not in do_step."""
+        _lib.cosim_drive_prepare(kernels.field(self._k, "d"), dt)
+
     def step(self, t, dt):
         k = self._k
         _lib.cosim_observer_step(k.ptr, self.u, self.f_meas, self.z_meas, dt)

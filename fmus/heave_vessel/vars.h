@@ -10,6 +10,7 @@
 #define N_STATES 16
 #define N_STRINGS 0
 #define STRING_SIZE 256
+#define DEFAULT_STEP 0.001
 
 #define VR_m 0  /* kg */
 #define VR_k1 1  /* N/m */

@@ -10,6 +10,7 @@
 #define N_STATES 0
 #define N_STRINGS 0
 #define STRING_SIZE 256
+#define DEFAULT_STEP 0.001
 
 #define VR_k 0
 #define VR_T 1  /* s */

@@ -71,6 +71,9 @@ int model_initialize(ModelData *m) {
     p.u_supply = V(u_supply); p.r = V(r);
     cosim_winch_setup(K, &p, strcmp(S(integrator), "exact") == 0);
     cosim_winch_init(K, V(u), V(T), V(l_start));
+#ifdef DEFAULT_STEP
+    cosim_drive_prepare(&K->d, DEFAULT_STEP);  /* the exact-step tables, not in doStep */
+#endif
     outputs(m);
     return 0;
 }

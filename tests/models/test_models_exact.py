@@ -362,3 +362,42 @@ def test_step_tables_survive_rounding_jitter_of_dt():
         runs.append(np.array(rows))
     err = np.abs(runs[1] - runs[0]).max(axis=0) / np.abs(runs[0]).max(axis=0)
     assert err.max() < 1e-7
+
+
+def test_prepared_tables_leave_no_table_to_build_in_do_step():
+    """prepare_step builds every reachable mode's tables at initialization (a real-time
+    run must not compute matrix exponentials in its first deadlines); the steps then
+    build none and give the same bits as tables built on first use."""
+    runs = []
+    for prepare in (False, True):
+        c = started("motor_winch", inputs=saturating_inputs(0.0))
+        d = c._k.ptr.d
+        if prepare:
+            c.prepare_step(1e-3)
+            assert d.n_tables == 27            # 30 modes less the 3 with a frozen PI output
+        built = d.n_tables
+        rows = []
+        for k in range(300):
+            c.set(saturating_inputs(k * 1e-3))
+            c.do_step(k * 1e-3, 1e-3)
+            rows.append(c.get(STATES))
+        assert d.n_events > 0
+        if prepare:
+            assert d.n_tables == built         # none built while stepping
+        else:
+            assert 0 < d.n_tables < 27
+        runs.append(rows)
+    assert runs[0] == runs[1]
+
+
+def test_the_master_prepares_each_component_for_its_own_step():
+    system = System()
+    system.add("fast", registry.create("motor_winch", "fast", {}))
+    system.add("slow", registry.create("force_observer", "slow", {}), step=0.004)
+    ex = Execution(system, stop=0.008, base_step=0.002)
+    ex.initialize()
+    fast, slow = (system.entries[n].component._k.ptr.d for n in ("fast", "slow"))
+    assert (fast.grid_dt, fast.n_tables) == (0.002, 27)
+    assert (slow.grid_dt, slow.n_tables) == (0.004, 27)
+    ex.run()
+    assert (fast.n_tables, slow.n_tables) == (27, 27)

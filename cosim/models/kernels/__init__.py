@@ -161,10 +161,16 @@ class Kernel:
         ffi.memmove(self.ptr, state["bytes"], len(state["bytes"]))
 
 
+def field(kernel: Kernel, name: str):
+    """Pointer to the member ``name`` of ``kernel``'s struct (e.g. its ``cosim_drive``)."""
+    ffi, _ = load()
+    return ffi.addressof(kernel.ptr[0], name)
+
+
 def struct(ctype: str, values: dict):
     """A new C struct ``ctype`` (cffi pointer) initialised from ``values``."""
     ffi, _ = load()
     return ffi.new(ctype + " *", values)
 
 
-__all__ = ["CFLAGS", "HERE", "Kernel", "SOURCES", "compiler", "load", "struct"]
+__all__ = ["CFLAGS", "HERE", "Kernel", "SOURCES", "compiler", "field", "load", "struct"]

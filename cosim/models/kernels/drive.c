@@ -9,7 +9,8 @@
  *     dX/dt = A_m X + b_m,   X(t) = X0 + Gamma_m(t) f_m(X0),   Gamma(t) = int_0^t e^{As} ds
  * exactly (f_m the mode's right-hand side at X0; Gamma from the matrix exponential,
  * cosim_expm.h).  The step is walked in dyadic pieces grid / 2^j (grid = max_substep,
- * 0 <= j <= 10, tables per mode computed once per step size):
+ * 0 <= j <= 10, tables per mode computed once per step size: all of them at
+ * initialization by cosim_drive_prepare for the scenario's step, else on first use):
  * - a piece of level j <= COSIM_DRIVE_CERT (>= grid / 8) is taken only if it is
  *   *certified*: the switch functions (ua_pi against +-u_supply, ua_pi - K_E w against
  *   +-R_a i_max, and in a limited mode K_E w against +-u_supply +- R_a i_max and the sign
@@ -57,7 +58,6 @@ void cosim_drive_setup(cosim_drive *d, const cosim_motor_params *p, double J, do
     d->max_substep = p->max_substep;
     d->exact = exact;
     d->grid_dt = 0.0;
-    memset(d->slot_mode, 0xff, sizeof d->slot_mode);
 }
 
 double cosim_drive_clamp_input(const cosim_drive *d, double u) {
@@ -170,16 +170,13 @@ static void switch_rows(const cosim_drive *d, int mode, double rows[4][5]) {
     rows[3][0] = a; rows[3][3] = -1.0;
 }
 
-/* Gamma tables and switch-function extremes of `mode` for the current grid (computed on
- * first use, kept in a slot); returns the slot */
+/* Gamma tables and switch-function extremes of `mode` for the current grid (built by
+ * cosim_drive_prepare or on first use); returns the mode (the tables' index) */
 static int tables(cosim_drive *d, int mode) {
-    int s, j, r, col, k, q;
+    int s = mode, j, r, col, k, q;
     expm_mat A, P, G, Pd, Gd;
     double tau = d->grid_dt / d->grid_n, rows[4][5];
-    for (s = 0; s < COSIM_DRIVE_SLOTS; s++)
-        if (d->slot_mode[s] == mode) return s;
-    s = d->slot_next;
-    d->slot_next = (s + 1) % COSIM_DRIVE_SLOTS;
+    if (d->built[mode]) return mode;
     d->n_tables += 1.0;
     mode_matrix(d, mode, A);
     switch_rows(d, mode, rows);
@@ -218,7 +215,7 @@ static int tables(cosim_drive *d, int mode) {
             }
         }
     }
-    d->slot_mode[s] = mode;
+    d->built[mode] = 1;
     return s;
 }
 
@@ -312,25 +309,43 @@ static double crossing_fraction(const cosim_drive *d, int mode, const double *yl
     return phi <= 1.0 ? phi : 0.5;
 }
 
+/* grid intervals per step of dt */
+static int grid_intervals(const cosim_drive *d, double dt) {
+    int n = (int)ceil(dt / d->max_substep - 1e-9);
+    return n < 1 ? 1 : n;
+}
+
+/* the grid of steps of dt: a dt that differs from the tables' by rounding only (a master
+ * computing dt = t(n+1) - t(n), ~1e-12 relative at t = 20 s) keeps them: the step is
+ * then longer or shorter by < 1e-10 dt */
+static void set_grid(cosim_drive *d, double dt, int n) {
+    if (!(fabs(dt - d->grid_dt) <= 1e-10 * dt) || d->grid_n != n) {
+        d->grid_dt = dt;
+        d->grid_n = n;
+        memset(d->built, 0, sizeof d->built);
+    }
+}
+
+void cosim_drive_prepare(cosim_drive *d, double dt) {
+    int mode;
+    if (!d->exact || !(dt > 0.0)) return;
+    set_grid(d, dt, grid_intervals(d, dt));
+    for (mode = 0; mode < COSIM_DRIVE_MODES; mode++)
+        if (mode % 5 != 0 || (mode / 5) % 2 == 0)   /* the PI output is never frozen */
+            tables(d, mode);
+}
+
 void cosim_drive_step(cosim_drive *d, double u_in, double T0, const double *g, double dt) {
-    int n = (int)ceil(dt / d->max_substep - 1e-9), j, lvl = 0, mode, m2, slot, events = 0;
+    int n = grid_intervals(d, dt), j, lvl = 0, mode, m2, slot, events = 0;
     int fresh = 0, locating = 0, streak = 0;
     long long p = 0, P, piece;
     double f[5], y[4], xn[5], xl[5];
-    if (n < 1) n = 1;
     d->n_steps += 1.0;
     if (!d->exact) {
         for (j = 0; j < n; j++) rk4_substep(d, d->x, u_in, T0, g, dt / n);
         return;
     }
-    /* the tables are for one step size; a dt that differs by rounding only (a master
-     * computing dt = t(n+1) - t(n), ~1e-12 relative at t = 20 s) keeps them: the step
-     * is then longer or shorter by < 1e-10 dt */
-    if (!(fabs(dt - d->grid_dt) <= 1e-10 * dt) || d->grid_n != n) {
-        d->grid_dt = dt;
-        d->grid_n = n;
-        memset(d->slot_mode, 0xff, sizeof d->slot_mode);
-    }
+    set_grid(d, dt, n);
     /* time in units of grid / 2^J_LEV; a piece of level j is grid / 2^j */
     P = (long long)n << J_LEV;
     mode = cosim_drive_mode(d, d->x, u_in);

@@ -8,7 +8,7 @@
 #define COSIM_DRIVE_H
 
 #define COSIM_DRIVE_LEVELS 11   /* dyadic levels of the event search: grid / 2^10 */
-#define COSIM_DRIVE_SLOTS 12    /* modes whose step tables are cached */
+#define COSIM_DRIVE_MODES 30    /* modes (see cosim_drive_mode), each with its step tables */
 #define COSIM_DRIVE_CERT 3        /* pieces down to grid / 2^3 are certified free of switches */
 #define COSIM_DRIVE_SAMPLES 32    /* samples per piece for the extremes of the switch functions */
 #define COSIM_DRIVE_MAX_EVENTS 64  /* switching instants per step before the RK4 fallback */
@@ -31,12 +31,11 @@ typedef struct {
     double n_steps, n_events, n_fallback, n_pieces, n_tables;   /* statistics */
     double grid_dt;           /* step size the tables are for (0: none) */
     int grid_n;               /* grid intervals per step */
-    int slot_mode[12];        /* mode of each cached table (-1: empty) */
-    int slot_next;
-    double gam[12][11][25];   /* Gamma(grid / 2^j) of each cached mode, row-major */
+    int built[30];            /* 1 if the mode's tables are built for grid_dt */
+    double gam[30][11][25];   /* Gamma(grid / 2^j) of each mode, row-major */
     /* extremes over 0 <= tau <= grid / 2^j of c_k^T Gamma(tau) for the switch functions
-     * c_k (ua_pi, ua_pi - K_E w, K_E w, e): [slot][j][k][max, min][5] */
-    double ext[12][4][4][2][5];
+     * c_k (ua_pi, ua_pi - K_E w, K_E w, e): [mode][j][k][max, min][5] */
+    double ext[30][4][4][2][5];
 } cosim_drive;
 
 typedef struct {
@@ -62,6 +61,9 @@ double cosim_drive_rhs(const cosim_drive *d, const double *x, double u_in, doubl
                        const double *inj, double *dx);
 int cosim_drive_mode(const cosim_drive *d, const double *x, double u_in);
 void cosim_drive_step(cosim_drive *d, double u_in, double T0, const double *inj, double dt);
+/* build the step tables of every reachable mode for steps of dt [s] (at initialization,
+ * so that no do_step of that size computes a matrix exponential) */
+void cosim_drive_prepare(cosim_drive *d, double dt);
 /* for tests: the matrix A (25, row-major) of a mode and its Gamma(tau) */
 void cosim_drive_matrix(const cosim_drive *d, int mode, double *A);
 void cosim_drive_gamma(const cosim_drive *d, int mode, double tau, double *G);
