@@ -20,9 +20,14 @@
  *   (a switch that is crossed and crossed back inside one piece of <= grid / 16, 2.5 us
  *   for the datasheet motor, i.e. < 0.12 rad of its fastest 46 000 rad/s mode, is not
  *   seen);
- * - a piece that ends in another mode is halved until the switching instant is bracketed
- *   to grid / 2^10 (39 ns for the datasheet motor); the walk continues from the end of
- *   that last piece in the mode found there, corrected for the part of it after the
+ * - a piece that ends in another mode brackets the switch; it is located to one unit
+ *   grid / 2^10 (39 ns for the datasheet motor) by regula falsi on the unit grid: the
+ *   walk aims at the unit where the chord of the switch function between the current
+ *   state and the bracket's end crosses its threshold, taking the largest dyadic pieces
+ *   up to it (each judged by its end: one that ends in the other mode tightens the
+ *   bracket, a target unit still in the old mode moves the aim past it), ~5 pieces per
+ *   switch against ~7 for bisection; the walk continues from the end of the unit that
+ *   shows the new mode, in that mode, corrected for the part of it after the
  *   switch (the switch located by linear interpolation of the switch function, the
  *   slopes' difference integrated by the trapezoidal rule: second order in the piece).
  * The target-speed switch needs no bound (w0 is affine in q, which relaxes
@@ -60,6 +65,29 @@ void cosim_drive_setup(cosim_drive *d, const cosim_motor_params *p, double J, do
     d->grid_dt = 0.0;
 }
 
+/* mode = uk + 5 fz + 10 wm: uk armature voltage (0 PI output, 1 +u_supply, 2 -u_supply,
+ * 3 K_E w + R_a i_max, 4 K_E w - R_a i_max), fz 1 if the integrator is frozen,
+ * wm target speed (0 free, 1 +w_max, 2 -w_max); the clamps of drive.py in their order
+ * (written with conditional expressions: called after every piece of the exact step,
+ * where branches on the state mispredict) */
+static inline int mode_at(const double *c, const double *x, double u_in) {
+    double q = x[0], xi = x[1], w = x[3], w0, e, ua_pi, ua, hi, lo;
+    int uk, fz, wm;
+    w0 = c[3] * (q + c[2] * (u_in - q));
+    wm = w0 > c[4] ? 1 : (w0 < -c[4] ? 2 : 0);
+    w0 = w0 > c[4] ? c[4] : (w0 < -c[4] ? -c[4] : w0);
+    e = w0 * c[5] - w;
+    ua_pi = c[6] * e + c[7] * xi;
+    uk = ua_pi > c[8] ? 1 : (ua_pi < -c[8] ? 2 : 0);
+    ua = ua_pi > c[8] ? c[8] : (ua_pi < -c[8] ? -c[8] : ua_pi);
+    hi = c[11] * w + c[9];
+    lo = c[11] * w - c[9];
+    uk = ua > hi ? 3 : (ua < lo ? 4 : uk);
+    ua = ua > hi ? hi : (ua < lo ? lo : ua);
+    fz = ua != ua_pi && e * (ua_pi - ua) > 0.0;
+    return uk + 5 * fz + 10 * wm;
+}
+
 double cosim_drive_clamp_input(const cosim_drive *d, double u) {
     double u_max = d->c[0];
     return u > u_max ? u_max : (u < -u_max ? -u_max : u);
@@ -71,26 +99,8 @@ double cosim_drive_target_speed(const cosim_drive *d, double q, double u_in) {
     return w0 > c[4] ? c[4] : (w0 < -c[4] ? -c[4] : w0);
 }
 
-/* mode = uk + 5 fz + 10 wm: uk armature voltage (0 PI output, 1 +u_supply, 2 -u_supply,
- * 3 K_E w + R_a i_max, 4 K_E w - R_a i_max), fz 1 if the integrator is frozen,
- * wm target speed (0 free, 1 +w_max, 2 -w_max); the clamps of drive.py in their order */
 int cosim_drive_mode(const cosim_drive *d, const double *x, double u_in) {
-    const double *c = d->c;
-    double q = x[0], xi = x[1], w = x[3], w0, e, ua_pi, ua, emf;
-    int uk = 0, fz, wm = 0;
-    w0 = c[3] * (q + c[2] * (u_in - q));
-    if (w0 > c[4]) { w0 = c[4]; wm = 1; }
-    else if (w0 < -c[4]) { w0 = -c[4]; wm = 2; }
-    e = w0 * c[5] - w;
-    ua_pi = c[6] * e + c[7] * xi;
-    ua = ua_pi;
-    if (ua > c[8]) { ua = c[8]; uk = 1; }
-    else if (ua < -c[8]) { ua = -c[8]; uk = 2; }
-    emf = c[11] * w;
-    if (ua > emf + c[9]) { ua = emf + c[9]; uk = 3; }
-    else if (ua < emf - c[9]) { ua = emf - c[9]; uk = 4; }
-    fz = ua != ua_pi && e * (ua_pi - ua) > 0.0;
-    return uk + 5 * fz + 10 * wm;
+    return mode_at(d->c, x, u_in);
 }
 
 /* right-hand side of mode `mode` (affine in x); returns the armature voltage */
@@ -337,9 +347,9 @@ void cosim_drive_prepare(cosim_drive *d, double dt) {
 
 void cosim_drive_step(cosim_drive *d, double u_in, double T0, const double *g, double dt) {
     int n = grid_intervals(d, dt), j, lvl = 0, mode, m2, slot, events = 0;
-    int fresh = 0, locating = 0, streak = 0;
-    long long p = 0, P, piece;
-    double f[5], y[4], xn[5], xl[5];
+    int fresh = 0, locating = 0, retarget = 0, streak = 0;
+    long long p = 0, P, piece, pr = 0, tgt = 0;
+    double f[5], y[4], xn[5], xl[5], xr[5];
     d->n_steps += 1.0;
     if (!d->exact) {
         for (j = 0; j < n; j++) rk4_substep(d, d->x, u_in, T0, g, dt / n);
@@ -348,16 +358,35 @@ void cosim_drive_step(cosim_drive *d, double u_in, double T0, const double *g, d
     set_grid(d, dt, n);
     /* time in units of grid / 2^J_LEV; a piece of level j is grid / 2^j */
     P = (long long)n << J_LEV;
-    mode = cosim_drive_mode(d, d->x, u_in);
+    mode = mode_at(d->c, d->x, u_in);
     slot = tables(d, mode);
     while (p < P) {
         int ok;
-        j = lvl;
-        while ((piece = 1LL << (J_LEV - j)) > P - p) j++;   /* the step's last pieces */
         if (!fresh) {
             mode_rhs(d, mode, d->x, u_in, T0, g, f);
             switch_values(d, mode, d->x, u_in, y);
             fresh = 1;
+        }
+        if (locating && retarget) {
+            /* regula falsi on the unit grid: aim at the unit where the chord of the switch
+             * function between here and the bracket's end xr (at pr, in this mode's
+             * trajectory) crosses its threshold */
+            long long span = pr - p, k;
+            if (span <= 0) {                  /* rounding moved the switch: walk on */
+                locating = 0;
+                lvl = COSIM_DRIVE_CERT + 1;
+            } else {
+                k = (long long)(crossing_fraction(d, mode, y, xr, u_in) * (double)span);
+                tgt = p + (k < span ? k : span - 1);
+            }
+            retarget = 0;
+        }
+        if (locating) {                       /* the largest piece up to the target unit */
+            for (j = 0; (piece = 1LL << (J_LEV - j)) > tgt - p && j < J_LEV; j++)
+                ;
+        } else {
+            j = lvl;
+            while ((piece = 1LL << (J_LEV - j)) > P - p) j++;   /* the step's last pieces */
         }
         d->n_pieces += 1.0;
         /* certified, or short: a piece below grid / 2^COSIM_DRIVE_CERT, or one inside a
@@ -365,28 +394,34 @@ void cosim_drive_step(cosim_drive *d, double u_in, double T0, const double *g, d
         ok = locating || j > COSIM_DRIVE_CERT || certified(d, slot, j, mode, y, f);
         if (ok) {
             advance(d->gam[slot][j], d->x, f, xn);
-            m2 = cosim_drive_mode(d, xn, u_in);
+            m2 = mode_at(d->c, xn, u_in);
             if (m2 == mode) {                 /* no switch in this piece: take it */
                 memcpy(d->x, xn, sizeof xn);
                 p += piece;
                 fresh = 0;
-                /* locating: the switch is in the next half; otherwise grow the pieces */
-                if (locating) lvl = j < J_LEV ? j + 1 : J_LEV;
+                /* locating: past the target unit, the switch is later - aim again;
+                 * otherwise grow the pieces */
+                if (locating) retarget = p > tgt;
                 else if (++streak >= 2) { lvl = j > 0 ? j - 1 : 0; streak = 0; }
                 else lvl = j;
                 continue;
             }
         }
         streak = 0;
-        if (j < J_LEV) {                      /* a switch may lie inside: halve the piece */
-            if (ok) locating = 1;             /* the end is in another mode */
-            lvl = j + 1;
+        if (j < J_LEV) {
+            if (ok) {                         /* the end is in another mode: a bracket */
+                locating = retarget = 1;
+                pr = p + piece;
+                memcpy(xr, xn, sizeof xn);
+            } else {
+                lvl = j + 1;                  /* not certified: halve the piece */
+            }
             continue;
         }
         /* a piece of grid / 2^J_LEV: take it, in the mode its end shows */
         if (!ok) {
             advance(d->gam[slot][j], d->x, f, xn);
-            m2 = cosim_drive_mode(d, xn, u_in);
+            m2 = mode_at(d->c, xn, u_in);
         }
         memcpy(xl, d->x, sizeof xl);
         memcpy(d->x, xn, sizeof xn);
