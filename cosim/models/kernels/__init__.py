@@ -60,9 +60,9 @@ def cache_dir() -> Path:
     return Path(base) / "cosim" / "kernels"
 
 
-def _cdef() -> str:
+def _cdef(src: Path = HERE) -> str:
     """The headers without preprocessor lines, #define'd sizes substituted (for cffi)."""
-    text = "\n".join((HERE / h).read_text() for h in ("drive.h", "vessel.h"))
+    text = "\n".join((src / h).read_text() for h in ("drive.h", "vessel.h"))
     consts = dict(re.findall(r"^#define\s+(\w+)\s+(\d+)", text, re.M))
     text = "\n".join(line for line in text.splitlines() if not line.lstrip().startswith("#"))
     for name, value in consts.items():
@@ -70,17 +70,17 @@ def _cdef() -> str:
     return text
 
 
-def _build(cc: str, target: Path) -> None:
+def _build(cc: str, target: Path, src: Path = HERE) -> None:
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=target.stem, suffix=".so.tmp", dir=target.parent)
     os.close(fd)
-    cmd = [*cc.split(), "-shared", *CFLAGS, f"-I{HERE}",
-           *[str(HERE / s) for s in SOURCES], "-o", tmp, "-lm"]
+    cmd = [*cc.split(), "-shared", *CFLAGS, f"-I{src}",
+           *[str(src / s) for s in SOURCES], "-o", tmp, "-lm"]
     try:
         res = subprocess.run(cmd, capture_output=True, text=True)
         if res.returncode != 0:
             raise UserError(f"compiling the physics kernels failed (exit {res.returncode}):\n"
-                            f"{res.stderr.strip()}\ncommand: {' '.join(cmd)}", str(HERE))
+                            f"{res.stderr.strip()}\ncommand: {' '.join(cmd)}", str(src))
         os.replace(tmp, target)
     finally:
         if os.path.exists(tmp):

@@ -15,7 +15,11 @@
  *   *certified*: the switch functions (ua_pi against +-u_supply, ua_pi - K_E w against
  *   +-R_a i_max, and in a limited mode K_E w against +-u_supply +- R_a i_max and the sign
  *   of e) cannot reach a threshold within it - bounded by the sum of the signed extremes
- *   of c_k^T Gamma(t) over the piece, tabulated on 32 samples and widened by 2 %;
+ *   of c_k^T Gamma(t) over the piece, tabulated on 32 samples and widened by 2 %, or,
+ *   for a function starting strictly on one side of the threshold (the one just
+ *   crossed, right after a switch), by the same bound on its mean slope
+ *   c_k^T Gamma(t) f / t pointing away from it; after a switch the walk tries a
+ *   certified piece of grid / 2 first;
  * - a shorter piece is judged by its end: the mode there must be the piece's mode
  *   (a switch that is crossed and crossed back inside one piece of <= grid / 16, 2.5 us
  *   for the datasheet motor, i.e. < 0.12 rad of its fastest 46 000 rad/s mode, is not
@@ -203,8 +207,10 @@ static int tables(cosim_drive *d, int mode) {
         expm_gamma(A, len / COSIM_DRIVE_SAMPLES, Pd, Gd);
         for (k = 0; k < 4; k++) {
             double rp[5], rg[5] = {0, 0, 0, 0, 0}, nf[5], mx[5] = {0, 0, 0, 0, 0},
-                   mn[5] = {0, 0, 0, 0, 0};
+                   mn[5] = {0, 0, 0, 0, 0}, smx[5], smn[5];
             memcpy(rp, rows[k], sizeof rp);
+            memcpy(smx, rows[k], sizeof smx);  /* rows[k] Gamma(t) / t -> rows[k] at t = 0 */
+            memcpy(smn, rows[k], sizeof smn);
             for (q = 0; q < COSIM_DRIVE_SAMPLES; q++) {
                 for (col = 0; col < 5; col++) {
                     double sg = 0.0, sp = 0.0;
@@ -214,14 +220,19 @@ static int tables(cosim_drive *d, int mode) {
                 }
                 memcpy(rp, nf, sizeof rp);
                 for (col = 0; col < 5; col++) {
+                    double sl = rg[col] / (len * (q + 1) / COSIM_DRIVE_SAMPLES);
                     if (rg[col] > mx[col]) mx[col] = rg[col];
                     if (rg[col] < mn[col]) mn[col] = rg[col];
+                    if (sl > smx[col]) smx[col] = sl;
+                    if (sl < smn[col]) smn[col] = sl;
                 }
             }
             for (col = 0; col < 5; col++) {
-                double w = 0.02 * (mx[col] - mn[col]);
+                double w = 0.02 * (mx[col] - mn[col]), ws = 0.02 * (smx[col] - smn[col]);
                 d->ext[s][j][k][0][col] = mx[col] + w;
                 d->ext[s][j][k][1][col] = mn[col] - w;
+                d->slope[s][j][k][0][col] = smx[col] + ws;
+                d->slope[s][j][k][1][col] = smn[col] - ws;
             }
         }
     }
@@ -242,35 +253,65 @@ static void switch_values(const cosim_drive *d, int mode, const double *x, doubl
     y[3] = e;
 }
 
-static int outside(double lo, double hi, double threshold) {
-    return lo > threshold || hi < threshold;
+/* thresholds of the switch functions (ua_pi: +-u_supply; ua_pi - K_E w: +-R_a i_max;
+ * K_E w: the four corners; e: 0), NTH[k] of function k; returns how many functions
+ * `mode` has (the last two only in a limited mode) */
+static const int NTH[4] = {2, 2, 4, 1};
+
+static int thresholds(const cosim_drive *d, int mode, double th[4][4]) {
+    double us = d->c[8], ri = d->c[9];
+    th[0][0] = us; th[0][1] = -us;
+    th[1][0] = ri; th[1][1] = -ri;
+    th[2][0] = us - ri; th[2][1] = us + ri; th[2][2] = -us - ri; th[2][3] = -us + ri;
+    th[3][0] = 0.0;
+    return mode % 5 != 0 || (mode / 5) % 2 ? 4 : 2;
+}
+
+/* the range [lo, hi] of sum_col f[col] v[col] over v[col] in [mn[col], mx[col]] */
+static void bound(const double *mx, const double *mn, const double *f, double *lo,
+                  double *hi) {
+    double a = 0.0, b = 0.0;
+    int col;
+    for (col = 0; col < 5; col++) {
+        if (f[col] > 0.0) { a += f[col] * mx[col]; b += f[col] * mn[col]; }
+        else { a += f[col] * mn[col]; b += f[col] * mx[col]; }
+    }
+    *hi = a;
+    *lo = b;
 }
 
 /* 1 if no switch function of `mode` can reach a threshold over the piece of level j
- * from x (values y, slope f): the range of y_k(t) - y_k(0) is bounded by the sum of the
- * signed extremes of the table.  (The target-speed switch needs no bound: w0 is affine in
- * q, which relaxes monotonically to the held u_in, so the piece's end shows it.) */
+ * from x (values y, slope f), each threshold cleared one of two ways:
+ * - the range of y_k(t) - y_k(0) = c_k^T Gamma(t) f, bounded by the sum of the signed
+ *   extremes of the table, keeps y_k off the threshold;
+ * - y_k starts strictly on one side and its mean slope since the start,
+ *   c_k^T Gamma(t) f / t (bounded the same way from its own table), points away from
+ *   the threshold over the whole piece - this clears the threshold just crossed, right
+ *   after a switch, where the range includes it.
+ * (The target-speed switch needs no bound: w0 is affine in q, which relaxes
+ * monotonically to the held u_in, so the piece's end shows it.) */
 static int certified(const cosim_drive *d, int slot, int j, int mode, const double *y,
                      const double *f) {
-    const double *c = d->c;
-    double us = c[8], ri = c[9], lo[4], hi[4];
-    int k, col, limited = mode % 5 != 0 || (mode / 5) % 2;
-    for (k = 0; k < (limited ? 4 : 2); k++) {
-        const double *mx = d->ext[slot][j][k][0], *mn = d->ext[slot][j][k][1];
-        double a = 0.0, b = 0.0;
-        for (col = 0; col < 5; col++) {
-            if (f[col] > 0.0) { a += f[col] * mx[col]; b += f[col] * mn[col]; }
-            else { a += f[col] * mn[col]; b += f[col] * mx[col]; }
+    double th[4][4];
+    int k, t, nf = thresholds(d, mode, th);
+    for (k = 0; k < nf; k++) {
+        double lo, hi, slo = 0.0, shi = 0.0;
+        int sloped = 0;
+        bound(d->ext[slot][j][k][0], d->ext[slot][j][k][1], f, &lo, &hi);
+        lo += y[k];
+        hi += y[k];
+        for (t = 0; t < NTH[k]; t++) {
+            double a = y[k] - th[k][t];
+            if (lo > th[k][t] || hi < th[k][t]) continue;
+            if (!sloped) {
+                bound(d->slope[slot][j][k][0], d->slope[slot][j][k][1], f, &slo, &shi);
+                sloped = 1;
+            }
+            if ((a > 0.0 && slo > 0.0) || (a < 0.0 && shi < 0.0)) continue;
+            return 0;
         }
-        hi[k] = y[k] + a;
-        lo[k] = y[k] + b;
     }
-    if (!outside(lo[0], hi[0], us) || !outside(lo[0], hi[0], -us)) return 0;
-    if (!outside(lo[1], hi[1], ri) || !outside(lo[1], hi[1], -ri)) return 0;
-    if (!limited) return 1;
-    return outside(lo[2], hi[2], us - ri) && outside(lo[2], hi[2], us + ri)
-        && outside(lo[2], hi[2], -us - ri) && outside(lo[2], hi[2], -us + ri)
-        && outside(lo[3], hi[3], 0.0);
+    return 1;
 }
 
 /* x <- x + G f */
@@ -302,14 +343,11 @@ static void rk4_substep(const cosim_drive *d, double *x, double u_in, double T0,
  * (values yl at the start, x at the end); 0.5 if none did (the target-speed switch) */
 static double crossing_fraction(const cosim_drive *d, int mode, const double *yl,
                                 const double *x, double u_in) {
-    const double *c = d->c;
-    double yr[4], us = c[8], ri = c[9], phi = 2.0;
-    double th[4][4] = {{us, -us, 0, 0}, {ri, -ri, 0, 0},
-                       {us - ri, us + ri, -us - ri, -us + ri}, {0.0, 0, 0, 0}};
-    int nth[4] = {2, 2, 4, 1}, k, t, limited = mode % 5 != 0 || (mode / 5) % 2;
+    double yr[4], phi = 2.0, th[4][4];
+    int k, t, nf = thresholds(d, mode, th);
     switch_values(d, mode, x, u_in, yr);
-    for (k = 0; k < (limited ? 4 : 2); k++)
-        for (t = 0; t < nth[k]; t++) {
+    for (k = 0; k < nf; k++)
+        for (t = 0; t < NTH[k]; t++) {
             double a = yl[k] - th[k][t], b = yr[k] - th[k][t];
             if (a * b <= 0.0 && a != b) {
                 double f = a / (a - b);
@@ -427,7 +465,7 @@ void cosim_drive_step(cosim_drive *d, double u_in, double T0, const double *g, d
         memcpy(d->x, xn, sizeof xn);
         p += piece;
         fresh = 0;
-        lvl = COSIM_DRIVE_CERT + 1;           /* the shortest piece judged by its end */
+        lvl = 1;           /* from here the crossed threshold is cleared by the slope */
         locating = 0;
         if (m2 == mode) continue;
         /* the switch lies inside this last piece, at the fraction phi where the switch

@@ -36,6 +36,8 @@ typedef struct {
     /* extremes over 0 <= tau <= grid / 2^j of c_k^T Gamma(tau) for the switch functions
      * c_k (ua_pi, ua_pi - K_E w, K_E w, e): [mode][j][k][max, min][5] */
     double ext[30][4][4][2][5];
+    /* the same for the mean slope c_k^T Gamma(t) / t over 0 < t <= grid / 2^j */
+    double slope[30][4][4][2][5];
 } cosim_drive;
 
 typedef struct {
