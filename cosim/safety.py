@@ -209,7 +209,9 @@ class LimitMonitor:
                                 "a limit needs a Real signal")
             stride = step_ns.get(comp, base_ns) // base_ns
             read = system.component(comp).reader(VarType.REAL, (var.vr,))
-            self.items.append([lim, comp, read, stride, stride * base_ns / 1e9, None])
+            lo = -math.inf if lim.min is None else lim.min
+            hi = math.inf if lim.max is None else lim.max
+            self.items.append([lim, comp, read, stride, stride * base_ns / 1e9, None, lo, hi])
         self.supervisor: Supervisor | None = None
         self.tripped: set[int] = set()
 
@@ -222,10 +224,17 @@ class LimitMonitor:
     def check(self, n: int) -> None:
         """After macro step ``n`` - 1 ended (``n`` steps done)."""
         for i, item in enumerate(self.items):
-            lim, comp, read, stride, dt, prev = item
+            lim, comp, read, stride, dt, prev, lo, hi = item
             value = float(read()[0])
             rate_due = lim.max_rate is not None and not n % stride
-            bad = lim.violation(value, prev if rate_due else None, dt)
+            # the common case without a call: finite, in bounds, rate (if due) in bounds;
+            # anything else is judged (and worded) by Limit.violation
+            if (lo <= value <= hi and value - value == 0.0
+                    and not (rate_due and prev is not None and dt
+                             and abs(value - prev) / dt > lim.max_rate)):
+                bad = None
+            else:
+                bad = lim.violation(value, prev if rate_due else None, dt)
             if rate_due or prev is None:
                 item[5] = value
             if bad is not None and i not in self.tripped:

@@ -106,6 +106,16 @@ def test_nan_breaks_any_limit():
     assert r.status == "safe_stop" and r.steps == 1 and "not finite" in r.error
 
 
+@pytest.mark.parametrize("slope", [math.inf, -math.inf])
+def test_infinity_breaks_a_one_sided_limit(slope):
+    """An infinite value inside the open side of a min-only (max-only) limit still
+    breaks it: not finite."""
+    s = system(slope=slope)
+    bound = {"min": -1e9} if slope > 0 else {"max": 1e9}
+    r = Execution(s, base_step=0.01, stop=1.0, limits=[Limit("ramp.y", **bound)]).run()
+    assert r.status == "safe_stop" and r.steps == 1 and "not finite" in r.error
+
+
 def test_no_limits_no_monitor():
     ex = Execution(system(), base_step=0.01, stop=0.1)
     assert ex.monitor is None and ex.run().status == "completed"

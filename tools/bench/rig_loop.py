@@ -15,11 +15,16 @@ the observer's ``integrator`` parameter, both in the C drive kernel; ``rk4`` rep
 former Python RK4 path bit for bit, ``exact`` is the piecewise-exact step) and every motor
 parameter set (``--parameter-set datasheet,identified``; ``scenario`` keeps the
 scenario's), so they are measured side by side in one process.  ``drive_kernel``: the
-winch's kernel statistics of the master run - limit switches located per step, pieces
-(exact propagations tried) per step, steps finished by the RK4 fallback.
+kernel statistics of each drive component in the master run - limit switches located
+per step, pieces (exact propagations tried) per step, steps finished by the RK4
+fallback, step tables built at initialization (``prepare_step``) and while stepping
+(0: no matrix exponential in any do_step).
 ``master_us_per_step`` / ``direct_us_per_step``: wall time per macro step of the two loops;
 their difference is the master's bookkeeping, the direct loop's rest (beyond the
-components' do_step) the wiring.
+components' do_step) the wiring.  ``*_cpu``: the same from this process's CPU time
+(initialization included), which other processes' load on a shared machine does not
+inflate; ``load_average`` says how loaded it was.  Kernel-only timings, old and new
+kernel sources side by side: tools/bench/drive_kernel.py.
 
 Usage: python tools/bench/rig_loop.py [--seconds 5] [--scenario PATH]
        [--parameter-set datasheet,identified] [--integrator rk4,exact]
@@ -56,19 +61,29 @@ def build(path, seconds, parameter_set, integrator=None):
     return build_execution(sc, src)
 
 
+def drive_kernels(ex):
+    """The cosim_drive structs of the scenario's drive components, by name."""
+    return {name: e.component._k.ptr.d for name, e in ex.system.entries.items()
+            if e.component.description.type_name in DRIVE_TYPES
+            and getattr(e.component, "_k", None) is not None}
+
+
 def run_master(path, seconds, parameter_set, integrator=None):
     ex = build(path, seconds, parameter_set, integrator)
+    cpu0 = time.process_time()
+    ex.initialize()
+    tables = {name: d.n_tables for name, d in drive_kernels(ex).items()}
     res = ex.run()
+    cpu = time.process_time() - cpu0
     stats = {}
-    for entry in ex.system.entries.values():
-        k = getattr(entry.component, "_k", None)
-        if entry.component.description.type_name == "motor_winch" and k is not None:
-            d = k.ptr.d
-            n = max(d.n_steps, 1.0)
-            stats = {"switches_per_step": round(d.n_events / n, 2),
-                     "pieces_per_step": round(d.n_pieces / n, 1),
-                     "rk4_fallback_steps": int(d.n_fallback)}
-    return seconds / res.wall_time, res.steps, stats
+    for name, d in drive_kernels(ex).items():
+        n = max(d.n_steps, 1.0)
+        stats[name] = {"switches_per_step": round(d.n_events / n, 2),
+                       "pieces_per_step": round(d.n_pieces / n, 1),
+                       "rk4_fallback_steps": int(d.n_fallback),
+                       "tables_built_at_initialization": int(tables[name]),
+                       "tables_built_while_stepping": int(d.n_tables - tables[name])}
+    return seconds / res.wall_time, seconds / cpu, res.steps, stats
 
 
 def run_direct(path, seconds, parameter_set, integrator=None):
@@ -84,6 +99,7 @@ def run_direct(path, seconds, parameter_set, integrator=None):
     h = ex.base_ns / 1e9
     n_steps = int(round(seconds / h))
     clock = time.perf_counter
+    cpu0 = time.process_time()
     t0 = clock()
     for k in range(n_steps):
         t = k * h
@@ -96,8 +112,9 @@ def run_direct(path, seconds, parameter_set, integrator=None):
             comp.do_step(t, h)
             spent[name] += clock() - a
     wall = clock() - t0
+    cpu = time.process_time() - cpu0
     per_step_us = {n: round(1e6 * s / n_steps, 2) for n, s in spent.items()}
-    return seconds / wall, per_step_us
+    return seconds / wall, seconds / cpu, per_step_us
 
 
 def main(argv=None):
@@ -112,15 +129,20 @@ def main(argv=None):
     runs = []
     for ps in args.parameter_set.split(","):
         for integ in args.integrator.split(","):
-            rtf_master, steps, stats = run_master(args.scenario, args.seconds, ps, integ)
-            rtf_direct, per_comp = run_direct(args.scenario, args.seconds, ps, integ)
+            rtf_master, cpu_master, steps, stats = run_master(args.scenario, args.seconds,
+                                                              ps, integ)
+            rtf_direct, cpu_direct, per_comp = run_direct(args.scenario, args.seconds, ps,
+                                                          integ)
             h = 1e-3
             runs.append({
                 "parameter_set": ps, "integrator": integ, "steps": steps,
                 "real_time_factor": round(rtf_master, 2),
+                "real_time_factor_cpu": round(cpu_master, 2),
                 "real_time_factor_direct_loop": round(rtf_direct, 2),
+                "real_time_factor_direct_loop_cpu": round(cpu_direct, 2),
                 "goal_met": rtf_master >= 200.0,
                 "master_us_per_step": round(1e6 * h / rtf_master, 2),
+                "master_cpu_us_per_step": round(1e6 * h / cpu_master, 2),
                 "direct_us_per_step": round(1e6 * h / rtf_direct, 2),
                 "do_step_us_per_step": per_comp,
                 "drive_kernel": stats,
@@ -130,7 +152,7 @@ def main(argv=None):
         "base_step_s": 0.001, "simulated_s": args.seconds, "goal": 200.0,
         "runs": runs,
         "python": platform.python_version(), "machine": platform.machine(),
-        "cpus": os.cpu_count(),
+        "cpus": os.cpu_count(), "load_average": [round(x, 2) for x in os.getloadavg()],
     }
     print(json.dumps(out, indent=2))
     return 0
