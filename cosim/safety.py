@@ -209,9 +209,19 @@ class LimitMonitor:
                                 "a limit needs a Real signal")
             stride = step_ns.get(comp, base_ns) // base_ns
             read = system.component(comp).reader(VarType.REAL, (var.vr,))
-            lo = -math.inf if lim.min is None else lim.min
-            hi = math.inf if lim.max is None else lim.max
-            self.items.append([lim, comp, read, stride, stride * base_ns / 1e9, None, lo, hi])
+            self.items.append([lim, comp, read, stride, stride * base_ns / 1e9, None])
+        # bounds-only limits, checked without a call when in bounds: (index, the value's
+        # dict and key when the component exposes them, else None and its reader, min, max)
+        self._bounded = []
+        for i, (lim, comp, read, *_) in enumerate(self.items):
+            if lim.max_rate is None:
+                store = system.component(comp).value_store(
+                    VarType.REAL, (system.variable(lim.signal)[1].vr,))
+                d, key = (store[0], store[1][0]) if store else (None, None)
+                self._bounded.append((i, d, key, read,
+                                      -math.inf if lim.min is None else lim.min,
+                                      math.inf if lim.max is None else lim.max))
+        self._rated = [i for i, item in enumerate(self.items) if item[0].max_rate is not None]
         self.supervisor: Supervisor | None = None
         self.tripped: set[int] = set()
 
@@ -223,21 +233,22 @@ class LimitMonitor:
 
     def check(self, n: int) -> None:
         """After macro step ``n`` - 1 ended (``n`` steps done)."""
-        for i, item in enumerate(self.items):
-            lim, comp, read, stride, dt, prev, lo, hi = item
-            value = float(read()[0])
-            rate_due = lim.max_rate is not None and not n % stride
-            # the common case without a call: finite, in bounds, rate (if due) in bounds;
-            # anything else is judged (and worded) by Limit.violation
-            if (lo <= value <= hi and value - value == 0.0
-                    and not (rate_due and prev is not None and dt
-                             and abs(value - prev) / dt > lim.max_rate)):
-                bad = None
-            else:
-                bad = lim.violation(value, prev if rate_due else None, dt)
-            if rate_due or prev is None:
-                item[5] = value
-            if bad is not None and i not in self.tripped:
-                self.tripped.add(i)
-                label = f"{lim.name}: " if lim.name else ""
-                self.supervisor.report(comp, "limit", label + bad)
+        for i, d, key, read, lo, hi in self._bounded:
+            value = d[key] if d is not None else read()[0]
+            if lo <= value <= hi and value - value == 0.0:   # finite and in bounds
+                continue
+            self._judge(i, n, float(value))
+        for i in self._rated:
+            self._judge(i, n, float(self.items[i][2]()[0]))
+
+    def _judge(self, i: int, n: int, value: float) -> None:
+        item = self.items[i]
+        lim, comp, read, stride, dt, prev = item
+        rate_due = lim.max_rate is not None and not n % stride
+        bad = lim.violation(value, prev if rate_due else None, dt)
+        if rate_due or prev is None:
+            item[5] = value
+        if bad is not None and i not in self.tripped:
+            self.tripped.add(i)
+            label = f"{lim.name}: " if lim.name else ""
+            self.supervisor.report(comp, "limit", label + bad)

@@ -21,9 +21,10 @@ fallback, step tables built at initialization (``prepare_step``) and while stepp
 (0: no matrix exponential in any do_step).
 ``master_us_per_step`` / ``direct_us_per_step``: wall time per macro step of the two loops;
 their difference is the master's bookkeeping, the direct loop's rest (beyond the
-components' do_step) the wiring.  ``*_cpu``: the same from this process's CPU time
-(initialization included), which other processes' load on a shared machine does not
-inflate; ``load_average`` says how loaded it was.  Kernel-only timings, old and new
+components' do_step) the wiring.  Both time the stepping only (initialization -
+building the drive tables, loading the kernels on the first run - is
+``initialization_ms``).  ``*_cpu``: the same from this process's CPU time, which other
+processes' load on a shared machine does not inflate; ``load_average`` says how loaded it was.  Kernel-only timings, old and new
 kernel sources side by side: tools/bench/drive_kernel.py.
 
 Usage: python tools/bench/rig_loop.py [--seconds 5] [--scenario PATH]
@@ -70,10 +71,12 @@ def drive_kernels(ex):
 
 def run_master(path, seconds, parameter_set, integrator=None):
     ex = build(path, seconds, parameter_set, integrator)
-    cpu0 = time.process_time()
+    wall0 = time.perf_counter()
     ex.initialize()
+    init_ms = 1e3 * (time.perf_counter() - wall0)
     tables = {name: d.n_tables for name, d in drive_kernels(ex).items()}
-    res = ex.run()
+    cpu0 = time.process_time()
+    res = ex.run()                        # initialized: the wall time is the stepping's
     cpu = time.process_time() - cpu0
     stats = {}
     for name, d in drive_kernels(ex).items():
@@ -83,7 +86,7 @@ def run_master(path, seconds, parameter_set, integrator=None):
                        "rk4_fallback_steps": int(d.n_fallback),
                        "tables_built_at_initialization": int(tables[name]),
                        "tables_built_while_stepping": int(d.n_tables - tables[name])}
-    return seconds / res.wall_time, seconds / cpu, res.steps, stats
+    return seconds / res.wall_time, seconds / cpu, res.steps, stats, init_ms
 
 
 def run_direct(path, seconds, parameter_set, integrator=None):
@@ -129,8 +132,8 @@ def main(argv=None):
     runs = []
     for ps in args.parameter_set.split(","):
         for integ in args.integrator.split(","):
-            rtf_master, cpu_master, steps, stats = run_master(args.scenario, args.seconds,
-                                                              ps, integ)
+            rtf_master, cpu_master, steps, stats, init_ms = run_master(
+                args.scenario, args.seconds, ps, integ)
             rtf_direct, cpu_direct, per_comp = run_direct(args.scenario, args.seconds, ps,
                                                           integ)
             h = 1e-3
@@ -143,6 +146,7 @@ def main(argv=None):
                 "goal_met": rtf_master >= 200.0,
                 "master_us_per_step": round(1e6 * h / rtf_master, 2),
                 "master_cpu_us_per_step": round(1e6 * h / cpu_master, 2),
+                "initialization_ms": round(init_ms, 1),
                 "direct_us_per_step": round(1e6 * h / rtf_direct, 2),
                 "do_step_us_per_step": per_comp,
                 "drive_kernel": stats,
