@@ -7,10 +7,11 @@ integrator) with the master for ``--seconds``, logging the inputs of every
 Then replays those inputs through the kernel's C step function (``cosim_winch_step`` /
 ``cosim_observer_step``, called through cffi) for the kernel sources of this checkout
 and of each ``--against`` git revision (compiled with the same flags into a temporary
-library), side by side in one process: thread CPU time per step (best of ``--repeat`` interleaved
-runs, so other processes' load does not count; it includes the ~0.2 us cffi call), pieces
-(exact propagations tried) and limit switches per step, and each revision's largest
-deviation of the states from this checkout's (relative to their range over the run).
+library), side by side in one process: thread CPU time per step (best of ``--repeat``
+interleaved runs, so other processes' load does not count; it includes the ~0.2 us cffi
+call), pieces (exact propagations tried) and limit switches per step, and each
+revision's largest deviation of the states from this checkout's (relative to their
+range over the run).
 The step tables are built before timing (``cosim_drive_prepare`` or, for a revision
 without it, by an untimed replay), so the time is the steady per-step cost.
 
@@ -22,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import subprocess
 import tempfile
 import time
@@ -84,7 +86,9 @@ def library(rev=None):
     kernels._build(kernels.compiler(), target, tmp)
     ffi = cffi.FFI()
     ffi.cdef(kernels._cdef(tmp))
-    return ffi, ffi.dlopen(str(target))
+    lib = ffi.dlopen(str(target))
+    shutil.rmtree(tmp)                    # the opened library stays mapped
+    return ffi, lib
 
 
 def setup(ffi, lib, kind, init):

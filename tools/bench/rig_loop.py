@@ -24,8 +24,9 @@ their difference is the master's bookkeeping, the direct loop's rest (beyond the
 components' do_step) the wiring.  Both time the stepping only (initialization -
 building the drive tables, loading the kernels on the first run - is
 ``initialization_ms``).  ``*_cpu``: the same from this process's CPU time, which other
-processes' load on a shared machine does not inflate; ``load_average`` says how loaded it was.  Kernel-only timings, old and new
-kernel sources side by side: tools/bench/drive_kernel.py.
+processes' load on a shared machine does not inflate; ``load_average`` says how loaded
+it was.  Kernel-only timings, old and new kernel sources side by side:
+tools/bench/drive_kernel.py.
 
 Usage: python tools/bench/rig_loop.py [--seconds 5] [--scenario PATH]
        [--parameter-set datasheet,identified] [--integrator rk4,exact]
