@@ -9,19 +9,29 @@
  *     dX/dt = A_m X + b_m,   X(t) = X0 + Gamma_m(t) f_m(X0),   Gamma(t) = int_0^t e^{As} ds
  * exactly (f_m the mode's right-hand side at X0; Gamma from the matrix exponential,
  * cosim_expm.h).  The step is walked in dyadic pieces grid / 2^j (grid = max_substep,
- * 0 <= j <= 10, tables per mode computed once per step size):
+ * 0 <= j <= 10, tables per mode computed once per step size: all of them at
+ * initialization by cosim_drive_prepare for the scenario's step, else on first use):
  * - a piece of level j <= COSIM_DRIVE_CERT (>= grid / 8) is taken only if it is
  *   *certified*: the switch functions (ua_pi against +-u_supply, ua_pi - K_E w against
  *   +-R_a i_max, and in a limited mode K_E w against +-u_supply +- R_a i_max and the sign
  *   of e) cannot reach a threshold within it - bounded by the sum of the signed extremes
- *   of c_k^T Gamma(t) over the piece, tabulated on 32 samples and widened by 2 %;
+ *   of c_k^T Gamma(t) over the piece, tabulated on 32 samples and widened by 2 %, or,
+ *   for a function starting strictly on one side of the threshold (the one just
+ *   crossed, right after a switch), by the same bound on its mean slope
+ *   c_k^T Gamma(t) f / t pointing away from it; after a switch the walk tries a
+ *   certified piece of grid / 2 first;
  * - a shorter piece is judged by its end: the mode there must be the piece's mode
  *   (a switch that is crossed and crossed back inside one piece of <= grid / 16, 2.5 us
  *   for the datasheet motor, i.e. < 0.12 rad of its fastest 46 000 rad/s mode, is not
  *   seen);
- * - a piece that ends in another mode is halved until the switching instant is bracketed
- *   to grid / 2^10 (39 ns for the datasheet motor); the walk continues from the end of
- *   that last piece in the mode found there, corrected for the part of it after the
+ * - a piece that ends in another mode brackets the switch; it is located to one unit
+ *   grid / 2^10 (39 ns for the datasheet motor) by regula falsi on the unit grid: the
+ *   walk aims at the unit where the chord of the switch function between the current
+ *   state and the bracket's end crosses its threshold, taking the largest dyadic pieces
+ *   up to it (each judged by its end: one that ends in the other mode tightens the
+ *   bracket, a target unit still in the old mode moves the aim past it), ~5 pieces per
+ *   switch against ~7 for bisection; the walk continues from the end of the unit that
+ *   shows the new mode, in that mode, corrected for the part of it after the
  *   switch (the switch located by linear interpolation of the switch function, the
  *   slopes' difference integrated by the trapezoidal rule: second order in the piece).
  * The target-speed switch needs no bound (w0 is affine in q, which relaxes
@@ -57,7 +67,29 @@ void cosim_drive_setup(cosim_drive *d, const cosim_motor_params *p, double J, do
     d->max_substep = p->max_substep;
     d->exact = exact;
     d->grid_dt = 0.0;
-    memset(d->slot_mode, 0xff, sizeof d->slot_mode);
+}
+
+/* mode = uk + 5 fz + 10 wm: uk armature voltage (0 PI output, 1 +u_supply, 2 -u_supply,
+ * 3 K_E w + R_a i_max, 4 K_E w - R_a i_max), fz 1 if the integrator is frozen,
+ * wm target speed (0 free, 1 +w_max, 2 -w_max); the clamps of drive.py in their order
+ * (written with conditional expressions: called after every piece of the exact step,
+ * where branches on the state mispredict) */
+static inline int mode_at(const double *c, const double *x, double u_in) {
+    double q = x[0], xi = x[1], w = x[3], w0, e, ua_pi, ua, hi, lo;
+    int uk, fz, wm;
+    w0 = c[3] * (q + c[2] * (u_in - q));
+    wm = w0 > c[4] ? 1 : (w0 < -c[4] ? 2 : 0);
+    w0 = w0 > c[4] ? c[4] : (w0 < -c[4] ? -c[4] : w0);
+    e = w0 * c[5] - w;
+    ua_pi = c[6] * e + c[7] * xi;
+    uk = ua_pi > c[8] ? 1 : (ua_pi < -c[8] ? 2 : 0);
+    ua = ua_pi > c[8] ? c[8] : (ua_pi < -c[8] ? -c[8] : ua_pi);
+    hi = c[11] * w + c[9];
+    lo = c[11] * w - c[9];
+    uk = ua > hi ? 3 : (ua < lo ? 4 : uk);
+    ua = ua > hi ? hi : (ua < lo ? lo : ua);
+    fz = ua != ua_pi && e * (ua_pi - ua) > 0.0;
+    return uk + 5 * fz + 10 * wm;
 }
 
 double cosim_drive_clamp_input(const cosim_drive *d, double u) {
@@ -71,26 +103,8 @@ double cosim_drive_target_speed(const cosim_drive *d, double q, double u_in) {
     return w0 > c[4] ? c[4] : (w0 < -c[4] ? -c[4] : w0);
 }
 
-/* mode = uk + 5 fz + 10 wm: uk armature voltage (0 PI output, 1 +u_supply, 2 -u_supply,
- * 3 K_E w + R_a i_max, 4 K_E w - R_a i_max), fz 1 if the integrator is frozen,
- * wm target speed (0 free, 1 +w_max, 2 -w_max); the clamps of drive.py in their order */
 int cosim_drive_mode(const cosim_drive *d, const double *x, double u_in) {
-    const double *c = d->c;
-    double q = x[0], xi = x[1], w = x[3], w0, e, ua_pi, ua, emf;
-    int uk = 0, fz, wm = 0;
-    w0 = c[3] * (q + c[2] * (u_in - q));
-    if (w0 > c[4]) { w0 = c[4]; wm = 1; }
-    else if (w0 < -c[4]) { w0 = -c[4]; wm = 2; }
-    e = w0 * c[5] - w;
-    ua_pi = c[6] * e + c[7] * xi;
-    ua = ua_pi;
-    if (ua > c[8]) { ua = c[8]; uk = 1; }
-    else if (ua < -c[8]) { ua = -c[8]; uk = 2; }
-    emf = c[11] * w;
-    if (ua > emf + c[9]) { ua = emf + c[9]; uk = 3; }
-    else if (ua < emf - c[9]) { ua = emf - c[9]; uk = 4; }
-    fz = ua != ua_pi && e * (ua_pi - ua) > 0.0;
-    return uk + 5 * fz + 10 * wm;
+    return mode_at(d->c, x, u_in);
 }
 
 /* right-hand side of mode `mode` (affine in x); returns the armature voltage */
@@ -170,16 +184,13 @@ static void switch_rows(const cosim_drive *d, int mode, double rows[4][5]) {
     rows[3][0] = a; rows[3][3] = -1.0;
 }
 
-/* Gamma tables and switch-function extremes of `mode` for the current grid (computed on
- * first use, kept in a slot); returns the slot */
+/* Gamma tables and switch-function extremes of `mode` for the current grid (built by
+ * cosim_drive_prepare or on first use); returns the mode (the tables' index) */
 static int tables(cosim_drive *d, int mode) {
-    int s, j, r, col, k, q;
+    int s = mode, j, r, col, k, q;
     expm_mat A, P, G, Pd, Gd;
     double tau = d->grid_dt / d->grid_n, rows[4][5];
-    for (s = 0; s < COSIM_DRIVE_SLOTS; s++)
-        if (d->slot_mode[s] == mode) return s;
-    s = d->slot_next;
-    d->slot_next = (s + 1) % COSIM_DRIVE_SLOTS;
+    if (d->built[mode]) return mode;
     d->n_tables += 1.0;
     mode_matrix(d, mode, A);
     switch_rows(d, mode, rows);
@@ -196,8 +207,10 @@ static int tables(cosim_drive *d, int mode) {
         expm_gamma(A, len / COSIM_DRIVE_SAMPLES, Pd, Gd);
         for (k = 0; k < 4; k++) {
             double rp[5], rg[5] = {0, 0, 0, 0, 0}, nf[5], mx[5] = {0, 0, 0, 0, 0},
-                   mn[5] = {0, 0, 0, 0, 0};
+                   mn[5] = {0, 0, 0, 0, 0}, smx[5], smn[5];
             memcpy(rp, rows[k], sizeof rp);
+            memcpy(smx, rows[k], sizeof smx);  /* rows[k] Gamma(t) / t -> rows[k] at t = 0 */
+            memcpy(smn, rows[k], sizeof smn);
             for (q = 0; q < COSIM_DRIVE_SAMPLES; q++) {
                 for (col = 0; col < 5; col++) {
                     double sg = 0.0, sp = 0.0;
@@ -207,18 +220,23 @@ static int tables(cosim_drive *d, int mode) {
                 }
                 memcpy(rp, nf, sizeof rp);
                 for (col = 0; col < 5; col++) {
+                    double sl = rg[col] / (len * (q + 1) / COSIM_DRIVE_SAMPLES);
                     if (rg[col] > mx[col]) mx[col] = rg[col];
                     if (rg[col] < mn[col]) mn[col] = rg[col];
+                    if (sl > smx[col]) smx[col] = sl;
+                    if (sl < smn[col]) smn[col] = sl;
                 }
             }
             for (col = 0; col < 5; col++) {
-                double w = 0.02 * (mx[col] - mn[col]);
+                double w = 0.02 * (mx[col] - mn[col]), ws = 0.02 * (smx[col] - smn[col]);
                 d->ext[s][j][k][0][col] = mx[col] + w;
                 d->ext[s][j][k][1][col] = mn[col] - w;
+                d->slope[s][j][k][0][col] = smx[col] + ws;
+                d->slope[s][j][k][1][col] = smn[col] - ws;
             }
         }
     }
-    d->slot_mode[s] = mode;
+    d->built[mode] = 1;
     return s;
 }
 
@@ -235,35 +253,65 @@ static void switch_values(const cosim_drive *d, int mode, const double *x, doubl
     y[3] = e;
 }
 
-static int outside(double lo, double hi, double threshold) {
-    return lo > threshold || hi < threshold;
+/* thresholds of the switch functions (ua_pi: +-u_supply; ua_pi - K_E w: +-R_a i_max;
+ * K_E w: the four corners; e: 0), NTH[k] of function k; returns how many functions
+ * `mode` has (the last two only in a limited mode) */
+static const int NTH[4] = {2, 2, 4, 1};
+
+static int thresholds(const cosim_drive *d, int mode, double th[4][4]) {
+    double us = d->c[8], ri = d->c[9];
+    th[0][0] = us; th[0][1] = -us;
+    th[1][0] = ri; th[1][1] = -ri;
+    th[2][0] = us - ri; th[2][1] = us + ri; th[2][2] = -us - ri; th[2][3] = -us + ri;
+    th[3][0] = 0.0;
+    return mode % 5 != 0 || (mode / 5) % 2 ? 4 : 2;
+}
+
+/* the range [lo, hi] of sum_col f[col] v[col] over v[col] in [mn[col], mx[col]] */
+static void bound(const double *mx, const double *mn, const double *f, double *lo,
+                  double *hi) {
+    double a = 0.0, b = 0.0;
+    int col;
+    for (col = 0; col < 5; col++) {
+        if (f[col] > 0.0) { a += f[col] * mx[col]; b += f[col] * mn[col]; }
+        else { a += f[col] * mn[col]; b += f[col] * mx[col]; }
+    }
+    *hi = a;
+    *lo = b;
 }
 
 /* 1 if no switch function of `mode` can reach a threshold over the piece of level j
- * from x (values y, slope f): the range of y_k(t) - y_k(0) is bounded by the sum of the
- * signed extremes of the table.  (The target-speed switch needs no bound: w0 is affine in
- * q, which relaxes monotonically to the held u_in, so the piece's end shows it.) */
+ * from x (values y, slope f), each threshold cleared one of two ways:
+ * - the range of y_k(t) - y_k(0) = c_k^T Gamma(t) f, bounded by the sum of the signed
+ *   extremes of the table, keeps y_k off the threshold;
+ * - y_k starts strictly on one side and its mean slope since the start,
+ *   c_k^T Gamma(t) f / t (bounded the same way from its own table), points away from
+ *   the threshold over the whole piece - this clears the threshold just crossed, right
+ *   after a switch, where the range includes it.
+ * (The target-speed switch needs no bound: w0 is affine in q, which relaxes
+ * monotonically to the held u_in, so the piece's end shows it.) */
 static int certified(const cosim_drive *d, int slot, int j, int mode, const double *y,
                      const double *f) {
-    const double *c = d->c;
-    double us = c[8], ri = c[9], lo[4], hi[4];
-    int k, col, limited = mode % 5 != 0 || (mode / 5) % 2;
-    for (k = 0; k < (limited ? 4 : 2); k++) {
-        const double *mx = d->ext[slot][j][k][0], *mn = d->ext[slot][j][k][1];
-        double a = 0.0, b = 0.0;
-        for (col = 0; col < 5; col++) {
-            if (f[col] > 0.0) { a += f[col] * mx[col]; b += f[col] * mn[col]; }
-            else { a += f[col] * mn[col]; b += f[col] * mx[col]; }
+    double th[4][4];
+    int k, t, nf = thresholds(d, mode, th);
+    for (k = 0; k < nf; k++) {
+        double lo, hi, slo = 0.0, shi = 0.0;
+        int sloped = 0;
+        bound(d->ext[slot][j][k][0], d->ext[slot][j][k][1], f, &lo, &hi);
+        lo += y[k];
+        hi += y[k];
+        for (t = 0; t < NTH[k]; t++) {
+            double a = y[k] - th[k][t];
+            if (lo > th[k][t] || hi < th[k][t]) continue;
+            if (!sloped) {
+                bound(d->slope[slot][j][k][0], d->slope[slot][j][k][1], f, &slo, &shi);
+                sloped = 1;
+            }
+            if ((a > 0.0 && slo > 0.0) || (a < 0.0 && shi < 0.0)) continue;
+            return 0;
         }
-        hi[k] = y[k] + a;
-        lo[k] = y[k] + b;
     }
-    if (!outside(lo[0], hi[0], us) || !outside(lo[0], hi[0], -us)) return 0;
-    if (!outside(lo[1], hi[1], ri) || !outside(lo[1], hi[1], -ri)) return 0;
-    if (!limited) return 1;
-    return outside(lo[2], hi[2], us - ri) && outside(lo[2], hi[2], us + ri)
-        && outside(lo[2], hi[2], -us - ri) && outside(lo[2], hi[2], -us + ri)
-        && outside(lo[3], hi[3], 0.0);
+    return 1;
 }
 
 /* x <- x + G f */
@@ -295,14 +343,11 @@ static void rk4_substep(const cosim_drive *d, double *x, double u_in, double T0,
  * (values yl at the start, x at the end); 0.5 if none did (the target-speed switch) */
 static double crossing_fraction(const cosim_drive *d, int mode, const double *yl,
                                 const double *x, double u_in) {
-    const double *c = d->c;
-    double yr[4], us = c[8], ri = c[9], phi = 2.0;
-    double th[4][4] = {{us, -us, 0, 0}, {ri, -ri, 0, 0},
-                       {us - ri, us + ri, -us - ri, -us + ri}, {0.0, 0, 0, 0}};
-    int nth[4] = {2, 2, 4, 1}, k, t, limited = mode % 5 != 0 || (mode / 5) % 2;
+    double yr[4], phi = 2.0, th[4][4];
+    int k, t, nf = thresholds(d, mode, th);
     switch_values(d, mode, x, u_in, yr);
-    for (k = 0; k < (limited ? 4 : 2); k++)
-        for (t = 0; t < nth[k]; t++) {
+    for (k = 0; k < nf; k++)
+        for (t = 0; t < NTH[k]; t++) {
             double a = yl[k] - th[k][t], b = yr[k] - th[k][t];
             if (a * b <= 0.0 && a != b) {
                 double f = a / (a - b);
@@ -312,37 +357,74 @@ static double crossing_fraction(const cosim_drive *d, int mode, const double *yl
     return phi <= 1.0 ? phi : 0.5;
 }
 
+/* grid intervals per step of dt */
+static int grid_intervals(const cosim_drive *d, double dt) {
+    int n = (int)ceil(dt / d->max_substep - 1e-9);
+    return n < 1 ? 1 : n;
+}
+
+/* the grid of steps of dt: a dt that differs from the tables' by rounding only (a master
+ * computing dt = t(n+1) - t(n), ~1e-12 relative at t = 20 s) keeps them: the step is
+ * then longer or shorter by < 1e-10 dt */
+static void set_grid(cosim_drive *d, double dt, int n) {
+    if (!(fabs(dt - d->grid_dt) <= 1e-10 * dt) || d->grid_n != n) {
+        d->grid_dt = dt;
+        d->grid_n = n;
+        memset(d->built, 0, sizeof d->built);
+    }
+}
+
+void cosim_drive_prepare(cosim_drive *d, double dt) {
+    int mode;
+    if (!d->exact || !(dt > 0.0)) return;
+    set_grid(d, dt, grid_intervals(d, dt));
+    for (mode = 0; mode < COSIM_DRIVE_MODES; mode++)
+        if (mode % 5 != 0 || (mode / 5) % 2 == 0)   /* the PI output is never frozen */
+            tables(d, mode);
+}
+
 void cosim_drive_step(cosim_drive *d, double u_in, double T0, const double *g, double dt) {
-    int n = (int)ceil(dt / d->max_substep - 1e-9), j, lvl = 0, mode, m2, slot, events = 0;
-    int fresh = 0, locating = 0, streak = 0;
-    long long p = 0, P, piece;
-    double f[5], y[4], xn[5], xl[5];
-    if (n < 1) n = 1;
+    int n = grid_intervals(d, dt), j, lvl = 0, mode, m2, slot, events = 0;
+    int fresh = 0, locating = 0, retarget = 0, streak = 0;
+    long long p = 0, P, piece, pr = 0, tgt = 0;
+    double f[5], y[4], xn[5], xl[5], xr[5];
     d->n_steps += 1.0;
     if (!d->exact) {
         for (j = 0; j < n; j++) rk4_substep(d, d->x, u_in, T0, g, dt / n);
         return;
     }
-    /* the tables are for one step size; a dt that differs by rounding only (a master
-     * computing dt = t(n+1) - t(n), ~1e-12 relative at t = 20 s) keeps them: the step
-     * is then longer or shorter by < 1e-10 dt */
-    if (!(fabs(dt - d->grid_dt) <= 1e-10 * dt) || d->grid_n != n) {
-        d->grid_dt = dt;
-        d->grid_n = n;
-        memset(d->slot_mode, 0xff, sizeof d->slot_mode);
-    }
+    set_grid(d, dt, n);
     /* time in units of grid / 2^J_LEV; a piece of level j is grid / 2^j */
     P = (long long)n << J_LEV;
-    mode = cosim_drive_mode(d, d->x, u_in);
+    mode = mode_at(d->c, d->x, u_in);
     slot = tables(d, mode);
     while (p < P) {
         int ok;
-        j = lvl;
-        while ((piece = 1LL << (J_LEV - j)) > P - p) j++;   /* the step's last pieces */
         if (!fresh) {
             mode_rhs(d, mode, d->x, u_in, T0, g, f);
             switch_values(d, mode, d->x, u_in, y);
             fresh = 1;
+        }
+        if (locating && retarget) {
+            /* regula falsi on the unit grid: aim at the unit where the chord of the switch
+             * function between here and the bracket's end xr (at pr, in this mode's
+             * trajectory) crosses its threshold */
+            long long span = pr - p, k;
+            if (span <= 0) {                  /* rounding moved the switch: walk on */
+                locating = 0;
+                lvl = COSIM_DRIVE_CERT + 1;
+            } else {
+                k = (long long)(crossing_fraction(d, mode, y, xr, u_in) * (double)span);
+                tgt = p + (k < span ? k : span - 1);
+            }
+            retarget = 0;
+        }
+        if (locating) {                       /* the largest piece up to the target unit */
+            for (j = 0; (piece = 1LL << (J_LEV - j)) > tgt - p && j < J_LEV; j++)
+                ;
+        } else {
+            j = lvl;
+            while ((piece = 1LL << (J_LEV - j)) > P - p) j++;   /* the step's last pieces */
         }
         d->n_pieces += 1.0;
         /* certified, or short: a piece below grid / 2^COSIM_DRIVE_CERT, or one inside a
@@ -350,34 +432,40 @@ void cosim_drive_step(cosim_drive *d, double u_in, double T0, const double *g, d
         ok = locating || j > COSIM_DRIVE_CERT || certified(d, slot, j, mode, y, f);
         if (ok) {
             advance(d->gam[slot][j], d->x, f, xn);
-            m2 = cosim_drive_mode(d, xn, u_in);
+            m2 = mode_at(d->c, xn, u_in);
             if (m2 == mode) {                 /* no switch in this piece: take it */
                 memcpy(d->x, xn, sizeof xn);
                 p += piece;
                 fresh = 0;
-                /* locating: the switch is in the next half; otherwise grow the pieces */
-                if (locating) lvl = j < J_LEV ? j + 1 : J_LEV;
+                /* locating: past the target unit, the switch is later - aim again;
+                 * otherwise grow the pieces */
+                if (locating) retarget = p > tgt;
                 else if (++streak >= 2) { lvl = j > 0 ? j - 1 : 0; streak = 0; }
                 else lvl = j;
                 continue;
             }
         }
         streak = 0;
-        if (j < J_LEV) {                      /* a switch may lie inside: halve the piece */
-            if (ok) locating = 1;             /* the end is in another mode */
-            lvl = j + 1;
+        if (j < J_LEV) {
+            if (ok) {                         /* the end is in another mode: a bracket */
+                locating = retarget = 1;
+                pr = p + piece;
+                memcpy(xr, xn, sizeof xn);
+            } else {
+                lvl = j + 1;                  /* not certified: halve the piece */
+            }
             continue;
         }
         /* a piece of grid / 2^J_LEV: take it, in the mode its end shows */
         if (!ok) {
             advance(d->gam[slot][j], d->x, f, xn);
-            m2 = cosim_drive_mode(d, xn, u_in);
+            m2 = mode_at(d->c, xn, u_in);
         }
         memcpy(xl, d->x, sizeof xl);
         memcpy(d->x, xn, sizeof xn);
         p += piece;
         fresh = 0;
-        lvl = COSIM_DRIVE_CERT + 1;           /* the shortest piece judged by its end */
+        lvl = 1;           /* from here the crossed threshold is cleared by the slope */
         locating = 0;
         if (m2 == mode) continue;
         /* the switch lies inside this last piece, at the fraction phi where the switch
