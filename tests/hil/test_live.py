@@ -202,7 +202,9 @@ def test_sigkill_of_the_master_the_device_goes_safe_by_its_watchdog(tmp_path, br
     silence = (t_safe - last_cmd) / 1e9
     print(f"master SIGKILL -> device watchdog safe: {reaction * 1e3:.1f} ms after the kill, "
           f"{silence * 1e3:.1f} ms after the last command (watchdog 500 ms, 500 Hz)")
-    assert silence >= 0.5                          # not before its watchdog time
+    # not before its watchdog time; the watcher stamps the last command and the safe sample
+    # on its own receipt, so their delivery jitter (a few ms under load) is allowed for
+    assert silence >= 0.5 - 0.01
     assert reaction <= 0.5 + 2 * 0.002 + MARGIN
     assert proc.poll() is None                     # the bridge lives on, safe
 
