@@ -21,7 +21,8 @@ from pathlib import Path
 from . import __version__
 from .errors import UserError
 
-PLUGINS = ("cosim.fmi.cli", "cosim.bus.cli", "cosim.device.cli", "cosim.analysis.cli")
+PLUGINS = ("cosim.fmi.cli", "cosim.bus.cli", "cosim.device.cli", "cosim.analysis.cli",
+           "cosim.sweep.cli")
 
 
 class Progress:
