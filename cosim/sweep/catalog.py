@@ -73,6 +73,10 @@ def build_table(plan: dict, results: dict[str, dict]) -> tuple[pd.DataFrame, dic
         records.append(rec)
     cols = ["index", "case"] + plan["parameters"] + metric_names + FIXED[2:]
     df = pd.DataFrame.from_records(records, columns=cols)
+    for p in plan["parameters"]:      # one Parquet type per column: mixed values as text
+        kinds = {type(v) for v in df[p] if v is not None}
+        if len(kinds) > 1 and not kinds <= {int, float}:
+            df[p] = df[p].map(lambda v: None if v is None else str(v))
     df["passed"] = df["passed"].astype("boolean")
     df["wall_time"] = df["wall_time"].astype(float)
     meta = {"sweep": plan["sweep"], "parameters": plan["parameters"], "metrics": metric_names}

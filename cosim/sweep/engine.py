@@ -82,6 +82,9 @@ def run_case(key: str, text: str, out_dir: str, timeout: float, keep_recording: 
         res.update(error=f"{type(e).__name__}: {e}", passed=False,
                    traceback=traceback.format_exc(limit=8))
     res["wall_time"] = time.perf_counter() - t0
+    if res["recording"] is None:      # stopped by an exception: what was flushed to disk
+        found = sorted(out.glob("recording*"))
+        res["recording"] = str(found[0]) if found else None
     if not keep_recording and res.get("recording"):
         rec = Path(res["recording"])
         shutil.rmtree(rec, ignore_errors=True) if rec.is_dir() else rec.unlink(missing_ok=True)
@@ -99,7 +102,8 @@ def _lost(case: Case, out: Path, status: str, error: str) -> dict:
     return res
 
 
-def client_for(workers: int | None = None, scheduler: str | None = None, n_cases: int = 1):
+def client_for(workers: int | None = None, scheduler: str | None = None, n_cases: int = 1,
+               connect_timeout: float = 10.0):
     """A Dask client: on ``scheduler`` or on a new loopback ``LocalCluster``
     (``workers`` processes, default: the CPU count, at most ``n_cases``)."""
     try:
@@ -109,7 +113,7 @@ def client_for(workers: int | None = None, scheduler: str | None = None, n_cases
                         "(dask and distributed)") from None
     if scheduler:
         try:
-            return Client(scheduler, timeout=10), None
+            return Client(scheduler, timeout=connect_timeout), None
         except (OSError, TimeoutError) as e:
             raise UserError(f"cannot reach the Dask scheduler {scheduler}: {e}") from None
     n = workers or max(1, min(os.cpu_count() or 1, n_cases))
