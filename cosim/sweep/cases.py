@@ -82,7 +82,8 @@ def key_path(key: str, base: dict, where: str) -> tuple:
         if nxt is None and p == "parameters" and isinstance(node, dict):
             nxt = node[p] = {}
         if not isinstance(nxt, (dict, list)):
-            have = ".".join(str(x) for x in parts[:i + 1])
+            have = ".".join(f"[{x}]" if isinstance(x, int) else x
+                            for x in parts[:i + 1]).replace(".[", "[")
             raise UserError(f"'{key}': the base scenario has no {have}", where)
         node = nxt
     if isinstance(node, list) and not _has(node, parts[-1]):
@@ -191,8 +192,9 @@ def expand(sweep: Sweep, src: loader.Source) -> Campaign:
         except ValidationError as e:
             err = e.errors()[0]
             loc = ".".join(str(x) for x in err["loc"])
+            loc = f"scenario key {loc}: " if loc else ""
             where = src.where(design, i) if design == "cases" else src.where(design)
-            raise UserError(f"case {i} {_fmt(row)}: scenario key {loc}: "
+            raise UserError(f"case {i} {_fmt(row)}: {loc}"
                             f"{err['msg'].removeprefix('Value error, ')}", where) from None
         cases.append(Case(i, {k: _plain(v) for k, v in row.items()}, data))
     return Campaign(sweep, src, base_path, parameters, cases)
