@@ -53,6 +53,7 @@ class Campaign:
     base_path: Path
     parameters: list[str]          # the varied keys, in order
     cases: list[Case]
+    places: dict = field(default_factory=dict)   # key -> (its key path, its place in the file)
 
     @property
     def name(self) -> str:
@@ -165,8 +166,10 @@ def expand(sweep: Sweep, src: loader.Source) -> Campaign:
     design = sweep.design
     rows = values(sweep)
     paths: dict[str, tuple] = {}
+    places: dict[str, tuple] = {}
     for k in sweep.set:
         paths[k] = key_path(k, base, src.where("set", k))
+        places[k] = (paths[k], src.where("set", k))
     for i, row in enumerate(rows):
         for k in row:
             if k not in paths:
@@ -174,6 +177,7 @@ def expand(sweep: Sweep, src: loader.Source) -> Campaign:
                          src.where(design, k) if design == "grid" else
                          src.where(design, "ranges", k))
                 paths[k] = key_path(k, base, where)
+                places[k] = (paths[k], where)
     parameters = list(dict.fromkeys(k for row in rows for k in row))
     extra = [m.model_dump(mode="json", exclude_none=True) for m in sweep.metrics]
     for m in extra:           # a metric without bounds is collected, never failed
@@ -197,7 +201,49 @@ def expand(sweep: Sweep, src: loader.Source) -> Campaign:
             raise UserError(f"case {i} {_fmt(row)}: {loc}"
                             f"{err['msg'].removeprefix('Value error, ')}", where) from None
         cases.append(Case(i, {k: _plain(v) for k, v in row.items()}, data))
-    return Campaign(sweep, src, base_path, parameters, cases)
+    return Campaign(sweep, src, base_path, parameters, cases, places)
+
+
+def _dotted(path: tuple) -> str:
+    return ".".join(f"[{k}]" if isinstance(k, int) else str(k) for k in path).replace(".[", "[")
+
+
+def check(campaign: Campaign) -> None:
+    """Build (then free), in this process, the first case with each parameter key and
+    look up its metrics' signals: a misspelt parameter or signal is a located error
+    before any case runs. Skipped for scenarios with remote or device components."""
+    from ..scenario.builder import build
+    seen: set = set()
+    for case in campaign.cases:
+        if seen and set(case.params) <= seen:
+            continue
+        seen |= set(case.params)
+        specs = (case.scenario.get("components") or {}).values()
+        if any(isinstance(sp, dict) and (sp.get("remote") or sp.get("proxy")) for sp in specs):
+            return
+        sc, src = loader.parse(case.text, campaign.base_path.with_name(
+            f"{campaign.base_path.name} (case {case.index})"))
+        try:
+            ex = build(sc, src)
+            try:
+                n_base = len(sc.expect) - len(campaign.sweep.metrics)
+                for i, e in enumerate(sc.expect):
+                    for key in ("signal", "reference"):
+                        if isinstance(getattr(e, key), str):
+                            try:
+                                ex.system.variable(getattr(e, key))
+                            except UserError as err:
+                                raise UserError(err.message, campaign.src.where(
+                                    "metrics", i - n_base, key) if i >= n_base else
+                                    campaign.src.where("scenario")) from None
+            finally:
+                for entry in ex.system.entries.values():
+                    entry.component.free()
+        except UserError as e:
+            tail = (e.where or "").rsplit(": ", 1)[-1]
+            where = next((w for p, w in campaign.places.values() if _dotted(p) == tail),
+                         e.where)
+            raise UserError(f"case {case.index} {_fmt(case.params)}: {e.message}", where) from None
 
 
 def _fmt(row: dict) -> str:

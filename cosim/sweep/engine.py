@@ -24,7 +24,7 @@ from typing import Callable
 
 from ..errors import UserError
 from . import catalog
-from .cases import Campaign, Case
+from .cases import Campaign, Case, check
 
 log = logging.getLogger(__name__)
 
@@ -149,6 +149,7 @@ def run_sweep(campaign: Campaign, out_dir, workers: int | None = None,
     cluster = None
     finished = 0
     if todo:
+        check(campaign)
         if own:
             client, cluster = client_for(workers, scheduler, len(todo))
         try:

@@ -98,3 +98,20 @@ def test_the_cli_reports_a_bad_sweep_file_with_exit_2(tmp_path, capsys):
     assert err.startswith("error: ") and "s.yaml:3: nope: unknown key 'nope'" in err
     assert main(["sweep", "report", str(tmp_path / "nothing")]) == 2
     assert "no catalog.parquet" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("text, where, message", [
+    ("grid: {ctrl.kq: [1, 2]}\n", "s.yaml:2: grid.ctrl.kq",
+     "case 0 (ctrl.kq=1): 'force_controller' has no variable 'kq'"),
+    ("cases:\n  - ctrl.kp: 1\n  - ring.noise: 0.1\n", "s.yaml:4: cases[1].ring.noise",
+     "case 1 (ring.noise=0.1): 'force_ring' has no variable 'noise'"),
+    ("grid: {ctrl.kp: [1]}\nmetrics: [{metric: max, signal: ctrl.uu}]\n",
+     "s.yaml:3: metrics[0].signal", "has no variable 'uu'"),
+])
+def test_a_misspelt_parameter_or_signal_is_found_before_any_case_runs(tmp_path, text, where,
+                                                                      message):
+    from cosim.sweep.cases import check
+    with pytest.raises(UserError) as e:
+        check(load(sweep_file(tmp_path, text)))
+    assert e.value.where.endswith(where) and message in e.value.message, str(e.value)
+    check(load(sweep_file(tmp_path, "grid: {ctrl.kp: [1, 2]}\n")))     # a good one passes
