@@ -22,7 +22,7 @@ from cosim.cli import main
 from cosim.errors import UserError
 from cosim.observers import read_recording
 from cosim.scenario.runner import run_scenario
-from cosim.sweep import cases, load, read_catalog, run_sweep
+from cosim.sweep import catalog, load, read_catalog, run_sweep
 
 ROOT = Path(__file__).resolve().parents[2]
 BASE = ROOT / "scenarios" / "case1_steps.yaml"
@@ -147,6 +147,45 @@ def test_a_case_that_raises_or_hangs_is_recorded_and_the_campaign_goes_on(tmp_pa
     assert 0.0 < rec["time"].iloc[-1] < 1000.0
     # cosim sweep exits 1 for a campaign with failed cases (all done: nothing is run)
     assert main(["sweep", str(path), "-o", str(tmp_path / "out")]) == 1
+
+
+def test_killing_a_worker_mid_campaign_loses_no_finished_case(tmp_path):
+    import signal
+    from cosim.sweep.engine import client_for
+    path = write_sweep(tmp_path, grid={"ctrl.kp": [5.0, 6.0, 7.0, 8.0, 9.0, 10.0]})
+    client, cluster = client_for(workers=2)
+    done_at_kill: dict = {}
+    killed: set = set()
+
+    def kill_the_busy_worker(n, total, result):
+        if done_at_kill:
+            return
+        pids = set(client.run(os.getpid).values())
+        busy = pids - {result["pid"]}    # the worker that just finished idles until the next submit
+        done_at_kill.update({k: r["run_id"] for k, r in catalog.read_results(out).items()})
+        for pid in busy:
+            os.kill(pid, signal.SIGKILL)
+        killed.update(busy)
+
+    out = tmp_path / "out"
+    try:
+        client.wait_for_workers(2, timeout=60)
+        s = run_sweep(load(path), out, client=client, on_result=kill_the_busy_worker)
+    finally:
+        client.close()
+        cluster.close()
+    assert done_at_kill and s["cases"] == 6
+    after = catalog.read_results(out)
+    for key, run_id in done_at_kill.items():        # finished cases are kept as they were
+        assert after[key]["status"] == "completed" and after[key]["run_id"] == run_id
+    later = {r["pid"] for k, r in after.items() if k not in done_at_kill}
+    assert len(killed) == 1 and not killed & later
+    # the killed case was run again on the restarted worker, or recorded as an error...
+    assert set(s["status"]) <= {"completed", "error"} and sum(s["status"].values()) == 6
+    # ...which a second run completes
+    again = run_sweep(load(path), out, retry_failed=True, workers=1)
+    assert again["status"] == {"completed": 6}
+    assert again["run"] == s["status"].get("error", 0)
 
 
 def _free_port() -> int:
