@@ -116,6 +116,26 @@ def test_resume_runs_only_the_cases_not_done(rig_campaign, tmp_path):
         assert (after[m] == before[m]).all()
 
 
+def test_report_writes_the_figures_and_a_summary_of_the_catalog(rig_campaign, tmp_path, capsys):
+    _, out, _ = rig_campaign
+    assert main(["sweep", "report", str(out), "-o", str(tmp_path / "fig")]) == 0
+    printed = capsys.readouterr().out
+    names = sorted(p.name for p in (tmp_path / "fig").iterdir())
+    assert names == ["metric_peak_u.png", "metric_rms.png", "metric_settling.png",
+                     "passfail.png", "summary.txt"]
+    for n in names[:-1]:
+        assert (tmp_path / "fig" / n).read_bytes()[:4] == b"\x89PNG"
+    df, _ = read_catalog(out)
+    text = (tmp_path / "fig" / "summary.txt").read_text()
+    assert text.splitlines()[0] == "sweep rig: 16 cases" and "status: 16 completed" in text
+    assert f"passed: {int(df['passed'].sum())} of 16" in text
+    best = df.loc[df["settling"].idxmin()]
+    assert (f"settling: {df['settling'].min():.4g} .. {df['settling'].max():.4g}; lowest at case "
+            f"{best['index']} (ctrl.kp={best['ctrl.kp']}, observer.omega_o="
+            f"{best['observer.omega_o']})") in text
+    assert text.strip() in printed
+
+
 def test_the_case_key_is_the_resolved_scenario(tmp_path):
     a = load(grid_sweep(tmp_path))
     keys = [c.key for c in a.cases]
