@@ -149,7 +149,7 @@ def test_the_case_key_is_the_resolved_scenario(tmp_path):
 def test_a_case_that_raises_or_hangs_is_recorded_and_the_campaign_goes_on(tmp_path):
     path = write_sweep(tmp_path, cases=[{"ctrl.kp": 7.0},
                                         {"ctrl.kp": "seven"},     # raises in the worker
-                                        {"stop": 1000.0},         # runs past its timeout
+                                        {"stop": 1e6},            # runs past its timeout
                                         {"ctrl.kp": 6.0}])
     doc = yaml.safe_load(path.read_text())
     doc["timeout"] = 5.0
@@ -164,7 +164,7 @@ def test_a_case_that_raises_or_hangs_is_recorded_and_the_campaign_goes_on(tmp_pa
     assert s["status"] == {"completed": 2, "error": 1, "timeout": 1}
     # the timed-out case's recording was flushed up to where it stopped
     rec = read_recording(tmp_path / "out" / "cases" / df["case"][2])
-    assert 0.0 < rec["time"].iloc[-1] < 1000.0
+    assert 0.0 < rec["time"].iloc[-1] < 1e6
     # cosim sweep exits 1 for a campaign with failed cases (all done: nothing is run)
     assert main(["sweep", str(path), "-o", str(tmp_path / "out")]) == 1
 
