@@ -232,7 +232,8 @@ def _tune_controller(args) -> int:
                            stop=args.stop, out=args.out, plot=args.plot, seed=args.seed,
                            gains=[g.strip() for g in args.gains.split(",") if g.strip()]
                            if args.gains else None, max_saturation=args.max_saturation,
-                           start=_assignments(args.start, "--start") if args.start else None)
+                           start=_assignments(args.start, "--start") if args.start else None,
+                           workers=args.workers, scheduler=args.scheduler)
     if args.json:
         _print_json(res.as_json())
     else:
@@ -365,6 +366,10 @@ def register(subparsers) -> None:
     q.add_argument("--stop", type=float, help="shorter stop time [s] for the runs")
     q.add_argument("--out", help="write tuned gains + metrics (YAML or JSON by suffix)")
     q.add_argument("--seed", type=int, default=0)
+    q.add_argument("--workers", type=int, metavar="N",
+                   help="run candidates in parallel on N local Dask worker processes")
+    q.add_argument("--scheduler", metavar="ADDR",
+                   help="run candidates on this Dask scheduler (tcp://HOST:PORT)")
     q.set_defaults(func=_tune_controller)
 
 

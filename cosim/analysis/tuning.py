@@ -316,13 +316,28 @@ def _cost(m: dict, objective: str, overshoot_max: float, scale: dict,
     return j if violation <= 0.0 else 1e3 * (1.0 + violation) + j
 
 
+def measure(setup: Setup, gains: dict, stop: float | None = None) -> dict:
+    """Run with ``gains`` and evaluate it (a numeric blow-up is a failed run); a
+    module-level function, so that it can be a Dask task."""
+    try:
+        df, st = run_with_gains(setup, gains, stop)
+        return evaluate(setup, df, st)
+    except (FloatingPointError, OverflowError, ValueError):
+        return evaluate(setup, None, "failed")
+
+
 def tune(setup: Setup, objective: str = "itae", overshoot_max: float = 20.0,
          budget: int = 40, method: str = "nelder-mead", seed: int = 0,
-         progress=None, max_saturation: float | None = None) -> TuneResult:
+         progress=None, max_saturation: float | None = None, pool=None) -> TuneResult:
     """Optimize ``setup.gains``; before/after metrics on full-length runs.
 
     ``overshoot_max`` in % of the step; ``max_saturation``: optional bound on the
-    time share (0..1) the command spends at its limit in the windows.
+    time share (0..1) the command spends at its limit in the windows. ``pool``:
+    ``pool(list of gains) -> list of metrics`` (:func:`measure` of each, e.g. on
+    Dask workers); the runs that do not depend on each other (the kp scan, the
+    Nelder-Mead start simplex, a differential-evolution generation, which is then
+    updated a generation at a time) go to it at once. Nelder-Mead gives the same
+    result with or without a pool.
     """
     import scipy.optimize
 
@@ -364,6 +379,21 @@ def tune(setup: Setup, objective: str = "itae", overshoot_max: float = 20.0,
     runs = [1]
 
     cache: dict = dict(cache0)
+    pre: dict = {}   # runs done ahead, in parallel, by ``pool``
+
+    def prefetch(xs) -> None:
+        """Run the not yet known points of ``xs`` at once on ``pool`` (within the
+        budget); ``f`` then takes their metrics instead of running them."""
+        if pool is None:
+            return
+        todo: dict = {}
+        for x in xs:
+            g = gains_of(x)
+            key = tuple(sorted((k, round(v, 12)) for k, v in g.items()))
+            if key not in cache and key not in pre:
+                todo.setdefault(key, g)
+        keys = list(todo)[:max(0, budget - runs[0])]
+        pre.update(zip(keys, pool([(todo[k], setup.stop) for k in keys])))
 
     def f(x):
         g = gains_of(x)
@@ -372,11 +402,7 @@ def tune(setup: Setup, objective: str = "itae", overshoot_max: float = 20.0,
             return cache[key]
         if runs[0] >= budget:
             return BIG  # budget spent (DE may overshoot its own count)
-        try:
-            df, st = run_with_gains(setup, g, setup.stop)
-            m = evaluate(setup, df, st)
-        except (FloatingPointError, OverflowError, ValueError):
-            m = evaluate(setup, None, "failed")
+        m = pre.pop(key) if key in pre else measure(setup, g, setup.stop)
         runs[0] += 1
         c = _cost(m, objective, overshoot_max, scale, max_saturation)
         history.append((g, m, c))
@@ -389,9 +415,13 @@ def tune(setup: Setup, objective: str = "itae", overshoot_max: float = 20.0,
     # off by orders of magnitude in loop bandwidth); phase 2 starts from the best
     n_scan = min(5, max(0, budget // 4))
     j = setup.gains.index("kp") if "kp" in setup.gains else 0
+    scan = []
     for k in [2, -1, 1, 3, -2][:n_scan]:
         x = x0.copy()
         x[j] += k * math.log(4.0)
+        scan.append(x)
+    prefetch(scan)
+    for x in scan:
         f(x)
     # structure scan: switch ki / kd off (a log scale never reaches 0); keep a gain
     # off if that is better
@@ -415,17 +445,23 @@ def tune(setup: Setup, objective: str = "itae", overshoot_max: float = 20.0,
     if method == "nelder-mead":
         n = len(x0)
         simplex = np.vstack([x0] + [x0 + 0.7 * np.eye(n)[k] for k in range(n)])
+        prefetch(simplex)
         scipy.optimize.minimize(f, x0, method="Nelder-Mead",
                                 options={"maxfev": max(1, budget - runs[0]),
                                          "initial_simplex": simplex,
                                          "xatol": 0.02, "fatol": 1e-4})
     elif method == "de":
-        bounds = [(-math.log(10), math.log(10))] * len(x0)
+        # a decade either side of the best start (the kp scan may have left x0 beyond
+        # a decade of the scenario's gains, where fixed bounds would exclude it)
+        bounds = [(v - math.log(10), v + math.log(10)) for v in x0]
         pop = 5
         maxiter = max(1, (budget - runs[0]) // (pop * len(x0)) - 1)
+        parallel = {} if pool is None else {  # a generation at a time on the pool
+            "updating": "deferred",
+            "workers": lambda func, xs: (prefetch(list(xs)), [func(x) for x in xs])[1]}
         scipy.optimize.differential_evolution(f, bounds, popsize=pop, maxiter=maxiter,
                                               seed=seed, polish=False, init="sobol", x0=x0,
-                                              tol=1e-3)
+                                              tol=1e-3, **parallel)
     else:
         raise UserError(f"method must be nelder-mead or de, got {method!r}", "--method")
     best = min(history, key=lambda h: h[2])
@@ -527,11 +563,18 @@ def _g(g: dict) -> str:
 def tune_file(path: str, objective="itae", overshoot_max=20.0, budget=40,
               method="nelder-mead", controller=None, signal=None, reference=None,
               window=None, stop=None, out=None, plot=None, seed=0, gains=None,
-              max_saturation=None, start=None) -> TuneResult:
-    """CLI entry: prepare, tune, write ``out`` and ``plot``."""
+              max_saturation=None, start=None, workers=None, scheduler=None) -> TuneResult:
+    """CLI entry: prepare, tune, write ``out`` and ``plot``. ``workers`` (local
+    processes) or ``scheduler`` (a Dask address): run candidates on Dask."""
     setup = prepare(path, controller, signal, reference, window, stop, gains, start)
-    res = tune(setup, objective, overshoot_max, budget, method, seed,
-               max_saturation=max_saturation)
+    if workers or scheduler:
+        from cosim.sweep.engine import dask_pool
+        with dask_pool(measure, setup, workers=workers, scheduler=scheduler) as pool:
+            res = tune(setup, objective, overshoot_max, budget, method, seed,
+                       max_saturation=max_saturation, pool=pool)
+    else:
+        res = tune(setup, objective, overshoot_max, budget, method, seed,
+                   max_saturation=max_saturation)
     if out:
         write_out(out, res)
     if plot:

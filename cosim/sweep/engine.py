@@ -12,6 +12,7 @@ recorded with its error and the campaign goes on.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import math
@@ -126,6 +127,24 @@ def client_for(workers: int | None = None, scheduler: str | None = None, n_cases
                            scheduler_kwargs={"dashboard": False},
                            silence_logs=logging.ERROR if quiet else logging.INFO)
     return Client(cluster), cluster
+
+
+@contextlib.contextmanager
+def dask_pool(fn, *head, workers: int | None = None, scheduler: str | None = None):
+    """``pool(items) -> [fn(*head, item, ...)]``, each call a Dask task, on a client as
+    :func:`client_for` makes it (closed on exit). An item that is a tuple is spread."""
+    client, cluster = client_for(workers, scheduler, n_cases=os.cpu_count() or 1)
+
+    def pool(items: list) -> list:
+        args = [it if isinstance(it, tuple) else (it,) for it in items]
+        futures = [client.submit(fn, *head, *a, pure=False) for a in args]
+        return client.gather(futures)
+    try:
+        yield pool
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
 
 
 def run_sweep(campaign: Campaign, out_dir, workers: int | None = None,
