@@ -72,15 +72,10 @@ def cmd_sweep(args) -> int:
     print("status    " + ", ".join(f"{v} {k}" for k, v in sorted(st.items())))
     print(f"passed    {s['passed']} of {s['cases']}")
     print(f"catalog   {s['catalog']}")
-    bad = s["cases"] - st.get("completed", 0) or (s["cases"] - s["passed"] if _judged(out) else 0)
-    return 1 if bad else 0
-
-
-def _judged(out: Path) -> bool:
-    """Whether any case had a bound (its ``passed`` is not empty)."""
     from .catalog import read_catalog
     df, _ = read_catalog(out)
-    return bool(df["passed"].notna().any())
+    bad = (df["status"] != "completed").any() or (df["passed"] == False).any()  # noqa: E712
+    return 1 if bad else 0
 
 
 def register(subparsers) -> None:

@@ -136,6 +136,22 @@ def test_report_writes_the_figures_and_a_summary_of_the_catalog(rig_campaign, tm
     assert text.strip() in printed
 
 
+def test_cosim_sweep_prints_progress_and_a_summary_and_exits_0_when_all_pass(tmp_path, capsys):
+    path = write_sweep(tmp_path, grid={"ctrl.kp": [6.0, 7.0]})
+    doc = yaml.safe_load(path.read_text())
+    doc["record"] = False                   # the catalog only, no recordings kept
+    path.write_text(yaml.safe_dump(doc))
+    assert main(["sweep", str(path), "-o", str(tmp_path / "out"), "--workers", "1"]) == 0
+    cap = capsys.readouterr()
+    assert "[1/2] " in cap.err and "[2/2] " in cap.err and "eta" in cap.err
+    assert "2 completed" in cap.out and "passed    2 of 2" in cap.out
+    df, _ = read_catalog(tmp_path / "out")
+    assert df["recording"].isna().all()
+    assert not list((tmp_path / "out" / "cases").glob("*/recording*"))
+    assert main(["sweep", str(path), "-o", str(tmp_path / "out")]) == 0     # all done already
+    assert "2 already done" in capsys.readouterr().out
+
+
 def test_the_case_key_is_the_resolved_scenario(tmp_path):
     a = load(grid_sweep(tmp_path))
     keys = [c.key for c in a.cases]
