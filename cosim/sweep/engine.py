@@ -173,7 +173,8 @@ def run_sweep(campaign: Campaign, out_dir, workers: int | None = None,
             client, cluster = client_for(workers, scheduler, len(todo))
         try:
             finished = _drive(client, campaign, todo, out, on_result, skipped)
-        finally:
+        finally:     # interrupted too: the catalog lists every case finished so far
+            catalog.write_catalog(out, campaign, catalog.read_results(out))
             if own:
                 client.close()
                 if cluster is not None:

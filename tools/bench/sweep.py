@@ -8,6 +8,9 @@ varied, ``--stop`` s simulated each, no figure), run in one process, side by sid
   2 worker processes (one thread each), timed from the first submission to the catalog
   written (cluster start-up is reported apart, ``cluster_start_s``);
 * ``speedup`` = wall(1 worker) / wall(2 workers) (goal >= 1.7 on 2 idle cores);
+* ``machine_ceiling``: the same ratio for a bare CPU loop in 1 and 2 processes
+  (``multiprocessing``), measured in the same run: what the machine's free cores
+  allow at that moment (about 2 when idle, near 1 when other jobs hold the cores);
 * ``overhead_per_task_s`` = (wall(1 worker) - the cases' own run time measured inside
   the worker) / cases: scheduling, transfer, result files, catalog; ``overhead_ratio``
   = that over the mean case run time (goal <= 5 %).
@@ -46,6 +49,27 @@ def campaign(tmp: Path, cases: int, stop: float):
     return load(path)
 
 
+def _spin(n: int) -> int:
+    x = 0
+    for i in range(n):
+        x += i * i % 7
+    return x
+
+
+def ceiling(n: int = 3_000_000, reps: int = 4) -> float:
+    """wall(reps loops in 1 process) / wall(the same in 2 processes)."""
+    import multiprocessing as mp
+    ctx = mp.get_context("spawn")
+    walls = []
+    for procs in (1, 2):
+        with ctx.Pool(procs) as pool:
+            pool.map(_spin, [1000] * procs)          # started
+            t = time.perf_counter()
+            pool.map(_spin, [n] * reps, chunksize=1)
+            walls.append(time.perf_counter() - t)
+    return walls[0] / walls[1]
+
+
 def _warm() -> None:
     import cosim.models  # noqa: F401
     import cosim.scenario.runner  # noqa: F401
@@ -80,13 +104,16 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="cosim-bench-sweep-") as d:
         tmp = Path(d)
         c = campaign(tmp, args.cases, args.stop)
+        ceil_before = ceiling()
         one = measure(c, tmp, 1)
         two = measure(c, tmp, 2)
+        ceil_after = ceiling()
     per_task = (one["wall_s"] - one["case_run_s_sum"]) / args.cases
     result = {"bench": "sweep", "python": platform.python_version(), "cpus": os.cpu_count(),
               "load_avg": os.getloadavg(), "cases": args.cases, "stop_s": args.stop,
               "one_worker": one, "two_workers": two,
               "speedup": one["wall_s"] / two["wall_s"],
+              "machine_ceiling": {"before": ceil_before, "after": ceil_after},
               "overhead_per_task_s": per_task,
               "overhead_ratio": per_task / one["case_run_s_mean"]}
     print(json.dumps(result, indent=2))
