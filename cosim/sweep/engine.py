@@ -227,9 +227,8 @@ def _drive(client, campaign: Campaign, todo: list[Case], out: Path, on_result, s
             elif now - since > sweep.timeout + GRACE:
                 r = _lost(case, case_out, "timeout",
                           f"no answer {sweep.timeout + GRACE:g} s after the case started "
-                          "(the worker was restarted)")
-                _restart_holder(client, fut)
-                fut.cancel()
+                          "(its worker process was ended)")
+                _stop_holder(client, fut)
             else:
                 continue
             del running[fut]
@@ -242,10 +241,13 @@ def _drive(client, campaign: Campaign, todo: list[Case], out: Path, on_result, s
     return n - skipped
 
 
-def _restart_holder(client, fut) -> None:
+def _stop_holder(client, fut) -> None:
+    """Cancel a hung task and end the worker process running it (its thread cannot be
+    stopped); a worker under a nanny (the default) is started again by it."""
     try:
         holders = [w for w, keys in client.processing().items() if fut.key in keys]
+        fut.cancel()
         if holders:
-            client.restart_workers(holders, timeout=30)
-    except Exception as e:  # noqa: BLE001 - a worker without a nanny cannot be restarted
-        log.warning("could not restart the worker of a hung case: %s", e)
+            client.run(os._exit, 1, workers=holders, on_error="ignore")
+    except Exception as e:  # noqa: BLE001 - the campaign goes on regardless
+        log.warning("could not stop the worker of a hung case: %s", e)

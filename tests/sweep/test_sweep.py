@@ -185,6 +185,25 @@ def test_a_case_that_raises_or_hangs_is_recorded_and_the_campaign_goes_on(tmp_pa
     assert main(["sweep", str(path), "-o", str(tmp_path / "out")]) == 1
 
 
+def test_a_task_that_never_answers_is_recorded_as_timed_out_and_its_worker_restarted(
+        tmp_path, monkeypatch):
+    """Paced at 1/1000 of real time, the case's loop only calls back every 256 s of
+    wall time, so its own deadline cannot fire: the driver gives up on the task."""
+    from cosim.sweep import engine
+    monkeypatch.setattr(engine, "GRACE", 2.0)
+    path = write_sweep(tmp_path, cases=[{"real_time": 0.001}, {"ctrl.kp": 7.0}])
+    doc = yaml.safe_load(path.read_text())
+    doc["timeout"] = 1.0
+    path.write_text(yaml.safe_dump(doc))
+    t0 = time.monotonic()
+    s = run_sweep(load(path), tmp_path / "out", workers=1)
+    assert time.monotonic() - t0 < 60
+    df, _ = read_catalog(tmp_path / "out")
+    assert list(df["status"]) == ["timeout", "completed"]     # the next case ran after it
+    assert "no answer 3 s after the case started" in df["error"][0]
+    assert s["status"] == {"timeout": 1, "completed": 1}
+
+
 def test_killing_a_worker_mid_campaign_loses_no_finished_case(tmp_path):
     import signal
     from cosim.sweep.engine import client_for
