@@ -15,7 +15,8 @@ varied, ``--stop`` s simulated each, no figure), run in one process, side by sid
   the worker) / cases: scheduling, transfer, result files, catalog; ``overhead_ratio``
   = that over the mean case run time (goal <= 5 %).
 
-Usage: python tools/bench/sweep.py [--cases 8] [--stop 28]
+Usage: python tools/bench/sweep.py [--cases 8] [--stop 28] [--repeat 2]
+(1 and 2 workers interleaved ``--repeat`` times; the fastest of each counts.)
 """
 
 from __future__ import annotations
@@ -100,18 +101,25 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--cases", type=int, default=8)
     ap.add_argument("--stop", type=float, default=28.0, help="simulated s per case")
+    ap.add_argument("--repeat", type=int, default=2, help="interleaved repeats; the fastest counts")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="cosim-bench-sweep-") as d:
         tmp = Path(d)
         c = campaign(tmp, args.cases, args.stop)
         ceil_before = ceiling()
-        one = measure(c, tmp, 1)
-        two = measure(c, tmp, 2)
+        ones, twos = [], []
+        for r in range(args.repeat):      # interleaved: a change of load hits both
+            ones.append(measure(c, tmp / f"r{r}", 1))
+            twos.append(measure(c, tmp / f"r{r}", 2))
         ceil_after = ceiling()
+    one = min(ones, key=lambda m: m["wall_s"])
+    two = min(twos, key=lambda m: m["wall_s"])
     per_task = (one["wall_s"] - one["case_run_s_sum"]) / args.cases
     result = {"bench": "sweep", "python": platform.python_version(), "cpus": os.cpu_count(),
               "load_avg": os.getloadavg(), "cases": args.cases, "stop_s": args.stop,
-              "one_worker": one, "two_workers": two,
+              "one_worker": one, "two_workers": two, "repeat": args.repeat,
+              "walls_s": {"one_worker": [m["wall_s"] for m in ones],
+                          "two_workers": [m["wall_s"] for m in twos]},
               "speedup": one["wall_s"] / two["wall_s"],
               "machine_ceiling": {"before": ceil_before, "after": ceil_after},
               "overhead_per_task_s": per_task,
