@@ -98,8 +98,8 @@ def report(out_dir, fig_dir=None) -> str:
     df, meta = read_catalog(out_dir)
     fig_dir = Path(fig_dir) if fig_dir else Path(out_dir) / "report"
     fig_dir.mkdir(parents=True, exist_ok=True)
-    params = [p for p in meta["parameters"]
-              if df[p].map(lambda v: isinstance(v, (int, float)) and not isinstance(v, bool)).all()]
+    params = [p for p in meta["parameters"] if len(df)
+              and df[p].map(lambda v: isinstance(v, (int, float)) and not isinstance(v, bool)).all()]
     written = []
     if params:
         for m in meta["metrics"]:
