@@ -166,18 +166,22 @@ def test_a_case_that_raises_or_hangs_is_recorded_and_the_campaign_goes_on(tmp_pa
     path = write_sweep(tmp_path, cases=[{"ctrl.kp": 7.0},
                                         {"ctrl.kp": "seven"},     # raises in the worker
                                         {"stop": 1e6},            # runs past its timeout
-                                        {"ctrl.kp": 6.0}])
+                                        {"ctrl.kp": 6.0},
+                                        # a safety stop: the run ends early, recorded
+                                        {"safety": {"limits": [{"signal": "vessel.T",
+                                                                "max": 5.5}]}}])
     doc = yaml.safe_load(path.read_text())
     doc["timeout"] = 5.0
     path.write_text(yaml.safe_dump(doc))
     s = run_sweep(load(path), tmp_path / "out", workers=2)
     df, _ = read_catalog(tmp_path / "out")
-    assert list(df["status"]) == ["completed", "error", "timeout", "completed"]
+    assert list(df["status"]) == ["completed", "error", "timeout", "completed", "failed"]
+    assert "vessel.T" in df["error"][4] and np.isnan(df["rms"][4])
     assert "seven" in df["error"][1] or "kp" in df["error"][1]
     assert "timed out after 5 s" in df["error"][2]
     assert df["wall_time"][2] >= 5.0
     assert np.isfinite(df["rms"][[0, 3]]).all() and np.isnan(df["rms"][[1, 2]]).all()
-    assert s["status"] == {"completed": 2, "error": 1, "timeout": 1}
+    assert s["status"] == {"completed": 2, "error": 1, "timeout": 1, "failed": 1}
     # the timed-out case's recording was flushed up to where it stopped
     rec = read_recording(tmp_path / "out" / "cases" / df["case"][2])
     assert 0.0 < rec["time"].iloc[-1] < 1e6
