@@ -71,6 +71,10 @@ def passfail_figure(df, x: str, y: str, path: Path) -> None:
     plt.close(fig)
 
 
+def _num(v) -> str:
+    return f"{v:.6g}" if isinstance(v, float) else str(v)
+
+
 def summary_text(df, meta: dict) -> str:
     lines = [f"sweep {meta['sweep']}: {len(df)} cases"]
     counts = df["status"].value_counts()
@@ -85,7 +89,7 @@ def summary_text(df, meta: dict) -> str:
             lines.append(f"{m}: no value")
             continue
         i = int(np.nanargmin(v))
-        best = ", ".join(f"{p}={df[p].iloc[i]}" for p in params)
+        best = ", ".join(f"{p}={_num(df[p].iloc[i])}" for p in params)
         lines.append(f"{m}: {np.nanmin(v):.4g} .. {np.nanmax(v):.4g}; lowest at case "
                      f"{df['index'].iloc[i]} ({best})")
     for _, r in df[df["status"] != "completed"].iterrows():

@@ -131,8 +131,8 @@ def test_report_writes_the_figures_and_a_summary_of_the_catalog(rig_campaign, tm
     assert f"passed: {int(df['passed'].sum())} of 16" in text
     best = df.loc[df["settling"].idxmin()]
     assert (f"settling: {df['settling'].min():.4g} .. {df['settling'].max():.4g}; lowest at case "
-            f"{best['index']} (ctrl.kp={best['ctrl.kp']}, observer.omega_o="
-            f"{best['observer.omega_o']})") in text
+            f"{best['index']} (ctrl.kp={best['ctrl.kp']:.6g}, observer.omega_o="
+            f"{best['observer.omega_o']:.6g})") in text
     assert text.strip() in printed
 
 

@@ -115,3 +115,12 @@ def test_a_misspelt_parameter_or_signal_is_found_before_any_case_runs(tmp_path, 
         check(load(sweep_file(tmp_path, text)))
     assert e.value.where.endswith(where) and message in e.value.message, str(e.value)
     check(load(sweep_file(tmp_path, "grid: {ctrl.kp: [1, 2]}\n")))     # a good one passes
+
+
+@pytest.mark.parametrize("path", sorted((BASE.parent / "sweeps").glob("*.yaml")),
+                         ids=lambda p: p.name)
+def test_the_shipped_sweep_files_load_and_check(path):
+    from cosim.sweep.cases import check
+    c = load(path)
+    assert len(c.cases) >= 16 and len({x.key for x in c.cases}) == len(c.cases)
+    check(c)
