@@ -173,12 +173,13 @@ def run_sweep(campaign: Campaign, out_dir, workers: int | None = None,
             client, cluster = client_for(workers, scheduler, len(todo))
         try:
             finished = _drive(client, campaign, todo, out, on_result, skipped)
-        finally:     # interrupted too: the catalog lists every case finished so far
-            catalog.write_catalog(out, campaign, catalog.read_results(out))
+        finally:
             if own:
                 client.close()
                 if cluster is not None:
                     cluster.close()
+            # interrupted too: the catalog lists every case finished so far
+            catalog.write_catalog(out, campaign, catalog.read_results(out))
     results = catalog.read_results(out)
     df = catalog.write_catalog(out, campaign, results)
     counts = df["status"].value_counts().to_dict() if len(df) else {}
