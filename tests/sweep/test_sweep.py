@@ -210,6 +210,8 @@ def test_a_task_that_never_answers_is_recorded_as_timed_out_and_its_worker_resta
 
 def test_killing_a_worker_mid_campaign_loses_no_finished_case(tmp_path):
     import signal
+
+    import psutil
     from cosim.sweep.engine import client_for
     path = write_sweep(tmp_path, grid={"ctrl.kp": [5.0, 6.0, 7.0, 8.0, 9.0, 10.0]})
     client, cluster = client_for(workers=2)
@@ -221,10 +223,13 @@ def test_killing_a_worker_mid_campaign_loses_no_finished_case(tmp_path):
             return
         pids = set(client.run(os.getpid).values())
         busy = pids - {result["pid"]}    # the worker that just finished idles until the next submit
-        done_at_kill.update({k: r["run_id"] for k, r in catalog.read_results(out).items()})
         for pid in busy:
             os.kill(pid, signal.SIGKILL)
+            psutil.Process(pid).wait(timeout=30)
         killed.update(busy)
+        # finished: every case with a result once the worker is gone (it may have
+        # finished one more case just before the kill)
+        done_at_kill.update({k: r["run_id"] for k, r in catalog.read_results(out).items()})
 
     out = tmp_path / "out"
     try:
