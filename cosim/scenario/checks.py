@@ -72,7 +72,12 @@ def check_references(sc, src, system) -> tuple[list[str], list[str]]:
             raise UserError(f"{name} is a String variable; expect and plot need numbers",
                             src.where(*keys))
         refs.append(name)
+    warnings = []
     for t0, t1, keys, what in _times(sc):
+        if what == "event time" and t0 > sc.stop + _EPS:   # e.g. a shortened run or sweep case
+            warnings.append(f"{src.where(*keys)}: event time {t0} s is after stop "
+                            f"({sc.stop} s): it never fires")
+            continue
         inside = sc.start - _EPS <= t0 <= sc.stop + _EPS and (
             t1 is None or sc.start - _EPS <= t1 <= sc.stop + _EPS)
         if not inside:
@@ -85,7 +90,6 @@ def check_references(sc, src, system) -> tuple[list[str], list[str]]:
         if suffix not in types:
             raise UserError(f"figure file '{sc.plot.file}': give one of the extensions "
                             f"{', '.join(sorted(types))}", src.where("plot", "file"))
-    warnings = []
     if skipped:
         warnings.append(f"not recorded (String outputs): {', '.join(skipped)}")
     return list(dict.fromkeys(refs)), warnings

@@ -12,7 +12,7 @@ import copy
 import hashlib
 import itertools
 import json
-import math
+import sys
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -182,7 +182,7 @@ def expand(sweep: Sweep, src: loader.Source) -> Campaign:
     extra = [m.model_dump(mode="json", exclude_none=True) for m in sweep.metrics]
     for m in extra:           # a metric without bounds is collected, never failed
         if "max" not in m and "min" not in m:
-            m["max"] = math.inf
+            m["max"] = sys.float_info.max      # scenarios take finite numbers only
     cases = []
     for i, row in enumerate(rows):
         data = copy.deepcopy(base)

@@ -234,7 +234,7 @@ SEES = {
                                  r"s is outside the run"),
     "expect window before start": ("window: [0, 0.99]", "window: [-1, 0.99]",
                                    r"s\.yaml:18: expect\[0\]\.window: .*outside the run"),
-    "event after stop": ("at: 1.0", "at: 3.0", r"s\.yaml:16: events\[0\]\.at: event time 3\.0 s"),
+    "event before start": ("at: 1.0", "at: -3.0", r"s\.yaml:16: events\[0\]\.at: event time -3\.0 s"),
     "plot window": ("plot:\n", "plot:\n  window: [5, 6]\n", r"s\.yaml:21: plot\.window: plot window \[5\.0, 6\.0\] s is outside"),
     "record unknown component": ("variables: [g.y]", "variables: [g.y, h.y]",
                                  r"s\.yaml:14: record\.variables\[1\]: no component 'h'"),
@@ -270,6 +270,14 @@ def test_validate_reports_what_run_would_with_file_and_line(tmp_path, capsys, ca
     # the lab line moves every line below "components:" (line 4) down by one
     pattern = re.sub(r"s\\\.yaml:(\d+)", lambda m: rf"s\.yaml:{int(m.group(1)) + 1}", pattern)
     assert_refused_located(tmp_path, capsys, text, pattern)
+
+
+def test_an_event_after_stop_is_a_warning_not_an_error(tmp_path, capsys):
+    """A run shortened below its events (a sweep case, a quick check) still runs; it says so."""
+    p = write(tmp_path, GOOD.replace("at: 1.0", "at: 3.0", 1))
+    rc = main(["run", str(p), "-o", str(tmp_path / "o"), "--json"])
+    out = capsys.readouterr().out
+    assert rc in (0, 1) and "event time 3.0 s is after stop" in out and "never fires" in out
 
 
 def test_default_recording_skips_string_outputs_and_says_so(tmp_path, capsys):

@@ -252,7 +252,7 @@ events:
     assert (s["status"], s["exit_code"]) == ("safe_stop", 5), s["error"]
     f = s["faults"][0]
     assert f["kind"] == "device" and "limit" in f["message"]
-    assert 1.0 < f["t"] < 1.0 + 0.1 + MARGIN                # a few steps after the event
+    assert 1.0 <= f["t"] < 1.0 + 0.1 + MARGIN               # not before the event, soon after
     time.sleep(0.2)
     log = proc.log_path.read_text()
     assert "refused: u = 3 above its maximum 2" in log

@@ -65,7 +65,7 @@ def alone(tmp_path: Path, kp: float, omega: float) -> dict:
     data["stop"] = STOP
     data["components"]["ctrl"]["parameters"]["kp"] = kp
     data["components"]["observer"]["parameters"]["omega_o"] = omega
-    data["expect"] = [dict(m, max=m.get("max", float("inf"))) for m in METRICS]
+    data["expect"] = [dict(m, max=m.get("max", sys.float_info.max)) for m in METRICS]
     path = tmp_path / f"alone_{kp}_{omega}.yaml"
     path.write_text(yaml.safe_dump(data))
     s = run_scenario(path, tmp_path / f"alone_{kp}_{omega}", plot=False)
