@@ -186,13 +186,16 @@ def cmd_test(args) -> int:
 
 def cmd_list(args) -> int:
     from . import registry
-    types = registry.types()
-    if args.type:
-        types = {args.type: registry.lookup(args.type)}
+    try:
+        types = {args.type: registry.lookup(args.type)} if args.type else registry.types()
+    except KeyError as e:
+        raise UserError(e.args[0], "component type") from None
+    for name, why in ({} if args.type else registry.broken()).items():
+        print(f"warning: {name}: {why}", file=sys.stderr)
     out = {}
     for name, cls in types.items():
         md = cls.model_description()
-        out[name] = {"description": md.description,
+        out[name] = {"package": registry.provider(name), "description": md.description,
                      "variables": [{"name": v.name, "causality": v.causality.value,
                                     "type": v.type.value, "unit": v.unit, "start": v.start,
                                     "description": v.description} for v in md.variables]}
@@ -200,7 +203,7 @@ def cmd_list(args) -> int:
         print(json.dumps(out, indent=2, default=str))
         return 0
     for name, d in out.items():
-        print(f"{name}: {d['description']}")
+        print(f"{name} ({d['package']}): {d['description']}")
         if args.type or args.verbose:
             for v in d["variables"]:
                 unit = f" [{v['unit']}]" if v["unit"] else ""

@@ -1,0 +1,1 @@
+"""A cosim component package (template): see docs/components.md in cosim."""
