@@ -185,3 +185,26 @@ def test_the_example_package_own_tests_pass(site):
                        timeout=120)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "4 passed" in r.stdout
+
+
+def test_installed_type_exported_as_an_fmu_runs_without_the_package(site, tmp_path):
+    """``cosim fmu export spring_mass``: the FMU carries the package's module, so a
+    process that cannot import my_component runs it, with the native run's bits."""
+    fmu = tmp_path / "spring_mass.fmu"
+    assert main(["fmu", "export", "spring_mass", "-o", str(fmu)]) == 0
+    local = _run(SCENARIO, tmp_path / "local")
+    sc = yaml.safe_load(SCENARIO.read_text())
+    sc["components"]["body"] = {"fmu": str(fmu), "parameters": sc["components"]["body"]["parameters"]}
+    f = tmp_path / "fmu.yaml"
+    f.write_text(yaml.safe_dump(sc, sort_keys=False))
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    probe = subprocess.run([sys.executable, "-c", "import my_component"], env=env, cwd=tmp_path,
+                           capture_output=True)
+    assert probe.returncode != 0                       # the package really is absent there
+    r = subprocess.run([sys.executable, "-m", "cosim.cli", "run", str(f), "-o",
+                        str(tmp_path / "fmu"), "--no-plot"], env=env, cwd=tmp_path,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+    via_fmu = read_recording(tmp_path / "fmu")
+    assert list(via_fmu.columns) == list(local.columns)
+    assert (via_fmu.to_numpy() == local.to_numpy()).all()
