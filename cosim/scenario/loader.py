@@ -234,8 +234,14 @@ def validation_error(e: ValidationError, src: Source, prefix: tuple = ()) -> Use
     return UserError(msg + more, src.where(*prefix, *loc))
 
 
+SYSTEM_SUFFIXES = (".ssd", ".ssp")   # SSP system files (cosim.ssp), run as scenarios
+
+
 def load(path: str | Path, model=Scenario, what: str = "scenario") -> tuple[Scenario, Source]:
     path = Path(path)
+    if model is Scenario and path.suffix.lower() in SYSTEM_SUFFIXES:
+        from ..ssp import scenario_text
+        return parse(scenario_text(path), path, model)
     try:
         data = path.read_bytes()
     except FileNotFoundError:
