@@ -139,11 +139,11 @@ def _remove_archives() -> None:
         shutil.rmtree(d, ignore_errors=True)
 
 
-def _parameter_set(el: Element) -> dict[str, object]:
-    """name -> value of an ``ssv:ParameterSet``."""
+def _parameter_set(el: Element) -> dict[str, tuple[object, str]]:
+    """name -> (value, where) of an ``ssv:ParameterSet``."""
     if el.tag != "ssv:ParameterSet":
         raise el.unsupported("expected <ssv:ParameterSet>")
-    values: dict[str, object] = {}
+    values: dict[str, tuple[object, str]] = {}
     for params in el.only({"ssv:Parameters", "ssc:Annotations"}):
         if params.tag == "ssc:Annotations":
             raise params.unsupported()
@@ -157,16 +157,17 @@ def _parameter_set(el: Element) -> dict[str, object]:
                 raise v.unsupported("a value with a unit (give it in the FMU's unit)")
             text = v.require("value")
             try:
-                values[p.require("name")] = {
+                values[p.require("name")] = ({
                     "ssv:Real": float, "ssv:Integer": int, "ssv:String": str,
-                    "ssv:Boolean": lambda s: {"true": True, "false": False}[s]}[v.tag](text)
+                    "ssv:Boolean": lambda s: {"true": True, "false": False}[s]}[v.tag](text),
+                    p.where)
             except (ValueError, KeyError):
                 raise UserError(f"'{text}' is not a valid {v.tag[4:]}", v.where) from None
     return values
 
 
-def _bindings(el: Element, base: Path) -> dict[str, object]:
-    values: dict[str, object] = {}
+def _bindings(el: Element, base: Path) -> dict[str, tuple[object, str]]:
+    values: dict[str, tuple[object, str]] = {}
     for b in el.only({"ssd:ParameterBinding"}):
         for attr in b.attrib:
             if attr not in ("source", "type"):
@@ -220,10 +221,10 @@ def _component(el: Element, base: Path) -> tuple[str, dict]:
                         raise t.unsupported("a connector unit (unit conversion)")
                 connectors.add(cname)
         else:
-            for key, value in _bindings(c, base).items():
+            for key, (value, where) in _bindings(c, base).items():
                 if key not in variables:
                     raise UserError(f"parameter '{key}': FMU '{el.attrib['source']}' has no "
-                                    "such variable", c.where)
+                                    "such variable", where)
                 params[key] = value
     return name, {"fmu": str(fmu), "parameters": params, "_connectors": connectors,
                   "_variables": variables}

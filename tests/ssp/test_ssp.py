@@ -1,0 +1,146 @@
+"""SSP system files run as scenarios, against libcosim (libcosimpy) loading the very
+same SystemStructure.ssd: two shipped C lag FMUs, the second fed through a linear
+transformation (factor 2, offset 0.5), start values and parameters from an inline
+parameter set and from an .ssv file, the step from the OSP annotation."""
+
+import shutil
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cosim.cli import main
+from cosim.errors import UserError
+from cosim.observers import read_recording
+from cosim.scenario import run_scenario
+from cosim.ssp import scenario_data
+
+ROOT = Path(__file__).resolve().parents[2]
+DATA = Path(__file__).parent / "data"
+LAG = ROOT / "fmus" / "build" / "lag.fmu"
+WATCH = [("first", "y"), ("second", "u"), ("second", "y")]
+VR = {"k": 0, "T": 1, "u": 2, "y": 3}          # lag.fmu's value references
+
+pytestmark = pytest.mark.skipif(not LAG.exists(), reason="run tools/build_fmus.py first")
+
+
+@pytest.fixture
+def system(tmp_path):
+    """The test system in a folder of its own, with lag.fmu next to it."""
+    d = tmp_path / "two_lags"
+    shutil.copytree(DATA, d)
+    shutil.copy(LAG, d / "lag.fmu")
+    return d / "SystemStructure.ssd"
+
+
+def _edit(ssd: Path, old: str, new: str) -> Path:
+    text = ssd.read_text()
+    assert old in text
+    ssd.write_text(text.replace(old, new, 1))
+    return ssd
+
+
+def _line_of(path: Path, text: str) -> int:
+    return next(i + 1 for i, line in enumerate(path.read_text().splitlines()) if text in line)
+
+
+def _run(path, out):
+    s = run_scenario(path, out, plot=False)
+    assert s["status"] == "completed", s["error"]
+    return read_recording(out)
+
+
+def run_libcosim(ssd: Path) -> np.ndarray:
+    lc = pytest.importorskip("libcosimpy.CosimExecution")
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    log_output_level(CosimLogLevel.ERROR)
+    ex = lc.CosimExecution.from_ssp_file(ssp_path=str(ssd.parent))
+    obs = CosimObserver.create_last_value()
+    ex.add_observer(obs)
+    idx = {s.name.decode(): s.index for s in ex.slave_infos()}
+    rows = []
+    for _ in range(1000):
+        assert ex.step(1)
+        rows.append([obs.last_real_values(idx[c], [VR[v]])[0] for c, v in WATCH])
+    assert ex.status().current_time == 1_000_000_000     # 1000 steps of the annotated 1 ms
+    return np.array(rows)
+
+
+def test_ssd_matches_libcosim_running_the_same_file(system, tmp_path):
+    ref = run_libcosim(system)
+    rec = _run(system, tmp_path / "out")
+    got = rec[["first.y", "second.y"]].to_numpy()[1:]    # row 0 is t = 0 (outputs recorded)
+    assert ref.shape == (1000, 3) and got.shape == (1000, 2)
+    assert rec["time"].iloc[-1] == 1.0
+    # the oracle's system really exercises the file: T = 0.1 s from the inline set,
+    # the transformation, k = 3 from the .ssv file
+    assert ref[-1, 0] == pytest.approx(1 - np.exp(-10), abs=1e-3)
+    assert ref[-1, 1] == pytest.approx(2 * ref[-1, 0] + 0.5, abs=1e-3)
+    np.testing.assert_allclose(got, ref[:, [0, 2]], rtol=1e-12, atol=1e-14)
+
+
+def test_ssp_archive_gives_the_same_recording_as_its_ssd(system, tmp_path):
+    archive = tmp_path / "two_lags.ssp"
+    with zipfile.ZipFile(archive, "w") as z:
+        for f in system.parent.iterdir():
+            z.write(f, f.name)
+    a = _run(archive, tmp_path / "ssp")
+    b = _run(system, tmp_path / "ssd")
+    assert list(a.columns) == list(b.columns) and (a.to_numpy() == b.to_numpy()).all()
+
+
+def test_cli_runs_an_ssd(system, tmp_path, capsys):
+    assert main(["run", str(system), "-o", str(tmp_path / "cli"), "--no-plot"]) == 0
+    assert "two_lags" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("old, new, line_text, message", [
+    ('<ssc:LinearTransformation factor="2.0" offset="0.5"/>',
+     '<ssc:BooleanMappingTransformation/>', "BooleanMappingTransformation",
+     "unsupported SSP element <ssc:BooleanMappingTransformation>: in <ssd:Connection>"),
+    ('<ssd:Connections>', '<ssd:SignalDictionaries/><ssd:Connections>', "SignalDictionaries",
+     "unsupported SSP element <ssd:SignalDictionaries>: in <ssd:System>"),
+    ('<ssc:Annotation type="com.opensimulationplatform">',
+     '<ssc:Annotation type="org.example.tool">', "org.example.tool",
+     "annotation type 'org.example.tool'"),
+    ('<ssv:Parameter name="T">', '<ssv:Parameter name="tau">', 'name="tau"',
+     "parameter 'tau': FMU 'lag.fmu' has no such variable"),
+    ('endConnector="u"', 'endConnector="uu"', 'endConnector="uu"',
+     "component 'second' has no variable 'uu'"),
+    ('<ssd:ParameterBinding source="second.ssv"/>',
+     '<ssd:ParameterBinding source="second.ssv" prefix="second."/>', 'prefix=',
+     "unsupported SSP attribute 'prefix'"),
+    ('baseStepSize="0.001"', 'baseStepSize="fast"', 'baseStepSize',
+     "baseStepSize='fast' is not a number"),
+])
+def test_an_unsupported_or_bad_element_is_named_with_file_and_line(system, old, new,
+                                                                     line_text, message):
+    _edit(system, old, new)
+    with pytest.raises(UserError) as e:
+        run_scenario(system, None, plot=False)
+    assert e.value.where == f"{system}:{_line_of(system, line_text)}"
+    assert message in e.value.message
+
+
+def test_a_bad_parameter_file_is_located_in_it(system):
+    ssv = system.parent / "second.ssv"
+    _edit(ssv, '<ssv:Real value="3.0"/>', '<ssv:Real value="three"/>')
+    with pytest.raises(UserError) as e:
+        scenario_data(system)
+    assert e.value.where == f"{ssv}:{_line_of(ssv, 'three')}"
+    assert "'three' is not a valid Real" in e.value.message
+
+
+def test_broken_xml_and_a_missing_step_exit_2_on_the_cli(system, tmp_path, capsys):
+    text = system.read_text()
+    system.write_text(text.replace("</ssd:System>", "</ssd:Sys>"))
+    assert main(["run", str(system), "-o", str(tmp_path / "x"), "--no-plot"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {system}:{_line_of(system, '</ssd:Sys>')}: not well-formed XML")
+    start = text.index("    <ssd:Annotations>")
+    end = text.index("</ssd:Annotations>") + len("</ssd:Annotations>")
+    system.write_text(text[:start] + text[end:])
+    assert main(["run", str(system), "-o", str(tmp_path / "x"), "--no-plot"]) == 2
+    assert "no step size" in capsys.readouterr().err
