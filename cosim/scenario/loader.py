@@ -212,6 +212,8 @@ def parse(text: str, path: str | Path = "<scenario>", model=Scenario) -> tuple[S
     if not isinstance(data, dict):
         raise UserError("a scenario must be a mapping (key: value lines)", f"{path}:1")
     src = Source(path, text, lines)
+    if model is Scenario and "system" in data:
+        data = with_system(data, src)
     try:
         scenario = model.model_validate(data)
     except ValidationError as e:
@@ -235,6 +237,34 @@ def validation_error(e: ValidationError, src: Source, prefix: tuple = ()) -> Use
 
 
 SYSTEM_SUFFIXES = (".ssd", ".ssp")   # SSP system files (cosim.ssp), run as scenarios
+
+
+def with_system(data: dict, src: Source) -> dict:
+    """Scenario ``data`` with its ``system: FILE.ssd|.ssp`` entry expanded: the system's
+    components and connections (after the YAML's own), and its start, stop, step and
+    algorithm unless the YAML gives them."""
+    from ..ssp import scenario_data
+    ref = data.pop("system")
+    where = src.where("system")
+    if not isinstance(ref, str) or Path(ref).suffix.lower() not in SYSTEM_SUFFIXES:
+        raise UserError(f"give the path of an .ssd or .ssp file, got {ref!r}", where)
+    file = Path(ref) if Path(ref).is_absolute() else src.path.parent / ref
+    try:
+        system = scenario_data(file)
+    except UserError as e:
+        raise UserError(e.message, e.where or where) from None
+    merged = {**{k: system[k] for k in ("start", "stop", "base_step", "algorithm")}, **data}
+    own = data.get("components") or {}
+    if isinstance(own, dict):
+        for name in own:
+            if name in system["components"]:
+                raise UserError(f"component '{name}' is already in the system {ref}",
+                                src.where("components", name))
+        merged["components"] = {**own, **system["components"]}
+    own = data.get("connections") or []
+    if isinstance(own, list):
+        merged["connections"] = own + system["connections"]
+    return merged
 
 
 def load(path: str | Path, model=Scenario, what: str = "scenario") -> tuple[Scenario, Source]:

@@ -144,3 +144,41 @@ def test_broken_xml_and_a_missing_step_exit_2_on_the_cli(system, tmp_path, capsy
     system.write_text(text[:start] + text[end:])
     assert main(["run", str(system), "-o", str(tmp_path / "x"), "--no-plot"]) == 2
     assert "no step size" in capsys.readouterr().err
+
+
+def _scenario(system, tmp_path, extra):
+    import yaml
+    f = tmp_path / "with_system.yaml"
+    f.write_text(yaml.safe_dump({"name": "with_system", "system": str(system), **extra},
+                                sort_keys=False))
+    return f
+
+
+def test_a_system_entry_in_a_scenario_adds_events_components_and_expectations(system, tmp_path):
+    """The YAML's own stop, an event on the system's input and a YAML component fed
+    by the system; until the event the run is the plain .ssd run."""
+    plain = _run(system, tmp_path / "plain")
+    f = _scenario(system, tmp_path, {
+        "stop": 0.5,
+        "components": {"twice": {"type": "gain", "parameters": {"k": 2.0}}},
+        "connections": ["second.y -> twice.u"],
+        "events": [{"at": 0.2, "target": "first.u", "set": 0.0}],
+        "expect": [{"name": "decays after the event", "metric": "max_error",
+                    "signal": "first.y", "reference": 0.0, "window": [0.45, 0.5],
+                    "max": float(np.exp(-2.5) + 1e-3)}]})
+    s = run_scenario(f, tmp_path / "yaml", plot=False)
+    assert s["status"] == "completed" and s["exit_code"] == 0, s
+    rec = read_recording(tmp_path / "yaml")
+    assert rec["time"].iloc[-1] == 0.5
+    before = rec["time"] <= 0.2
+    assert (rec.loc[before, ["first.y", "second.y"]].to_numpy()
+            == plain.loc[plain["time"] <= 0.2, ["first.y", "second.y"]].to_numpy()).all()
+    np.testing.assert_array_equal(rec["twice.y"].to_numpy()[1:], 2 * rec["second.y"].to_numpy()[:-1])
+
+
+def test_a_system_component_name_taken_by_the_yaml_is_located(system, tmp_path):
+    f = _scenario(system, tmp_path, {"components": {"first": {"type": "gain"}}})
+    with pytest.raises(UserError) as e:
+        run_scenario(f, None, plot=False)
+    assert "component 'first' is already in the system" in e.value.message
+    assert e.value.where.startswith(f"{f}:{_line_of(f, 'first:')}")
