@@ -26,7 +26,8 @@ from .errors import UserError
 NS = {"http://ssp-standard.org/SSP1/SystemStructureDescription": "ssd",
       "http://ssp-standard.org/SSP1/SystemStructureCommon": "ssc",
       "http://ssp-standard.org/SSP1/SystemStructureParameterValues": "ssv",
-      "http://opensimulationplatform.com/SSP/OSPAnnotations": "osp"}
+      "http://opensimulationplatform.com/SSP/OSPAnnotations": "osp",
+      "http://opensimulationplatform.com/MSMI/OSPSystemStructure": "ospis"}
 FMU_TYPE = "application/x-fmu-sharedlibrary"
 GEOMETRY = {"ssd:ElementGeometry", "ssd:ConnectorGeometry", "ssd:ConnectionGeometry",
             "ssd:SystemGeometry", "ssd:GraphicalElements"}
@@ -41,13 +42,14 @@ class Element:
     line: int
     file: Path
     children: list["Element"] = field(default_factory=list)
+    text: list[str] = field(default_factory=list)     # character data, in pieces
 
     @property
     def where(self) -> str:
         return f"{self.file}:{self.line}"
 
     def unsupported(self, why: str = "") -> UserError:
-        return UserError(f"unsupported SSP element <{self.tag}>{': ' + why if why else ''} "
+        return UserError(f"unsupported element <{self.tag}>{': ' + why if why else ''} "
                          "(cosim does not read it)", self.where)
 
     def require(self, name: str) -> str:
@@ -101,6 +103,7 @@ def parse_xml(path: Path) -> Element:
 
     parser.StartElementHandler = start
     parser.EndElementHandler = lambda tag: stack.pop()
+    parser.CharacterDataHandler = lambda data: stack[-1].text.append(data) if stack else None
     try:
         parser.Parse(data, True)
     except expat.ExpatError as e:
@@ -152,18 +155,24 @@ def _parameter_set(el: Element) -> dict[str, tuple[object, str]]:
             if len(kinds) != 1:
                 raise UserError(f"parameter '{p.require('name')}' needs exactly one value",
                                 p.where)
-            v = kinds[0]
-            if v.tag == "ssv:Real" and "unit" in v.attrib:
-                raise v.unsupported("a value with a unit (give it in the FMU's unit)")
-            text = v.require("value")
-            try:
-                values[p.require("name")] = ({
-                    "ssv:Real": float, "ssv:Integer": int, "ssv:String": str,
-                    "ssv:Boolean": lambda s: {"true": True, "false": False}[s]}[v.tag](text),
-                    p.where)
-            except (ValueError, KeyError):
-                raise UserError(f"'{text}' is not a valid {v.tag[4:]}", v.where) from None
+            values[p.require("name")] = (typed_value(kinds[0]), p.where)
     return values
+
+
+_KINDS = {"Real": float, "Integer": int, "String": str,
+          "Boolean": lambda s: {"true": True, "false": False, "1": True, "0": False}[s]}
+
+
+def typed_value(v: Element) -> object:
+    """The ``value`` of a ``<Real|Integer|Boolean|String value=...>`` element (any prefix)."""
+    kind = v.tag.rpartition(":")[2]
+    if "unit" in v.attrib:
+        raise v.unsupported("a value with a unit (give it in the FMU's unit)")
+    text = v.require("value")
+    try:
+        return _KINDS[kind](text)
+    except (ValueError, KeyError):
+        raise UserError(f"'{text}' is not a valid {kind}", v.where) from None
 
 
 def _bindings(el: Element, base: Path) -> dict[str, tuple[object, str]]:
@@ -191,22 +200,26 @@ def _bindings(el: Element, base: Path) -> dict[str, tuple[object, str]]:
     return values
 
 
-def _component(el: Element, base: Path) -> tuple[str, dict]:
+def fmu_variables(el: Element, fmu: Path, source: str) -> tuple[Path, set[str]]:
+    """The resolved path of the FMU ``el`` names (as ``source``) and its variable names."""
     from fmpy import read_model_description
+    fmu = fmu.resolve()
+    if not fmu.is_file():
+        raise UserError(f"FMU '{source}' does not exist", el.where)
+    try:
+        md = read_model_description(str(fmu), validate=False)
+    except Exception as e:  # noqa: BLE001 - fmpy raises many kinds
+        raise UserError(f"cannot read FMU '{source}': {e}", el.where) from None
+    return fmu, {v.name for v in md.modelVariables}
+
+
+def _component(el: Element, base: Path) -> tuple[str, dict]:
     name = el.require("name")
     if el.attrib.get("type", FMU_TYPE) != FMU_TYPE:
         raise el.unsupported(f"component type '{el.attrib['type']}' (only FMUs)")
     if el.attrib.get("implementation", "CoSimulation") not in ("CoSimulation", "any"):
         raise el.unsupported(f"implementation '{el.attrib['implementation']}'")
-    fmu = (base / el.require("source")).resolve()
-    if not fmu.is_file():
-        raise UserError(f"FMU '{el.attrib['source']}' of component '{name}' does not exist",
-                        el.where)
-    try:
-        md = read_model_description(str(fmu), validate=False)
-    except Exception as e:  # noqa: BLE001 - fmpy raises many kinds
-        raise UserError(f"cannot read FMU '{el.attrib['source']}': {e}", el.where) from None
-    variables = {v.name for v in md.modelVariables}
+    fmu, variables = fmu_variables(el, base / el.require("source"), el.require("source"))
     params: dict[str, object] = {}
     connectors: set[str] = set()
     for c in el.only({"ssd:Connectors", "ssd:ParameterBindings"}):
@@ -295,8 +308,3 @@ def scenario_data(path: str | Path) -> dict:
             "base_step": step, "algorithm": "jacobi", "components": components,
             "connections": connections}
 
-
-def scenario_text(path: str | Path) -> str:
-    """:func:`scenario_data` as scenario YAML."""
-    import yaml
-    return yaml.safe_dump(scenario_data(path), sort_keys=False)

@@ -236,24 +236,34 @@ def validation_error(e: ValidationError, src: Source, prefix: tuple = ()) -> Use
     return UserError(msg + more, src.where(*prefix, *loc))
 
 
-SYSTEM_SUFFIXES = (".ssd", ".ssp")   # SSP system files (cosim.ssp), run as scenarios
+SYSTEM_SUFFIXES = (".ssd", ".ssp", ".xml")   # SSP (cosim.ssp), OSP-IS (cosim.osp) systems
+
+
+def system_data(path: Path) -> dict:
+    """Scenario data of a system file: SSP (.ssd/.ssp) or OspSystemStructure (.xml)."""
+    if path.suffix.lower() == ".xml":
+        from ..osp import scenario_data
+    else:
+        from ..ssp import scenario_data
+    return scenario_data(path)
 
 
 def with_system(data: dict, src: Source) -> dict:
     """Scenario ``data`` with its ``system: FILE.ssd|.ssp`` entry expanded: the system's
     components and connections (after the YAML's own), and its start, stop, step and
     algorithm unless the YAML gives them."""
-    from ..ssp import scenario_data
     ref = data.pop("system")
     where = src.where("system")
     if not isinstance(ref, str) or Path(ref).suffix.lower() not in SYSTEM_SUFFIXES:
-        raise UserError(f"give the path of an .ssd or .ssp file, got {ref!r}", where)
+        raise UserError(f"give the path of an .ssd, .ssp or OspSystemStructure.xml file, "
+                        f"got {ref!r}", where)
     file = Path(ref) if Path(ref).is_absolute() else src.path.parent / ref
     try:
-        system = scenario_data(file)
+        system = system_data(file)
     except UserError as e:
         raise UserError(e.message, e.where or where) from None
-    merged = {**{k: system[k] for k in ("start", "stop", "base_step", "algorithm")}, **data}
+    merged = {**{k: system[k] for k in ("start", "stop", "base_step", "algorithm")
+                 if k in system}, **data}
     own = data.get("components") or {}
     if isinstance(own, dict):
         for name in own:
@@ -270,8 +280,11 @@ def with_system(data: dict, src: Source) -> dict:
 def load(path: str | Path, model=Scenario, what: str = "scenario") -> tuple[Scenario, Source]:
     path = Path(path)
     if model is Scenario and path.suffix.lower() in SYSTEM_SUFFIXES:
-        from ..ssp import scenario_text
-        return parse(scenario_text(path), path, model)
+        data = system_data(path)
+        if "stop" not in data:
+            raise UserError("an OspSystemStructure has no stop time: run it from a scenario "
+                            "with 'system: FILE' and 'stop:'", str(path))
+        return parse(yaml.safe_dump(data, sort_keys=False), path, model)
     try:
         data = path.read_bytes()
     except FileNotFoundError:

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from cosim.cli import main
+from libcosim_runs import run_libcosim
 from cosim.errors import UserError
 from cosim.observers import read_recording
 from cosim.scenario import run_scenario
@@ -51,25 +52,8 @@ def _run(path, out):
     return read_recording(out)
 
 
-def run_libcosim(ssd: Path) -> np.ndarray:
-    lc = pytest.importorskip("libcosimpy.CosimExecution")
-    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimObserver import CosimObserver
-    log_output_level(CosimLogLevel.ERROR)
-    ex = lc.CosimExecution.from_ssp_file(ssp_path=str(ssd.parent))
-    obs = CosimObserver.create_last_value()
-    ex.add_observer(obs)
-    idx = {s.name.decode(): s.index for s in ex.slave_infos()}
-    rows = []
-    for _ in range(1000):
-        assert ex.step(1)
-        rows.append([obs.last_real_values(idx[c], [VR[v]])[0] for c, v in WATCH])
-    assert ex.status().current_time == 1_000_000_000     # 1000 steps of the annotated 1 ms
-    return np.array(rows)
-
-
 def test_ssd_matches_libcosim_running_the_same_file(system, tmp_path):
-    ref = run_libcosim(system)
+    ref = run_libcosim("ssp", system.parent, [(c, VR[v]) for c, v in WATCH])
     rec = _run(system, tmp_path / "out")
     got = rec[["first.y", "second.y"]].to_numpy()[1:]    # row 0 is t = 0 (outputs recorded)
     assert ref.shape == (1000, 3) and got.shape == (1000, 2)
@@ -99,9 +83,9 @@ def test_cli_runs_an_ssd(system, tmp_path, capsys):
 @pytest.mark.parametrize("old, new, line_text, message", [
     ('<ssc:LinearTransformation factor="2.0" offset="0.5"/>',
      '<ssc:BooleanMappingTransformation/>', "BooleanMappingTransformation",
-     "unsupported SSP element <ssc:BooleanMappingTransformation>: in <ssd:Connection>"),
+     "unsupported element <ssc:BooleanMappingTransformation>: in <ssd:Connection>"),
     ('<ssd:Connections>', '<ssd:SignalDictionaries/><ssd:Connections>', "SignalDictionaries",
-     "unsupported SSP element <ssd:SignalDictionaries>: in <ssd:System>"),
+     "unsupported element <ssd:SignalDictionaries>: in <ssd:System>"),
     ('<ssc:Annotation type="com.opensimulationplatform">',
      '<ssc:Annotation type="org.example.tool">', "org.example.tool",
      "annotation type 'org.example.tool'"),
