@@ -211,6 +211,14 @@ def cmd_list(args) -> int:
     return 0
 
 
+def cmd_export_ssp(args) -> int:
+    from .ssp_export import export_ssp
+    for note in export_ssp(args.scenario, args.output):
+        print(f"note: {note}", file=sys.stderr)
+    print(args.output)
+    return 0
+
+
 def _seconds(text: str) -> float:
     """A finite number > 0 (argparse type)."""
     v = float(text)
@@ -286,6 +294,13 @@ def parser() -> argparse.ArgumentParser:
     ls.add_argument("--json", action="store_true")
     ls.add_argument("-v", "--verbose", action="store_true", help="show variables")
     ls.set_defaults(func=cmd_list)
+
+    ex = sub.add_parser("export", help="write a scenario's system in another format")
+    exs = ex.add_subparsers(dest="format", required=True)
+    ssp = exs.add_parser("ssp", help="the scenario's FMU system as an SSP archive (.ssp)")
+    ssp.add_argument("scenario")
+    ssp.add_argument("-o", "--output", required=True, help="archive to write (.ssp)")
+    ssp.set_defaults(func=cmd_export_ssp)
 
     for mod in PLUGINS:
         try:

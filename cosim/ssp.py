@@ -27,11 +27,13 @@ NS = {"http://ssp-standard.org/SSP1/SystemStructureDescription": "ssd",
       "http://ssp-standard.org/SSP1/SystemStructureCommon": "ssc",
       "http://ssp-standard.org/SSP1/SystemStructureParameterValues": "ssv",
       "http://opensimulationplatform.com/SSP/OSPAnnotations": "osp",
-      "http://opensimulationplatform.com/MSMI/OSPSystemStructure": "ospis"}
+      "http://opensimulationplatform.com/MSMI/OSPSystemStructure": "ospis",
+      "https://github.com/cosim/cosim/ssp": "cosim"}
 FMU_TYPE = "application/x-fmu-sharedlibrary"
 GEOMETRY = {"ssd:ElementGeometry", "ssd:ConnectorGeometry", "ssd:ConnectionGeometry",
             "ssd:SystemGeometry", "ssd:GraphicalElements"}
 OSP_ANNOTATION = "com.opensimulationplatform"
+COSIM_ANNOTATION = "org.cosim"     # cosim's master settings (written by cosim.ssp_export)
 
 
 @dataclass
@@ -254,6 +256,7 @@ def scenario_data(path: str | Path) -> dict:
         raise root.unsupported("expected <ssd:SystemStructureDescription>")
     base = ssd.parent
     start, stop, step = 0.0, None, None
+    master = {"algorithm": "jacobi"}
     system = None
     for el in root.only({"ssd:System", "ssd:DefaultExperiment"}):
         if el.tag == "ssd:System":
@@ -263,6 +266,13 @@ def scenario_data(path: str | Path) -> dict:
         stop = el.number("stopTime", -1.0)
         for ann in el.only({"ssd:Annotations"}):
             for a in ann.only({"ssc:Annotation"}):
+                if a.attrib.get("type") == COSIM_ANNOTATION:
+                    for m in a.only({"cosim:Master"}):
+                        master["algorithm"] = m.attrib.get("algorithm", "jacobi")
+                        master["extrapolation"] = m.attrib.get("extrapolation", "none")
+                        if m.attrib.get("order"):
+                            master["order"] = m.attrib["order"].split()
+                    continue
                 if a.attrib.get("type") != OSP_ANNOTATION:
                     raise a.unsupported(f"annotation type '{a.attrib.get('type')}'")
                 for alg in a.only({"osp:Algorithm"}):
@@ -305,6 +315,6 @@ def scenario_data(path: str | Path) -> dict:
     for spec in components.values():
         del spec["_connectors"], spec["_variables"]
     return {"name": root.attrib.get("name") or path.stem, "start": start, "stop": stop,
-            "base_step": step, "algorithm": "jacobi", "components": components,
+            "base_step": step, **master, "components": components,
             "connections": connections}
 

@@ -166,3 +166,48 @@ def test_a_system_component_name_taken_by_the_yaml_is_located(system, tmp_path):
         run_scenario(f, None, plot=False)
     assert "component 'first' is already in the system" in e.value.message
     assert e.value.where.startswith(f"{f}:{_line_of(f, 'first:')}")
+
+
+RIG = {"name": "winch_vessel", "start": 0.0, "stop": 0.5, "base_step": 0.001,
+       "algorithm": "gauss-seidel", "order": ["winch", "vessel"],
+       "components": {"winch": {"fmu": str(ROOT / "fmus/build/motor_winch.fmu"),
+                                "parameters": {"parameter_set": "datasheet", "u": 0.2}},
+                      "vessel": {"fmu": str(ROOT / "fmus/build/heave_vessel.fmu"),
+                                 "parameters": {"m": 0.0, "k1": 50.0, "z_osc": 0.5}}},
+       "connections": ["winch.l_w -> vessel.l_w", "winch.v_w -> vessel.v_w",
+                       {"from": "vessel.T", "to": "winch.T", "gain": 1.0, "offset": 0.0}],
+       "events": [{"at": 0.25, "target": "winch.u", "set": -0.1}],
+       "record": {"format": "csv"}}
+
+
+def test_export_ssp_round_trip_gives_the_same_recording(tmp_path, capsys):
+    """A winch-vessel scenario (Gauss-Seidel, an order, an event) exported to SSP and
+    run back through ``system:`` with the same event gives the same bits."""
+    import yaml
+    orig = tmp_path / "rig.yaml"
+    orig.write_text(yaml.safe_dump(RIG, sort_keys=False))
+    archive = tmp_path / "rig.ssp"
+    assert main(["export", "ssp", str(orig), "-o", str(archive)]) == 0
+    assert "note: events stay in the scenario YAML" in capsys.readouterr().err
+    with zipfile.ZipFile(archive) as z:
+        assert sorted(z.namelist()) == ["SystemStructure.ssd", "resources/vessel.fmu",
+                                        "resources/winch.fmu"]
+    back = tmp_path / "back.yaml"
+    back.write_text(yaml.safe_dump({"name": "back", "system": str(archive),
+                                    "events": RIG["events"], "record": RIG["record"]}))
+    a = _run(orig, tmp_path / "a")
+    b = _run(back, tmp_path / "b")
+    assert list(a.columns) == list(b.columns) and len(a) == 501
+    assert (a.to_numpy() == b.to_numpy()).all()
+    assert a["vessel.T"].std() > 0.01                                # it does something
+
+
+def test_export_ssp_names_a_native_component(tmp_path, capsys):
+    import yaml
+    sc = {**RIG, "components": {**RIG["components"], "g": {"type": "gain"}}}
+    f = tmp_path / "mixed.yaml"
+    f.write_text(yaml.safe_dump(sc, sort_keys=False))
+    assert main(["export", "ssp", str(f), "-o", str(tmp_path / "x.ssp")]) == 2
+    assert capsys.readouterr().err.startswith(
+        f"error: {f}:{_line_of(f, '  g:')}: components.g: component(s) g are not FMUs")
+    assert not (tmp_path / "x.ssp").exists()
