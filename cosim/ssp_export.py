@@ -38,6 +38,26 @@ def _value(v) -> str:
     raise TypeError(type(v).__name__)
 
 
+def _connectors(fmu: Path, names: list[str]) -> list[str]:
+    """``ssd:Connectors`` of the connected variables ``names`` (libcosim wants them)."""
+    from fmpy import read_model_description
+    if not names:
+        return []
+    md = {v.name: v for v in read_model_description(str(fmu), validate=False).modelVariables}
+    out = ["        <ssd:Connectors>"]
+    for n in sorted(names):
+        v = md.get(n)
+        if v is None:
+            continue                    # the build reports the unknown variable
+        kind = v.causality if v.causality in ("input", "output", "parameter",
+                                              "calculatedParameter") else "output"
+        vtype = {"Float64": "Real", "Float32": "Real", "Int32": "Integer", "Int64": "Integer"}.get(
+            v.type, v.type)
+        out.append(f"          <ssd:Connector name={quoteattr(n)} kind=\"{kind}\">"
+                   f"<ssc:{vtype}/></ssd:Connector>")
+    return out + ["        </ssd:Connectors>"]
+
+
 def export_ssp(scenario_path: str | Path, output: str | Path) -> list[str]:
     """Write the SSP archive ``output`` of scenario ``scenario_path``; returns notes on
     what the archive does not carry."""
@@ -59,6 +79,12 @@ def export_ssp(scenario_path: str | Path, output: str | Path) -> list[str]:
              f'    xmlns:osp="{OSP}" xmlns:cosim="{COSIM}">',
              '  <ssd:System name="system">', "    <ssd:Elements>"]
     files: dict[str, Path] = {}
+    connected: set[str] = set()
+    for item in sc.connections:
+        try:
+            connected.update(connection_ends(item)[:2])
+        except UserError:
+            pass                        # located in the connections loop below
     for name, c in sc.components.items():
         fmu = Path(c.fmu) if Path(c.fmu).is_absolute() else base / c.fmu
         if not fmu.is_file():
@@ -70,6 +96,8 @@ def export_ssp(scenario_path: str | Path, output: str | Path) -> list[str]:
         files[member] = fmu
         lines.append(f'      <ssd:Component name={quoteattr(name)} source="{member}" '
                      'type="application/x-fmu-sharedlibrary">')
+        lines += _connectors(fmu, [e.split(".", 1)[1] for e in connected
+                                   if e.split(".", 1)[0] == name])
         if c.parameters:
             lines += ["        <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>",
                       f'          <ssv:ParameterSet version="1.0" name={quoteattr(name)}>',

@@ -16,6 +16,7 @@ from cosim.errors import UserError
 from cosim.observers import read_recording
 from cosim.scenario import run_scenario
 from cosim.ssp import scenario_data
+from cosim.ssp_export import export_ssp
 
 ROOT = Path(__file__).resolve().parents[2]
 DATA = Path(__file__).parent / "data"
@@ -200,6 +201,27 @@ def test_export_ssp_round_trip_gives_the_same_recording(tmp_path, capsys):
     assert list(a.columns) == list(b.columns) and len(a) == 501
     assert (a.to_numpy() == b.to_numpy()).all()
     assert a["vessel.T"].std() > 0.01                                # it does something
+
+
+def test_libcosim_runs_an_exported_archive_as_cosim_runs_it_with_jacobi(tmp_path):
+    """The export is an SSP other tools load: libcosim (fixed step, i.e. Jacobi) gives
+    the bits-close recording of cosim running the Jacobi variant of the scenario."""
+    import yaml
+    sc = {k: v for k, v in RIG.items() if k not in ("events", "order")}
+    sc["algorithm"] = "jacobi"
+    f = tmp_path / "jacobi.yaml"
+    f.write_text(yaml.safe_dump(sc, sort_keys=False))
+    export_ssp(f, tmp_path / "rig.ssp")
+    with zipfile.ZipFile(tmp_path / "rig.ssp") as z:
+        z.extractall(tmp_path / "unpacked")
+    from fmpy import read_model_description
+    vr = {v.name: v.valueReference for v in read_model_description(
+        str(ROOT / "fmus/build/heave_vessel.fmu")).modelVariables}
+    ref = run_libcosim("ssp", tmp_path / "unpacked", [("vessel", vr["T"]), ("vessel", vr["x"])],
+                       steps=500)
+    got = _run(f, tmp_path / "cosim")[["vessel.T", "vessel.x"]].to_numpy()[1:]
+    assert np.ptp(ref[:, 0]) > 0.01
+    np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-12)
 
 
 def test_export_ssp_names_a_native_component(tmp_path, capsys):
