@@ -186,13 +186,16 @@ def cmd_test(args) -> int:
 
 def cmd_list(args) -> int:
     from . import registry
-    types = registry.types()
-    if args.type:
-        types = {args.type: registry.lookup(args.type)}
+    try:
+        types = {args.type: registry.lookup(args.type)} if args.type else registry.types()
+    except KeyError as e:
+        raise UserError(e.args[0], "component type") from None
+    for name, why in ({} if args.type else registry.broken()).items():
+        print(f"warning: {name}: {why}", file=sys.stderr)
     out = {}
     for name, cls in types.items():
         md = cls.model_description()
-        out[name] = {"description": md.description,
+        out[name] = {"package": registry.provider(name), "description": md.description,
                      "variables": [{"name": v.name, "causality": v.causality.value,
                                     "type": v.type.value, "unit": v.unit, "start": v.start,
                                     "description": v.description} for v in md.variables]}
@@ -200,11 +203,19 @@ def cmd_list(args) -> int:
         print(json.dumps(out, indent=2, default=str))
         return 0
     for name, d in out.items():
-        print(f"{name}: {d['description']}")
+        print(f"{name} ({d['package']}): {d['description']}")
         if args.type or args.verbose:
             for v in d["variables"]:
                 unit = f" [{v['unit']}]" if v["unit"] else ""
                 print(f"    {v['causality']:10} {v['name']}{unit} = {v['start']!r}  {v['description']}")
+    return 0
+
+
+def cmd_export_ssp(args) -> int:
+    from .ssp_export import export_ssp
+    for note in export_ssp(args.scenario, args.output):
+        print(f"note: {note}", file=sys.stderr)
+    print(args.output)
     return 0
 
 
@@ -283,6 +294,13 @@ def parser() -> argparse.ArgumentParser:
     ls.add_argument("--json", action="store_true")
     ls.add_argument("-v", "--verbose", action="store_true", help="show variables")
     ls.set_defaults(func=cmd_list)
+
+    ex = sub.add_parser("export", help="write a scenario's system in another format")
+    exs = ex.add_subparsers(dest="format", required=True)
+    ssp = exs.add_parser("ssp", help="the scenario's FMU system as an SSP archive (.ssp)")
+    ssp.add_argument("scenario")
+    ssp.add_argument("-o", "--output", required=True, help="archive to write (.ssp)")
+    ssp.set_defaults(func=cmd_export_ssp)
 
     for mod in PLUGINS:
         try:
