@@ -13,6 +13,12 @@ rho_ratio lambda^3, moment rho_ratio lambda^4, power rho_ratio lambda^3.5, stiff
 (N/m) rho_ratio lambda^2, frequency 1/sqrt(lambda); angles are not scaled.  Units are
 read by :mod:`cosim.units` (prefixes convert, e.g. ``kN``), so any declared unit of a
 component variable can be scaled.  This module is the one place for these relations.
+
+Matrices (mass, damping, stiffness of a multi-DOF body) are scaled entry by entry from
+each entry's own unit: entry (i, j) is the translational unit (kg, N s/m, N/m) times
+m^(r_i + r_j), r = 1 for a rotational DOF (pitch-pitch inertia kg m^2, surge-pitch
+coupling kg m) - :meth:`Froude.matrix_factors`.  Scaling whole columns only (as the
+source study did) is wrong for the rotational rows (MODELS.md section 2).
 """
 
 from __future__ import annotations
@@ -20,9 +26,30 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from . import units
 
 _M, _KG, _S, _A, _K, _RAD = range(6)
+
+SEA_OVER_BASIN = 1.026
+"""rho_full / rho_model, sea water over basin fresh water (MODELS.md section 2)."""
+
+QUANTITIES = {
+    "length": "m", "time": "s", "velocity": "m/s", "acceleration": "m/s2",
+    "angle": "rad", "angular_velocity": "rad/s", "angular_acceleration": "rad/s2",
+    "mass": "kg", "force": "N", "moment": "N.m", "stiffness": "N/m",
+    "damping": "N.s/m", "frequency": "Hz", "power": "W", "inertia": "kg.m2",
+}
+"""Named quantities (MODELS.md section 2 and a few more) -> their SI unit."""
+
+MATRIX_UNITS = {"mass": "kg", "damping": "N.s/m", "stiffness": "N/m"}
+"""Matrix kind -> the unit of a translational-translational entry."""
+
+DOF_3 = (False, False, True)
+"""Which DOFs are rotational for the vertical-plane [surge, heave, pitch] order."""
+DOF_6 = (False, False, False, True, True, True)
+"""... and for [surge, sway, heave, roll, pitch, yaw]."""
 
 
 @dataclass(frozen=True)
@@ -60,6 +87,40 @@ class Froude:
     def to_model(self, value: float, unit: str) -> float:
         """Full-scale ``value`` in ``unit`` -> model-scale value in the same unit."""
         return value / self.factor(unit)
+
+    def quantity_factor(self, quantity: str) -> float:
+        """full / model for a named quantity of :data:`QUANTITIES` (ValueError if unknown)."""
+        if quantity not in QUANTITIES:
+            raise ValueError(f"unknown quantity '{quantity}' (known: "
+                             f"{', '.join(sorted(QUANTITIES))})")
+        return self.factor(QUANTITIES[quantity])
+
+    def matrix_factors(self, kind: str, rotational) -> np.ndarray:
+        """full / model per entry of an n x n ``kind`` matrix ('mass', 'damping',
+        'stiffness' or a translational unit such as 'kg'); ``rotational[i]`` True for a
+        rotational DOF i: entry (i, j) picks up lambda^(r_i + r_j) over the
+        translational factor (its unit has m^(r_i + r_j) more)."""
+        base = self.factor(MATRIX_UNITS.get(kind, kind))
+        r = np.array([1.0 if x else 0.0 for x in rotational])
+        return base * float(self.scale) ** (r[:, None] + r[None, :])
+
+    def matrix_to_full(self, matrix, kind: str, rotational) -> np.ndarray:
+        """Model-scale matrix -> full scale, entry by entry (:meth:`matrix_factors`)."""
+        m = self._square(matrix, rotational)
+        return m * self.matrix_factors(kind, rotational)
+
+    def matrix_to_model(self, matrix, kind: str, rotational) -> np.ndarray:
+        """Full-scale matrix -> model scale, entry by entry."""
+        m = self._square(matrix, rotational)
+        return m / self.matrix_factors(kind, rotational)
+
+    @staticmethod
+    def _square(matrix, rotational) -> np.ndarray:
+        m = np.asarray(matrix, dtype=float)
+        n = len(rotational)
+        if m.shape != (n, n):
+            raise ValueError(f"expected a {n}x{n} matrix, got shape {m.shape}")
+        return m
 
     @property
     def length(self) -> float:
