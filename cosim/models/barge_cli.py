@@ -85,6 +85,7 @@ def _frequency(args) -> int:
             print(f"{c['input']:>2} -> {c['output']:<8} dc_gain {c['dc_gain']:.4g}  "
                   f"bandwidth {c['bandwidth_rad_s']:.4g} rad/s")
         for m in res["modes"]:
-            print(f"mode omega_n {m['omega_n_rad_s']:.4g} rad/s  zeta {m['zeta']:.4g}")
+            zeta = "-" if m["zeta"] is None else f"{m['zeta']:.4g}"
+            print(f"mode {m['kind']:<11} omega_n {m['omega_n_rad_s']:.4g} rad/s  zeta {zeta}")
         print(f"sampling {res['sampling_hz']:.4g} Hz: {res['reasoning']}")
     return 0
