@@ -12,5 +12,5 @@ Sign convention of the rig: positions positive *down* from the roof; tensions po
 positive winch command winds line in and raises the tension.
 """
 
-from . import barge, controller, mooring, observer, sensor, vessel, wave, winch  # noqa: F401
+from . import allocation, barge, controller, mooring, observer, sensor, vessel, wave, winch  # noqa: F401
 from . import catenary_mooring, moordyn_mooring  # noqa: F401

@@ -102,6 +102,11 @@ def zero_order_hold(a: np.ndarray, b: np.ndarray, h: float) -> tuple[np.ndarray,
     return e[:n, :n], e[:n, n:]
 
 
+def line_wrench(r, u) -> tuple[float, float, float]:
+    """[X, Z, M] of a unit pull along u = (u_x, u_z) at arm r = (r_x, r_z) from the CoG."""
+    return (u[0], u[1], r[1] * u[0] - r[0] * u[1])
+
+
 def _line_variables():
     out = []
     for i in range(1, N_LINES + 1):
@@ -183,8 +188,7 @@ class Barge3dof(NativeComponent):
         for i in self._lines:
             t = max(0.0, getattr(self, f"T{i}"))
             _, _, r, u, _ = self.line_geometry(i)
-            fx, fz = t * u[0], t * u[1]
-            f += (fx, fz, r[1] * fx - r[0] * fz)
+            f += t * np.array(line_wrench(r, u))
         return f
 
     def step(self, t, dt):

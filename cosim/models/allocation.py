@@ -1,0 +1,158 @@
+"""Control allocation: a desired resultant tau = [X, Z, M] (vertical plane; any n-row
+wrench in general) -> line tensions T with T_min <= T_i <= T_max (a line only pulls and
+must stay taut).
+
+The configuration matrix B (n x N) has one column per line, the wrench of a unit
+tension: [u_x, u_z, r_z u_x - r_x u_z] for a line pulling along the unit vector u from
+the arm r (earth frame, from the centre of gravity; pitch positive bow down, as in
+:mod:`cosim.models.barge`).  :func:`allocate`:
+
+1. ``scipy.optimize.lsq_linear`` with the bounds gives the best achievable resultant,
+   min ||B T - tau||; if that residual is zero (to round-off) the demand is feasible.
+2. Feasible: the weighted minimum-norm tensions, min T^T W T subject to B T = tau and the
+   bounds (a convex QP, solved by SLSQP from the step-1 point, then polished onto
+   B T = tau on the lines off their bounds).
+3. Infeasible: the step-1 tensions, ``feasible`` False and the achieved resultant - the
+   caller sees the shortfall instead of a silent error.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import lsq_linear, minimize
+
+from ..component import Boolean, NativeComponent, Real
+from ..registry import register
+from .barge import N_LINES, line_wrench
+
+
+@dataclass(frozen=True)
+class Allocation:
+    tensions: np.ndarray       # [N] per line
+    achieved: np.ndarray       # B T, the resultant the tensions give
+    feasible: bool
+    residual: float            # ||B T - tau||
+
+
+def allocate(b, tau, t_min, t_max, weights=None) -> Allocation:
+    """Tensions for resultant ``tau`` (see the module docstring).  ``t_min``/``t_max``
+    scalars or per-line arrays, 0 <= t_min <= t_max; ``weights`` > 0 per line (default 1)."""
+    b = np.asarray(b, dtype=float)
+    tau = np.asarray(tau, dtype=float)
+    n = b.shape[1]
+    lo = np.broadcast_to(np.asarray(t_min, dtype=float), (n,)).copy()
+    hi = np.broadcast_to(np.asarray(t_max, dtype=float), (n,)).copy()
+    if np.any(lo < 0) or np.any(hi < lo):
+        raise ValueError("need 0 <= t_min <= t_max")
+    w = np.ones(n) if weights is None else np.asarray(weights, dtype=float)
+    if w.shape != (n,) or np.any(w <= 0):
+        raise ValueError(f"weights: {n} numbers > 0")
+    tol = 1e-9 * (np.linalg.norm(tau) + np.linalg.norm(b) * max(hi.max(), 1.0))
+    if np.all(hi == lo):
+        t = lo
+    else:
+        t = lsq_linear(b, tau, bounds=(lo, hi), method="bvls", tol=1e-14).x
+    t = np.clip(t, lo, hi)
+    res = float(np.linalg.norm(b @ t - tau))
+    if res > tol:
+        return Allocation(t, b @ t, False, res)
+    sol = minimize(lambda x: float(x @ (w * x)), t, jac=lambda x: 2 * w * x,
+                   bounds=list(zip(lo, hi)), method="SLSQP",
+                   constraints=[{"type": "eq", "fun": lambda x: b @ x - tau,
+                                 "jac": lambda x: b}],
+                   options={"ftol": 1e-15, "maxiter": 500})
+    cand = _polish(b, tau, np.clip(sol.x, lo, hi), lo, hi)
+    if float(np.linalg.norm(b @ cand - tau)) <= tol:
+        t = cand
+    return Allocation(t, b @ t, True, float(np.linalg.norm(b @ t - tau)))
+
+
+def _polish(b, tau, t, lo, hi):
+    """Remove the equality residual with the lines that are off their bounds."""
+    free = (t > lo + 1e-12 * (hi - lo)) & (t < hi - 1e-12 * (hi - lo))
+    if not free.any():
+        return t
+    out = t.copy()
+    out[free] += np.linalg.lstsq(b[:, free], tau - b @ t, rcond=None)[0]
+    return np.clip(out, lo, hi)
+
+
+def configuration(arms, directions) -> np.ndarray:
+    """B (3 x N) from per-line arms r = (r_x, r_z) and unit directions u."""
+    return np.array([line_wrench(r, u) for r, u in zip(arms, directions)]).T
+
+
+def _line_variables():
+    out = []
+    for i in range(1, N_LINES + 1):
+        out += [
+            Real(f"p{i}_x", "input", 0.0, "m", f"line {i} attachment point x (from the vessel)"),
+            Real(f"p{i}_z", "input", 0.0, "m", f"line {i} attachment point z (up)"),
+            Real(f"w{i}_x", "parameter", 0.0, "m", f"line {i} fixed earth point x"),
+            Real(f"w{i}_z", "parameter", 0.0, "m", f"line {i} fixed earth point z"),
+            Real(f"weight{i}", "parameter", 1.0, "1", f"line {i} weight in T^T W T"),
+            Real(f"T{i}", "output", 0.0, "N", f"line {i} tension reference"),
+        ]
+    return out
+
+
+@register
+class LineAllocation(NativeComponent):
+    """Desired resultant [X_d, Z_d, M_d] -> line tension references within bounds."""
+
+    type_name = "line_allocation"
+    variables = [
+        Real("n_lines", "parameter", 4.0, "1", f"lines used, 1..{N_LINES}"),
+        Real("T_min", "parameter", 0.0, "N", "minimum tension (pretension), >= 0"),
+        Real("T_max", "parameter", 1e300, "N", "maximum tension"),
+        Real("X_d", "input", 0.0, "N", "desired surge force"),
+        Real("Z_d", "input", 0.0, "N", "desired heave force (up)"),
+        Real("M_d", "input", 0.0, "N.m", "desired pitch moment (bow down)"),
+        Real("x", "input", 0.0, "m", "vessel centre of gravity x"),
+        Real("z", "input", 0.0, "m", "vessel centre of gravity z"),
+        Real("X_a", "output", 0.0, "N", "achieved surge force"),
+        Real("Z_a", "output", 0.0, "N", "achieved heave force"),
+        Real("M_a", "output", 0.0, "N.m", "achieved pitch moment"),
+        Real("residual", "output", 0.0, "1", "||achieved - desired|| (N and N m mixed)"),
+        Boolean("feasible", "output", True, "the desired resultant is reproduced"),
+        Real("infeasible_steps", "output", 0.0, "1", "steps with an infeasible demand"),
+    ] + _line_variables()
+
+    def check_parameters(self):
+        n = self.n_lines
+        if not (n == int(n) and 1 <= n <= N_LINES):
+            raise ValueError(f"n_lines must be an integer 1..{N_LINES}, got {n}")
+        if not 0 <= self.T_min <= self.T_max:
+            raise ValueError(f"need 0 <= T_min <= T_max, got {self.T_min}, {self.T_max}")
+
+    def configuration(self) -> np.ndarray:
+        arms, dirs = [], []
+        for i in range(1, int(self.n_lines) + 1):
+            p = np.array([getattr(self, f"p{i}_x"), getattr(self, f"p{i}_z")])
+            d = np.array([getattr(self, f"w{i}_x"), getattr(self, f"w{i}_z")]) - p
+            length = np.linalg.norm(d)
+            if not length > 0:
+                raise ValueError(f"line {i}: attachment point at its earth point")
+            arms.append(p - (self.x, self.z))
+            dirs.append(d / length)
+        return configuration(arms, dirs)
+
+    def _allocate(self):
+        n = int(self.n_lines)
+        a = allocate(self.configuration(), [self.X_d, self.Z_d, self.M_d], self.T_min,
+                     self.T_max, [getattr(self, f"weight{i}") for i in range(1, n + 1)])
+        for i, t in enumerate(a.tensions, start=1):
+            setattr(self, f"T{i}", float(t))
+        self.X_a, self.Z_a, self.M_a = (float(v) for v in a.achieved)
+        self.residual, self.feasible = a.residual, a.feasible
+        return a
+
+    def initialize(self):
+        self._allocate()
+
+    def step(self, t, dt):
+        # the references for the coming step, from the inputs now (feed-through)
+        if not self._allocate().feasible:
+            self.infeasible_steps += 1
