@@ -25,7 +25,7 @@ from scipy.optimize import lsq_linear, minimize
 
 from ..component import Boolean, NativeComponent, Real
 from ..registry import register
-from .barge import N_LINES, line_wrench
+from .barge import N_LINES, line_wrench, per_line_variables
 
 
 @dataclass(frozen=True)
@@ -84,18 +84,14 @@ def configuration(arms, directions) -> np.ndarray:
     return np.array([line_wrench(r, u) for r, u in zip(arms, directions)]).T
 
 
-def _line_variables():
-    out = []
-    for i in range(1, N_LINES + 1):
-        out += [
-            Real(f"p{i}_x", "input", 0.0, "m", f"line {i} attachment point x (from the vessel)"),
-            Real(f"p{i}_z", "input", 0.0, "m", f"line {i} attachment point z (up)"),
-            Real(f"w{i}_x", "parameter", 0.0, "m", f"line {i} fixed earth point x"),
-            Real(f"w{i}_z", "parameter", 0.0, "m", f"line {i} fixed earth point z"),
-            Real(f"weight{i}", "parameter", 1.0, "1", f"line {i} weight in T^T W T"),
-            Real(f"T{i}", "output", 0.0, "N", f"line {i} tension reference"),
-        ]
-    return out
+LINE_VARIABLES = [
+    ("p{i}_x", "input", 0.0, "m", "line {i} attachment point x (from the vessel)"),
+    ("p{i}_z", "input", 0.0, "m", "line {i} attachment point z (up)"),
+    ("w{i}_x", "parameter", 0.0, "m", "line {i} fixed earth point x"),
+    ("w{i}_z", "parameter", 0.0, "m", "line {i} fixed earth point z"),
+    ("weight{i}", "parameter", 1.0, "1", "line {i} weight in T^T W T"),
+    ("T{i}", "output", 0.0, "N", "line {i} tension reference"),
+]
 
 
 @register
@@ -118,7 +114,7 @@ class LineAllocation(NativeComponent):
         Real("residual", "output", 0.0, "1", "||achieved - desired|| (N and N m mixed)"),
         Boolean("feasible", "output", True, "the desired resultant is reproduced"),
         Real("infeasible_steps", "output", 0.0, "1", "steps with an infeasible demand"),
-    ] + _line_variables()
+    ] + per_line_variables(LINE_VARIABLES)
 
     def check_parameters(self):
         n = self.n_lines

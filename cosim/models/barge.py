@@ -107,22 +107,25 @@ def line_wrench(r, u) -> tuple[float, float, float]:
     return (u[0], u[1], r[1] * u[0] - r[0] * u[1])
 
 
-def _line_variables():
-    out = []
-    for i in range(1, N_LINES + 1):
-        out += [
-            Real(f"T{i}", "input", 0.0, "N", f"line {i} tension (>= 0, pulls towards w{i})"),
-            Real(f"a{i}_x", "parameter", 0.0, "m", f"line {i} attachment, body x from CoG"),
-            Real(f"a{i}_z", "parameter", 0.0, "m", f"line {i} attachment, body z from CoG"),
-            Real(f"w{i}_x", "parameter", 0.0, "m", f"line {i} fixed earth point x"),
-            Real(f"w{i}_z", "parameter", 0.0, "m", f"line {i} fixed earth point z"),
-            Real(f"p{i}_x", "output", 0.0, "m", f"line {i} attachment point x (earth)"),
-            Real(f"p{i}_z", "output", 0.0, "m", f"line {i} attachment point z (earth, up)"),
-            Real(f"p{i}_vx", "output", 0.0, "m/s", f"line {i} attachment point velocity x"),
-            Real(f"p{i}_vz", "output", 0.0, "m/s", f"line {i} attachment point velocity z"),
-            Real(f"l{i}", "output", 0.0, "m", f"line {i} length, attachment to earth point"),
-        ]
-    return out
+def per_line_variables(specs) -> list:
+    """Real variables repeated for lines 1..N_LINES: ``specs`` rows (name, causality,
+    start, unit, description) with ``{i}`` in name and description for the line number."""
+    return [Real(name.format(i=i), caus, start, unit, desc.format(i=i))
+            for i in range(1, N_LINES + 1) for name, caus, start, unit, desc in specs]
+
+
+LINE_VARIABLES = [
+    ("T{i}", "input", 0.0, "N", "line {i} tension (>= 0, pulls towards w{i})"),
+    ("a{i}_x", "parameter", 0.0, "m", "line {i} attachment, body x from CoG"),
+    ("a{i}_z", "parameter", 0.0, "m", "line {i} attachment, body z from CoG"),
+    ("w{i}_x", "parameter", 0.0, "m", "line {i} fixed earth point x"),
+    ("w{i}_z", "parameter", 0.0, "m", "line {i} fixed earth point z"),
+    ("p{i}_x", "output", 0.0, "m", "line {i} attachment point x (earth)"),
+    ("p{i}_z", "output", 0.0, "m", "line {i} attachment point z (earth, up)"),
+    ("p{i}_vx", "output", 0.0, "m/s", "line {i} attachment point velocity x"),
+    ("p{i}_vz", "output", 0.0, "m/s", "line {i} attachment point velocity z"),
+    ("l{i}", "output", 0.0, "m", "line {i} length, attachment to earth point"),
+]
 
 
 @register
@@ -148,7 +151,7 @@ class Barge3dof(NativeComponent):
         Real("F_X", "output", 0.0, "N", "total surge force applied over the last step"),
         Real("F_Z", "output", 0.0, "N", "total heave force applied over the last step"),
         Real("F_M", "output", 0.0, "N.m", "total pitch moment applied over the last step"),
-    ] + _line_variables()
+    ] + per_line_variables(LINE_VARIABLES)
 
     def check_parameters(self):
         for key in ("scale", "rho_ratio"):

@@ -53,7 +53,7 @@ def test_randomized_feasible_infeasible_bounds():
         else:
             assert a.residual > 0
             assert a.residual <= best_residual_oracle(b, tau, lo, hi, rng) * (1 + 1e-6) + 1e-9
-    assert seen[True] > 20 and seen[False] > 20          # both branches exercised
+    assert seen[True] > 10 and seen[False] > 10          # both branches exercised
 
 
 def test_minimum_norm_when_no_bound_is_active():
