@@ -25,7 +25,7 @@ from scipy.optimize import lsq_linear, minimize
 
 from ..component import Boolean, NativeComponent, Real
 from ..registry import register
-from .barge import N_LINES, line_wrench, per_line_variables
+from .barge import EARTH_POINT, N_LINES, line_wrench, per_line_variables
 
 
 @dataclass(frozen=True)
@@ -87,8 +87,7 @@ def configuration(arms, directions) -> np.ndarray:
 LINE_VARIABLES = [
     ("p{i}_x", "input", 0.0, "m", "line {i} attachment point x (from the vessel)"),
     ("p{i}_z", "input", 0.0, "m", "line {i} attachment point z (up)"),
-    ("w{i}_x", "parameter", 0.0, "m", "line {i} fixed earth point x"),
-    ("w{i}_z", "parameter", 0.0, "m", "line {i} fixed earth point z"),
+] + EARTH_POINT + [
     ("weight{i}", "parameter", 1.0, "1", "line {i} weight in T^T W T"),
     ("T{i}", "output", 0.0, "N", "line {i} tension reference"),
 ]

@@ -114,12 +114,17 @@ def per_line_variables(specs) -> list:
             for i in range(1, N_LINES + 1) for name, caus, start, unit, desc in specs]
 
 
+EARTH_POINT = [
+    ("w{i}_x", "parameter", 0.0, "m", "line {i} fixed earth point x"),
+    ("w{i}_z", "parameter", 0.0, "m", "line {i} fixed earth point z"),
+]
+"""Where line i ends in the earth frame (fairlead or winch), shared with the allocation."""
+
 LINE_VARIABLES = [
     ("T{i}", "input", 0.0, "N", "line {i} tension (>= 0, pulls towards w{i})"),
     ("a{i}_x", "parameter", 0.0, "m", "line {i} attachment, body x from CoG"),
     ("a{i}_z", "parameter", 0.0, "m", "line {i} attachment, body z from CoG"),
-    ("w{i}_x", "parameter", 0.0, "m", "line {i} fixed earth point x"),
-    ("w{i}_z", "parameter", 0.0, "m", "line {i} fixed earth point z"),
+] + EARTH_POINT + [
     ("p{i}_x", "output", 0.0, "m", "line {i} attachment point x (earth)"),
     ("p{i}_z", "output", 0.0, "m", "line {i} attachment point z (earth, up)"),
     ("p{i}_vx", "output", 0.0, "m/s", "line {i} attachment point velocity x"),
