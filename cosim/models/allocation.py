@@ -7,7 +7,9 @@ tension: [u_x, u_z, r_z u_x - r_x u_z] for a line pulling along the unit vector 
 the arm r (earth frame, from the centre of gravity; pitch positive bow down, as in
 :mod:`cosim.models.barge`).  :func:`allocate`:
 
-1. ``scipy.optimize.lsq_linear`` with the bounds gives the best achievable resultant,
+0. If the weighted minimum-norm solution W^-1 B^T (B W^-1 B^T)^-1 tau of B T = tau lies
+   within the bounds, it is the answer (closed form; the usual case).
+1. Otherwise ``scipy.optimize.lsq_linear`` with the bounds gives the best achievable resultant,
    min ||B T - tau||; if that residual is zero (to round-off) the demand is feasible.
 2. Feasible: the weighted minimum-norm tensions, min T^T W T subject to B T = tau and the
    bounds (a convex QP, solved by SLSQP from the step-1 point, then polished onto
@@ -50,6 +52,12 @@ def allocate(b, tau, t_min, t_max, weights=None) -> Allocation:
     if w.shape != (n,) or np.any(w <= 0):
         raise ValueError(f"weights: {n} numbers > 0")
     tol = 1e-9 * (np.linalg.norm(tau) + np.linalg.norm(b) * max(hi.max(), 1.0))
+    bw = b / w                                         # B W^-1
+    gram = bw @ b.T
+    if np.linalg.matrix_rank(gram) == b.shape[0]:
+        t = bw.T @ np.linalg.solve(gram, tau)         # min T^T W T s.t. B T = tau
+        if np.all(t >= lo) and np.all(t <= hi):       # no bound active: the QP's answer
+            return Allocation(t, b @ t, True, float(np.linalg.norm(b @ t - tau)))
     if np.all(hi == lo):
         t = lo
     else:
@@ -91,6 +99,8 @@ LINE_VARIABLES = [
     ("weight{i}", "parameter", 1.0, "1", "line {i} weight in T^T W T"),
     ("T{i}", "output", 0.0, "N", "line {i} tension reference"),
 ]
+FEED_THROUGH = ["X_d", "Z_d", "M_d", "x", "z"] + [f"p{i}_{c}" for i in range(1, N_LINES + 1)
+                                                 for c in "xz"]
 
 
 @register
@@ -107,13 +117,14 @@ class LineAllocation(NativeComponent):
         Real("M_d", "input", 0.0, "N.m", "desired pitch moment (bow down)"),
         Real("x", "input", 0.0, "m", "vessel centre of gravity x"),
         Real("z", "input", 0.0, "m", "vessel centre of gravity z"),
-        Real("X_a", "output", 0.0, "N", "achieved surge force"),
-        Real("Z_a", "output", 0.0, "N", "achieved heave force"),
-        Real("M_a", "output", 0.0, "N.m", "achieved pitch moment"),
-        Real("residual", "output", 0.0, "1", "||achieved - desired|| (N and N m mixed)"),
+        Real("X_a", "output", 0.0, "N", "achieved surge force", depends_on=FEED_THROUGH),
+        Real("Z_a", "output", 0.0, "N", "achieved heave force", depends_on=FEED_THROUGH),
+        Real("M_a", "output", 0.0, "N.m", "achieved pitch moment", depends_on=FEED_THROUGH),
+        Real("residual", "output", 0.0, "1", "||achieved - desired|| (N and N m mixed)",
+             depends_on=FEED_THROUGH),
         Boolean("feasible", "output", True, "the desired resultant is reproduced"),
         Real("infeasible_steps", "output", 0.0, "1", "steps with an infeasible demand"),
-    ] + per_line_variables(LINE_VARIABLES)
+    ] + per_line_variables(LINE_VARIABLES, outputs_depend_on=FEED_THROUGH)
 
     def check_parameters(self):
         n = self.n_lines

@@ -107,10 +107,12 @@ def line_wrench(r, u) -> tuple[float, float, float]:
     return (u[0], u[1], r[1] * u[0] - r[0] * u[1])
 
 
-def per_line_variables(specs) -> list:
+def per_line_variables(specs, outputs_depend_on=()) -> list:
     """Real variables repeated for lines 1..N_LINES: ``specs`` rows (name, causality,
-    start, unit, description) with ``{i}`` in name and description for the line number."""
-    return [Real(name.format(i=i), caus, start, unit, desc.format(i=i))
+    start, unit, description) with ``{i}`` in name and description for the line number;
+    outputs get direct feed-through from ``outputs_depend_on``."""
+    return [Real(name.format(i=i), caus, start, unit, desc.format(i=i),
+                 depends_on=outputs_depend_on if caus == "output" else ())
             for i in range(1, N_LINES + 1) for name, caus, start, unit, desc in specs]
 
 
