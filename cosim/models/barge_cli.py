@@ -36,10 +36,14 @@ def register(subparsers) -> None:
     f = sub.add_parser("frequency", help="DC gain and -3 dB bandwidth of every force -> "
                                          "velocity channel, modes, recommended sampling rate")
     f.add_argument("spec", help="a YAML file with matrices M (or M_rb + M_a), D, G at full "
-                                "scale, or 'barge_3dof' for MODELS.md section 3")
-    f.add_argument("--scale", type=POSITIVE, default=1.0, help="analyse at model scale "
-                   "1:SCALE (default 1, full scale)")
-    f.add_argument("--rho-ratio", type=POSITIVE, default=SEA_OVER_BASIN)
+                                "scale, 'barge_3dof' for MODELS.md section 3, or a scenario "
+                                "with a barge_3dof component")
+    f.add_argument("--component", help="the scenario's barge_3dof component (if several)")
+    f.add_argument("--scale", type=POSITIVE, default=None, help="analyse at model scale "
+                   "1:SCALE (default: the component's scale, else 1 = full scale)")
+    f.add_argument("--rho-ratio", type=POSITIVE, default=None,
+                   help=f"rho_full / rho_model (default: the component's, else "
+                        f"{SEA_OVER_BASIN})")
     f.add_argument("--safety-factor", type=POSITIVE, default=10.0, help="sampling rate = "
                    "factor x the highest frequency to resolve [Hz] (default 10)")
     f.add_argument("--wave-period", type=POSITIVE, default=None, help="full-scale wave "
@@ -65,13 +69,30 @@ def _scale(args) -> int:
     return 0
 
 
+def _is_scenario(path: str) -> bool:
+    from .frequency import read_yaml
+    doc = read_yaml(path)
+    return isinstance(doc, dict) and "components" in doc
+
+
 def _frequency(args) -> int:
     from .frequency import analyze, load_spec
     if args.plot:
         from cosim.analysis.plot import check_plot_path
         check_plot_path(args.plot)
-    spec = load_spec(args.spec)
-    froude = Froude(args.scale, args.rho_ratio)
+    params = {}
+    if args.spec.endswith((".yaml", ".yml")) and _is_scenario(args.spec):
+        from .frequency import scenario_vessel
+        spec, params = scenario_vessel(args.spec, args.component)
+    else:
+        spec = load_spec(args.spec)
+    scale = args.scale if args.scale is not None else params.get("scale", 1.0)
+    rho = (args.rho_ratio if args.rho_ratio is not None
+           else params.get("rho_ratio", SEA_OVER_BASIN))
+    try:
+        froude = Froude(scale, rho)
+    except ValueError as e:
+        raise UserError(str(e), args.spec) from None
     res = analyze(spec, froude, safety_factor=args.safety_factor,
                   wave_period_full=args.wave_period)
     if args.plot:

@@ -43,6 +43,36 @@ def load_spec(spec: str) -> VesselMatrices:
     default surge/heave/pitch), optional ``wave_period`` [s, full scale]."""
     if spec == "barge_3dof":
         return VesselMatrices.barge()
+    doc = read_yaml(spec)
+    if not isinstance(doc, dict):
+        raise UserError("expected a mapping with M, D, G", spec)
+    return _matrices(doc, spec)
+
+
+def scenario_vessel(path: str, component: str | None) -> tuple[VesselMatrices, dict]:
+    """The full-scale matrices and the parameters of a ``barge_3dof`` component of
+    scenario ``path`` (``component`` names it; needed if there are several)."""
+    doc = read_yaml(path)
+    comps = doc.get("components") if isinstance(doc, dict) else None
+    if not isinstance(comps, dict):
+        raise UserError("expected a scenario with components:", path)
+    barges = {k: v for k, v in comps.items()
+              if isinstance(v, dict) and v.get("type") == "barge_3dof"}
+    if component is None:
+        if not barges:
+            raise UserError("no barge_3dof component", path)
+        if len(barges) > 1:
+            raise UserError(f"{len(barges)} barge_3dof components ({', '.join(barges)}); "
+                            "name one with --component", path)
+        component = next(iter(barges))
+    if component not in barges:
+        raise UserError(f"no barge_3dof component '{component}' (have: "
+                        f"{', '.join(barges) or 'none'})", path)
+    params = barges[component].get("parameters") or {}
+    return VesselMatrices.barge(), params
+
+
+def read_yaml(spec: str):
     import yaml
     try:
         with open(spec, encoding="utf-8") as fh:
@@ -51,9 +81,10 @@ def load_spec(spec: str) -> VesselMatrices:
         raise UserError(f"cannot read: {e.strerror}", spec) from None
     except yaml.YAMLError as e:
         raise UserError(f"not valid YAML: {e}", spec) from None
-    if not isinstance(doc, dict):
-        raise UserError("expected a mapping with M, D, G", spec)
+    return doc
 
+
+def _matrices(doc: dict, spec: str) -> VesselMatrices:
     def matrix(key):
         if key not in doc:
             raise UserError(f"missing matrix '{key}'", spec)

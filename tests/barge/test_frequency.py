@@ -147,3 +147,18 @@ def test_scale_cli_both_ways(capsys):
     assert out["full"] == pytest.approx(1.55 * math.sqrt(70))
     assert cli.main(["scale", "--scale", "70", "--unit", "A", "--model", "1"]) == 2
     assert capsys.readouterr().err.startswith("error: --unit:")
+
+
+def test_cli_scenario_component_takes_its_scale(capsys):
+    from pathlib import Path
+    scen = Path(__file__).parents[2] / "scenarios" / "barge3dof_winches.yaml"
+    assert cli.main(["analyze", "frequency", str(scen), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["scale"] == 70.0
+    assert out["sampling_hz"] == pytest.approx(
+        analyze(VesselMatrices.barge(), Froude(70.0, 1.026))["sampling_hz"])
+    assert cli.main(["analyze", "frequency", str(scen), "--component", "alloc"]) == 2
+    assert "no barge_3dof component 'alloc'" in capsys.readouterr().err
+    case1 = scen.parent / "case1_steps.yaml"
+    assert cli.main(["analyze", "frequency", str(case1)]) == 2
+    assert "no barge_3dof component" in capsys.readouterr().err
