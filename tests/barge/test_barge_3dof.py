@@ -151,3 +151,29 @@ def test_slack_line_does_not_push():
 def test_bad_scale_is_refused():
     with pytest.raises(ValueError, match="scale must be"):
         registry.create("barge_3dof", "b", {"scale": 0.0})
+
+
+def test_model_scale_run_is_the_full_scale_run_froude_scaled():
+    """The same manoeuvre at 1:70 and at full scale: forces, moments and the step scale
+    by Froude, and the motions then agree exactly (x, z by lambda, theta by 1, time by
+    sqrt(lambda)) - only if every matrix entry is scaled by its own units."""
+    f = Froude(LAM, 1.026)
+    model = barge(z0=0.01, theta0=0.01)
+    full = registry.create("barge_3dof", "full", {"scale": 1.0, "z0": 0.01 * LAM,
+                                                  "theta0": 0.01})
+    full.setup_experiment(0.0)
+    full.enter_initialization_mode()
+    full.exit_initialization_mode()
+    h = 0.01
+    for k in range(400):
+        w = 2 * math.pi * k * h / 0.84
+        model.X, model.Z, model.M = 3 * math.cos(w), 8 * math.sin(w), 0.4 * math.sin(w + 1)
+        full.X, full.Z = model.X * f.force, model.Z * f.force
+        full.M = model.M * f.quantity_factor("moment")
+        model.do_step(k * h, h)
+        full.do_step(k * h * f.time, h * f.time)
+    assert (full.x, full.z, full.theta) == pytest.approx(
+        (model.x * LAM, model.z * LAM, model.theta), rel=1e-9, abs=1e-12)
+    assert (full.vx, full.vz, full.omega) == pytest.approx(
+        (model.vx * f.velocity, model.vz * f.velocity,
+         model.omega * f.quantity_factor("angular_velocity")), rel=1e-9, abs=1e-12)
