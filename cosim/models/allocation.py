@@ -88,8 +88,16 @@ def _polish(b, tau, t, lo, hi):
 
 
 def configuration(arms, directions) -> np.ndarray:
-    """B (3 x N) from per-line arms r = (r_x, r_z) and unit directions u."""
+    """B (3 x N) from per-line arms r = (r_x, r_z) and unit directions u (vertical plane)."""
     return np.array([line_wrench(r, u) for r, u in zip(arms, directions)]).T
+
+
+def configuration_6dof(arms, directions) -> np.ndarray:
+    """B (6 x N) for [X, Y, Z, K, M, N] from 3-D arms r and unit directions u: each
+    column [u, r x u].  (Its y row and pitch sign follow the right-handed x-y-z axes:
+    the vertical-plane pitch of :func:`configuration` is the 6-DOF M with y to port.)"""
+    return np.array([np.concatenate([u, np.cross(r, u)])
+                     for r, u in zip(np.asarray(arms, float), np.asarray(directions, float))]).T
 
 
 LINE_VARIABLES = [

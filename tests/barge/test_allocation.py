@@ -125,3 +125,29 @@ def test_component_bad_parameters():
         registry.create("line_allocation", "a", {"n_lines": 7})
     with pytest.raises(ValueError, match="T_min"):
         registry.create("line_allocation", "a", {"T_min": 5.0, "T_max": 1.0})
+
+
+def test_six_dof_spread_and_plane_consistency():
+    """General 6-DOF: eight lines from the corners of a box to points below and out;
+    a feasible wrench is reproduced within bounds; and the vertical-plane B is the
+    6-DOF one's X, Z, M rows for lines in the x-z plane (y to port, pitch bow down)."""
+    from cosim.models.allocation import configuration_6dof
+    rng = np.random.default_rng(6)
+    corners = np.array([[sx * 0.6, sy * 0.2, -0.04] for sx in (1, -1) for sy in (1, -1)
+                        for _ in range(2)])
+    ends = np.array([c * [4, 6, 1] + [rng.uniform(-1, 1), rng.uniform(-1, 1), -3.0]
+                     for c in corners])
+    dirs = (ends - corners) / np.linalg.norm(ends - corners, axis=1)[:, None]
+    b6 = configuration_6dof(corners, dirs)
+    for _ in range(20):
+        t0 = rng.uniform(10.0, 50.0, 8)
+        tau = b6 @ t0                                  # feasible by construction
+        a = allocate(b6, tau, 5.0, 60.0)
+        assert a.feasible and np.all(a.tensions >= 5.0) and np.all(a.tensions <= 60.0)
+        np.testing.assert_allclose(a.achieved, tau, atol=1e-7 * np.abs(tau).max())
+        assert a.tensions @ a.tensions <= t0 @ t0 * (1 + 1e-9)     # min norm
+    arms2 = [(0.6, -0.04), (-0.5, 0.03)]
+    dirs2 = [(0.6, -0.8), (-0.8, -0.6)]
+    b3 = configuration(arms2, dirs2)
+    b6p = configuration_6dof([(x, 0, z) for x, z in arms2], [(x, 0, z) for x, z in dirs2])
+    np.testing.assert_allclose(b3, b6p[[0, 2, 4]], atol=1e-15)
