@@ -21,8 +21,9 @@ Lines: up to :data:`N_LINES` lines, line i pulls with tension ``T<i>`` >= 0 [N] 
 negative input is taken as 0: a line cannot push) from the body point
 (``a<i>_x``, ``a<i>_z``) towards its fixed earth point (``w<i>_x``, ``w<i>_z``) - the
 fairlead or winch; the direction is recomputed from the geometry at the start of every
-step (the only non-linear part, held over the step).  A line with both earth
-coordinates 0 and tension 0 is unused.  Outputs per line: the attachment point's
+step (the only non-linear part, held over the step).  A line whose four
+coordinates a<i>_x, a<i>_z, w<i>_x, w<i>_z are all 0 is unused; a tension on it stops the run (ComponentError), it is not
+dropped silently.  Outputs per line: the attachment point's
 position and velocity (what a mooring simulator and a winch need) and its length.
 
 Matrices: the section-3 panel-code values at full scale, converted entry by entry by
@@ -38,7 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm
 
-from ..component import NativeComponent, Real
+from ..component import ComponentError, NativeComponent, Real
 from ..registry import register
 from ..scaling import DOF_3, SEA_OVER_BASIN, Froude
 
@@ -195,6 +196,11 @@ class Barge3dof(NativeComponent):
     def generalised_force(self) -> np.ndarray:
         """[X, Z, M] now: external inputs plus every line's pull at its attachment."""
         f = np.array([self.X, self.Z, self.M], dtype=float)
+        for i in range(1, N_LINES + 1):
+            if i not in self._lines and getattr(self, f"T{i}") > 0:
+                raise ComponentError(f"line {i} has tension {getattr(self, f'T{i}')} N but "
+                                     f"no geometry (set a{i}_x/a{i}_z and w{i}_x/w{i}_z)",
+                                     self.name, self.time)
         for i in self._lines:
             t = max(0.0, getattr(self, f"T{i}"))
             _, _, r, u, _ = self.line_geometry(i)

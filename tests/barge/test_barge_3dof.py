@@ -177,3 +177,10 @@ def test_model_scale_run_is_the_full_scale_run_froude_scaled():
     assert (full.vx, full.vz, full.omega) == pytest.approx(
         (model.vx * f.velocity, model.vz * f.velocity,
          model.omega * f.quantity_factor("angular_velocity")), rel=1e-9, abs=1e-12)
+
+
+def test_tension_on_a_line_without_geometry_stops_the_step():
+    from cosim.component import ComponentError
+    b = barge(T2=3.0)
+    with pytest.raises(ComponentError, match="line 2 has tension 3.0 N but no geometry"):
+        b.do_step(0.0, 0.01)
