@@ -21,10 +21,10 @@ Lines: up to :data:`N_LINES` lines, line i pulls with tension ``T<i>`` >= 0 [N] 
 negative input is taken as 0: a line cannot push) from the body point
 (``a<i>_x``, ``a<i>_z``) towards its fixed earth point (``w<i>_x``, ``w<i>_z``) - the
 fairlead or winch; the direction is recomputed from the geometry at the start of every
-step (the only non-linear part, held over the step).  A line whose four
-coordinates a<i>_x, a<i>_z, w<i>_x, w<i>_z are all 0 is unused; a tension on it stops the run (ComponentError), it is not
-dropped silently.  Outputs per line: the attachment point's
-position and velocity (what a mooring simulator and a winch need) and its length.
+step (the only non-linear part, held over the step).  A line whose four coordinates
+a<i>_x, a<i>_z, w<i>_x, w<i>_z are all 0 is unused; a tension on it stops the run
+(ComponentError) instead of being dropped silently.  Outputs per line: the attachment
+point's position and velocity (what a mooring simulator and a winch need), its length.
 
 Matrices: the section-3 panel-code values at full scale, converted entry by entry by
 :meth:`cosim.scaling.Froude.matrix_to_model` (rotational DOFs add a power of length per
