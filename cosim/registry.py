@@ -15,7 +15,7 @@ from typing import Any, Callable, Mapping
 from .component import Component, ModelDescription
 
 # modules that define built-in component types
-BUILTIN_MODULES = ("cosim.signals", "cosim.blocks", "cosim.models")
+BUILTIN_MODULES = ("cosim.signals", "cosim.blocks", "cosim.models", "cosim.delay")
 
 _types: dict[str, type] = {}
 _loaded = False

@@ -1,0 +1,16 @@
+"""Loop delay: measure it, inject it, compensate it (issue 13).
+
+Components (registered on import, like :mod:`cosim.models`):
+
+* ``pure_delay`` (:mod:`.transport`): y(t) = u(t - delay), fractional delays by linear
+  interpolation between samples;
+* ``first_order_lag`` (:mod:`.transport`): T dy/dt + y = u, exact for a piecewise linear u;
+* ``multisine`` (:mod:`.multisine`): sum of sines at whole harmonics of a period, seeded
+  random phases (the actuator benchmark's reference);
+* ``delay_estimator`` (:mod:`.estimator`): online delay from a reference to a measured
+  signal by cross-correlation over a sliding window;
+* ``poly_predictor`` (:mod:`.predictor`): polynomial extrapolation (order 1-3) of a
+  motion ahead by a configured or estimated delay.
+"""
+
+from . import estimator, multisine, predictor, transport  # noqa: F401  (registration)

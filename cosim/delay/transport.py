@@ -1,0 +1,79 @@
+"""Transport blocks for delay studies: a pure (transport) delay and a first-order lag.
+
+Both see their input as a sequence of samples, one per communication point (the value
+the master wrote before the step), and treat it as linear between samples.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+from ..component import NativeComponent, Real
+from ..registry import register
+
+
+@register
+class PureDelay(NativeComponent):
+    """y(t) = u(t - delay) [same unit as u]; before the start, y = the first input.
+
+    ``delay`` [s] >= 0 need not be a whole number of steps: the output is linearly
+    interpolated between the two samples around t - delay (for a fractional delay this
+    is also a mild low-pass).  The step size must stay constant.  ``y`` is declared
+    feed-through from ``u`` (it is for a delay below one step).
+    """
+
+    type_name = "pure_delay"
+    variables = [Real("delay", "parameter", 0.0, "s", "transport delay (>= 0)"),
+                 Real("u", "input", 0.0, description="input"),
+                 Real("y", "output", 0.0, description="delayed input", depends_on=("u",))]
+
+    def check_parameters(self):
+        if not (math.isfinite(self.delay) and self.delay >= 0):
+            raise ValueError(f"delay must be a time >= 0 s, got {self.delay}")
+
+    def initialize(self):
+        self._buf = None  # sized on the first step, when the step is known
+        self._first = self.u
+        self.y = self.u
+
+    def step(self, t, dt):
+        if self._buf is None:
+            steps = self.delay / dt
+            self._n = int(math.floor(steps + 1e-9))
+            self._frac = max(0.0, steps - self._n)
+            self._buf = deque([self._first] * (self._n + 2), maxlen=self._n + 2)
+        buf = self._buf
+        buf.append(self.u)
+        # buf[-1] = u now, buf[-1 - n] = u n steps ago
+        a, b = buf[-1 - self._n], buf[-2 - self._n]
+        self.y = (1.0 - self._frac) * a + self._frac * b
+
+
+@register
+class FirstOrderLag(NativeComponent):
+    """T dy/dt + y = K u, starting in steady state (y = K u).
+
+    Exact for an input linear between successive samples (``T`` [s] > 0, ``K`` gain).
+    Transfer function K / (1 + j w T): amplitude K / sqrt(1 + (w T)^2), phase -atan(w T).
+    """
+
+    type_name = "first_order_lag"
+    variables = [Real("T", "parameter", 0.1, "s", "time constant (> 0)"),
+                 Real("K", "parameter", 1.0, description="static gain"),
+                 Real("u", "input", 0.0), Real("y", "output", 0.0)]
+
+    def check_parameters(self):
+        if not (math.isfinite(self.T) and self.T > 0):
+            raise ValueError(f"T must be a time > 0 s, got {self.T}")
+
+    def initialize(self):
+        self.y = self.K * self.u
+        self._u0 = self.u
+
+    def step(self, t, dt):
+        a = math.exp(-dt / self.T)
+        u0, u1 = self._u0, self.u
+        r = (u1 - u0) / dt
+        self.y = a * self.y + self.K * ((1.0 - a) * u0 + r * (dt - self.T * (1.0 - a)))
+        self._u0 = u1
