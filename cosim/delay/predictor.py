@@ -12,6 +12,11 @@ to [0, ``max_delay``].  For x = A sin(w t) the error is at most
 A w^(p+1) prod_j (tau + j h) / (p+1)!  (the Lagrange remainder), ~ A (w tau)^(p+1) / (p+1)!
 when h << tau: small for w tau << 1, and growing with the order when w tau > 1.
 Until p + 1 samples are in, a lower order is used.
+
+The weights grow fast with tau / h (order 3 at tau = 20 h: |w| up to ~1800), so the
+predictor amplifies step-to-step content: in the test hybrid loop (tests/delay) order
+3 at 20 ms / 1 ms made a velocity-coupled loop diverge where orders 1-2 reduced the
+error 13x and 210x.  Prefer order 1-2 unless tau is a few steps.
 """
 
 from __future__ import annotations

@@ -1,0 +1,89 @@
+"""Delay compensation: polynomial extrapolation against its analytic error, and in a loop."""
+
+import math
+
+import numpy as np
+import pytest
+
+from cosim import registry
+from cosim.delay.predictor import lagrange_weights
+from cosim.master import System
+
+from loops import hybrid_order, hybrid_system, run
+
+
+def sine_prediction_error(order, tau, h=1e-3, f=1.0, stop=3.0):
+    s = System()
+    s.add("src", registry.create("sine", "src", {"period": 1.0 / f, "amplitude": 1.0}))
+    s.add("pred", registry.create("poly_predictor", "pred", {"order": order, "delay": tau}))
+    s.connect("src.y", "pred.x")
+    df = run(s, ["pred.x_pred"], h=h, stop=stop)
+    df = df[df.time > 0.5]
+    exact = np.sin(2 * math.pi * f * (df.time + tau))
+    return float(np.abs(df["pred.x_pred"] - exact).max())
+
+
+@pytest.mark.parametrize("order", [1, 2, 3])
+@pytest.mark.parametrize("tau", [0.010, 0.020, 0.040])
+def test_sine_extrapolation_error_is_the_lagrange_remainder(order, tau):
+    """max |x_pred - x(t + tau)| = w^(p+1) prod_j (tau + j h) / (p+1)! to first order."""
+    h, w = 1e-3, 2 * math.pi
+    bound = w ** (order + 1) * math.prod(tau + j * h for j in range(order + 1)) \
+        / math.factorial(order + 1)
+    err = sine_prediction_error(order, tau, h)
+    # the remainder's derivative varies over the span (w (tau + p h) <= 0.27 rad here)
+    assert 0.8 * bound <= err <= bound * (1 + 1e-6), (err, bound)
+
+
+def test_higher_order_is_better_while_w_tau_is_small_and_zero_delay_is_identity():
+    errs = [sine_prediction_error(p, 0.02) for p in (1, 2, 3)]
+    assert errs[0] > 10 * errs[1] > 100 * errs[2]
+    assert sine_prediction_error(2, 0.0) < 1e-12
+
+
+def test_lagrange_weights_reproduce_polynomials_exactly():
+    h, tau = 0.01, 0.037
+    for order in (1, 2, 3):
+        w = lagrange_weights(order, tau, h)
+        for deg in range(order + 1):
+            samples = [(-j * h) ** deg for j in range(order + 1)]
+            assert sum(a * b for a, b in zip(w, samples)) == pytest.approx(tau ** deg, abs=1e-14)
+
+
+def rms(a):
+    return float(np.sqrt(np.mean(np.square(a))))
+
+
+def hybrid_errors(delay, predictor=None, estimator=None, stop=40.0):
+    """RMS (force, heave) error against the undelayed loop, after 10 s of settling."""
+    names = ["moor.F", "body.x"]
+    s0 = hybrid_system(0.0)
+    ref = run(s0, names, stop=stop, order=hybrid_order(s0))
+    s = hybrid_system(delay, predictor, estimator)
+    df = run(s, names + (["est.delay"] if estimator else []), stop=stop, order=hybrid_order(s))
+    m = df.time > 10.0
+    out = {"force": rms(df["moor.F"][m] - ref["moor.F"][m]),
+           "heave": rms(df["body.x"][m] - ref["body.x"][m])}
+    if estimator:
+        out["delay"] = float(df["est.delay"].iloc[-1])
+    return out
+
+
+def test_compensation_reduces_force_and_heave_error_of_a_20ms_delay():
+    """Fixed seed (wave phases 7). Measured: uncompensated force 0.26 N / heave 1.4 mm
+    rms error; order 1: 0.020 N / 0.096 mm; order 2: 0.0012 N / 0.005 mm."""
+    none = hybrid_errors(0.02)
+    p1 = hybrid_errors(0.02, {"order": 1, "delay": 0.02})
+    p2 = hybrid_errors(0.02, {"order": 2, "delay": 0.02})
+    assert none["force"] > 0.1 and none["heave"] > 5e-4       # the delay does matter
+    for key in ("force", "heave"):
+        assert p1[key] < none[key] / 5
+        assert p2[key] < p1[key] / 5
+
+
+def test_adaptive_compensation_follows_the_estimated_delay():
+    """The predictor takes tau from a delay_estimator (x_pred sent vs x delivered)."""
+    none = hybrid_errors(0.02)
+    ad = hybrid_errors(0.02, {"order": 2, "adaptive": 1}, {"window": 4.0, "max_delay": 0.1})
+    assert abs(ad["delay"] - 0.02) < 1e-4
+    assert ad["force"] < none["force"] / 20 and ad["heave"] < none["heave"] / 20
