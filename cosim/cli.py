@@ -23,7 +23,7 @@ from .errors import UserError
 from .timebase import MAX_SECONDS
 
 PLUGINS = ("cosim.fmi.cli", "cosim.bus.cli", "cosim.device.cli", "cosim.analysis.cli",
-           "cosim.models.mooring_cli", "cosim.sweep.cli")
+           "cosim.models.mooring_cli", "cosim.sweep.cli", "cosim.delay.cli")
 
 
 def number_option(low: float, high: float, what: str, integer: bool = False):

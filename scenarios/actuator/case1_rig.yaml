@@ -1,0 +1,50 @@
+name: actuator_case1_rig
+description: >
+  Actuator benchmark of the simulated case-1 rig (no mass, no heave): the rig, gains and
+  force ring of case1_steps, driven by a multisine force reference of 10 sines of
+  0.1 N (0.1-2 Hz, harmonics of 1/10 s) about 5 N.  'cosim bench actuator' reports the
+  amplitude ratio and phase of ring.f_meas against ref.y.
+start: 0.0
+stop: 32.0
+base_step: 0.001
+algorithm: gauss-seidel
+order: [wave, ref, winch, vessel, ring, observer, ctrl]
+components:
+  wave:
+    type: wave_sine
+    parameters: {amplitude: 0.0}
+  ref:
+    type: multisine
+    parameters: {period: 10.0, f_min: 0.1, f_max: 2.0, count: 10, amplitude: 0.1, offset: 5.0, seed: 1}
+  winch:
+    type: motor_winch
+    # about 5.7 N at the start: T = k1 k_line / (k1 + k_line) (x0 + l_w - z - y0)
+    parameters: {parameter_set: datasheet, l_start: 0.1142}
+  vessel:
+    type: heave_vessel
+    parameters: {m: 0.0, k1: 50.0, x0: 0.8, y0: 0.3}
+  ring:
+    type: force_ring
+    parameters: {noise_std: 0.02, quantization: 0.001, seed: 1}
+  observer:
+    type: force_observer
+    parameters: {parameter_set: datasheet, m: 0.0, k1: 50.0, x0: 0.8, y0: 0.3, omega_o: 60.0}
+  ctrl:
+    type: force_controller
+    parameters: {kp: 7.0, ki: 0.0, kd: 0.0}
+connections:
+  - wave.z -> vessel.z_osc
+  - wave.z -> observer.z_meas
+  - winch.l_w -> vessel.l_w
+  - winch.v_w -> vessel.v_w
+  - vessel.T -> winch.T
+  - vessel.T -> ring.f
+  - ring.f_meas -> observer.f_meas
+  - ref.y -> ctrl.f_ref
+  - observer.f_hat -> ctrl.f_fb
+  - ctrl.u -> winch.u
+  - ctrl.u -> observer.u
+record:
+  variables: [ref.y, vessel.T, ring.f_meas, observer.f_hat, ctrl.u]
+expect:
+  - {name: "line never pushes", metric: min, signal: vessel.T, min: 0.0}
