@@ -10,7 +10,12 @@ Components (registered on import, like :mod:`cosim.models`):
 * ``delay_estimator`` (:mod:`.estimator`): online delay from a reference to a measured
   signal by cross-correlation over a sliding window;
 * ``poly_predictor`` (:mod:`.predictor`): polynomial extrapolation (order 1-3) of a
-  motion ahead by a configured or estimated delay.
+  motion ahead by a configured or estimated delay;
+* ``energy_monitor`` (:mod:`.energy`): energy a delayed force loop injects beyond the
+  reference, with an alarm.
+
+``cosim bench actuator`` (:mod:`.cli`, analysis in :mod:`cosim.analysis.actuator`) is
+the actuator benchmark.
 """
 
-from . import estimator, multisine, predictor, transport  # noqa: F401  (registration)
+from . import energy, estimator, multisine, predictor, transport  # noqa: F401  (registration)

@@ -70,14 +70,17 @@ class SpringDamper(NativeComponent):
         self.initialize()
 
 
-def hybrid_system(delay=0.0, predictor=None, adaptive_estimator=None, seed=7):
+def hybrid_system(delay=0.0, predictor=None, adaptive_estimator=None, seed=7, moor=None,
+                  monitor=None):
     """The hybrid loop; ``predictor``: poly_predictor parameters (None: no compensation);
-    ``adaptive_estimator``: delay_estimator parameters feeding the predictor's tau."""
+    ``adaptive_estimator``: delay_estimator parameters feeding the predictor's tau;
+    ``moor``: SpringDamper parameters; ``monitor``: energy_monitor parameters (it
+    compares moor.F with ``ref_moor``, the same mooring on the undelayed motion)."""
     s = System()
     s.add("wave", registry.create("multisine", "wave", {
         "period": 40.0, "f_min": 0.3, "f_max": 1.5, "count": 8, "amplitude": 2.0, "seed": seed}))
     s.add("body", HeaveBody("body"))
-    s.add("moor", SpringDamper("moor"))
+    s.add("moor", SpringDamper("moor", moor))
     s.connect("wave.y", "body.f_wave")
     s.connect("moor.F", "body.f_moor")
     x, v = "body.x", "body.v"
@@ -97,10 +100,18 @@ def hybrid_system(delay=0.0, predictor=None, adaptive_estimator=None, seed=7):
         s.connect(x, "est.ref")
         s.connect("act_x.y", "est.meas")
         s.connect("est.delay", "pred.tau")
+    if monitor is not None:
+        s.add("ref_moor", SpringDamper("ref_moor", moor))
+        s.add("mon", registry.create("energy_monitor", "mon", monitor))
+        s.connect("body.x", "ref_moor.x")
+        s.connect("body.v", "ref_moor.v")
+        s.connect("moor.F", "mon.f_meas")
+        s.connect("ref_moor.F", "mon.f_ref")
+        s.connect("body.v", "mon.v")
     return s
 
 
-HYBRID_ORDER = ["wave", "body", "pred", "act_x", "act_v", "moor", "est"]
+HYBRID_ORDER = ["wave", "body", "pred", "act_x", "act_v", "moor", "est", "ref_moor", "mon"]
 
 
 def hybrid_order(system):
