@@ -3,12 +3,13 @@ description: >
   Actuator benchmark of the simulated case-1 rig (no mass, no heave): the rig, gains and
   force ring of case1_steps, driven by a multisine force reference of 10 sines of
   0.1 N (0.1-2 Hz, harmonics of 1/10 s) about 5 N.  'cosim bench actuator' reports the
-  amplitude ratio and phase of ring.f_meas against ref.y.
+  amplitude ratio and phase of ring.f_meas against ref.y; est records the online
+  delay estimate (cross-correlation) as the signal est.delay.
 start: 0.0
 stop: 32.0
 base_step: 0.001
 algorithm: gauss-seidel
-order: [wave, ref, winch, vessel, ring, observer, ctrl]
+order: [wave, ref, winch, vessel, ring, observer, ctrl, est]
 components:
   wave:
     type: wave_sine
@@ -32,7 +33,12 @@ components:
   ctrl:
     type: force_controller
     parameters: {kp: 7.0, ki: 0.0, kd: 0.0}
+  est:
+    type: delay_estimator     # online: measured force behind the reference, 2 s window
+    parameters: {window: 2.0, max_delay: 0.1, update_every: 10}
 connections:
+  - ref.y -> est.ref
+  - ring.f_meas -> est.meas
   - wave.z -> vessel.z_osc
   - wave.z -> observer.z_meas
   - winch.l_w -> vessel.l_w
@@ -45,6 +51,7 @@ connections:
   - ctrl.u -> winch.u
   - ctrl.u -> observer.u
 record:
-  variables: [ref.y, vessel.T, ring.f_meas, observer.f_hat, ctrl.u]
+  variables: [ref.y, vessel.T, ring.f_meas, observer.f_hat, ctrl.u, est.delay, est.rho]
 expect:
   - {name: "line never pushes", metric: min, signal: vessel.T, min: 0.0}
+  - {name: "online delay estimate (s)", metric: mean, signal: est.delay, window: [4.0, 32.0], min: 0.025, max: 0.035}
