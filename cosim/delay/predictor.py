@@ -52,11 +52,11 @@ class PolyPredictor(NativeComponent):
              variability="tunable"),
         Integer("adaptive", start=0, description="1: take tau from the input tau"),
         Real("max_delay", "parameter", 0.2, "s", "tau is clipped to [0, max_delay]"),
-        Real("x", "input", 0.0, "m", "motion (e.g. heave)"),
-        Real("v", "input", 0.0, "m/s", "second channel (e.g. heave velocity)"),
+        Real("x", "input", 0.0, "", "signal to predict (e.g. heave [m], a force [N])"),
+        Real("v", "input", 0.0, "", "second channel (e.g. heave velocity [m/s])"),
         Real("tau", "input", 0.0, "s", "estimated delay (adaptive = 1)"),
-        Real("x_pred", "output", 0.0, "m", "x predicted tau ahead", depends_on=("x", "tau")),
-        Real("v_pred", "output", 0.0, "m/s", "v predicted tau ahead", depends_on=("v", "tau")),
+        Real("x_pred", "output", 0.0, "", "x predicted tau ahead", depends_on=("x", "tau")),
+        Real("v_pred", "output", 0.0, "", "v predicted tau ahead", depends_on=("v", "tau")),
     ]
 
     def check_parameters(self):

@@ -106,3 +106,18 @@ def test_cli_bench_actuator_needs_a_multisine_reference(tmp_path):
     p = cosim("bench", "actuator", str(PLANT), "--meas", "nope.y",
               "-o", str(tmp_path / "out"), cwd=tmp_path)
     assert p.returncode == 2 and "error: --meas: " in p.stderr, p.stderr
+
+
+def test_the_rig_benchmark_and_its_compensation(tmp_path):
+    """Simulated case-1 rig: ~22 deg lag at 2 Hz; with the reference advanced by the
+    identified lag + delay (31 ms, order-2 predictor), within 5 deg over 0.1-2 Hz."""
+    from cosim.analysis.actuator import benchmark
+    rig = benchmark(ROOT / "scenarios/actuator/case1_rig.yaml", out_dir=tmp_path / "a",
+                    plot=False)
+    comp = benchmark(ROOT / "scenarios/actuator/case1_rig_compensated.yaml",
+                     out_dir=tmp_path / "b", plot=False)
+    assert rig["exit_code"] == 0 and comp["exit_code"] == 0     # incl. the online estimate
+    assert rig["max_phase_lag_deg"] > 15.0                     # measured 21.7
+    fit = rig["lag_delay_fit"]
+    assert 0.020 < fit["T"] + fit["tau"] < 0.040               # measured 24.2 + 6.6 ms
+    assert max(abs(p) for p in comp["phase_deg"]) < 5.0         # measured 1.1
