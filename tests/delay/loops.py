@@ -73,7 +73,8 @@ class SpringDamper(NativeComponent):
 def hybrid_system(delay=0.0, predictor=None, adaptive_estimator=None, seed=7, moor=None,
                   monitor=None):
     """The hybrid loop; ``predictor``: poly_predictor parameters (None: no compensation);
-    ``adaptive_estimator``: delay_estimator parameters feeding the predictor's tau;
+    ``adaptive_estimator``: delay_estimator parameters (motion sent vs delivered),
+    feeding the predictor's tau if there is one;
     ``moor``: SpringDamper parameters; ``monitor``: energy_monitor parameters (it
     compares moor.F with ``ref_moor``, the same mooring on the undelayed motion)."""
     s = System()
@@ -99,7 +100,8 @@ def hybrid_system(delay=0.0, predictor=None, adaptive_estimator=None, seed=7, mo
         s.add("est", registry.create("delay_estimator", "est", adaptive_estimator))
         s.connect(x, "est.ref")
         s.connect("act_x.y", "est.meas")
-        s.connect("est.delay", "pred.tau")
+        if predictor is not None:
+            s.connect("est.delay", "pred.tau")
     if monitor is not None:
         s.add("ref_moor", SpringDamper("ref_moor", moor))
         s.add("mon", registry.create("energy_monitor", "mon", monitor))

@@ -10,7 +10,7 @@ from cosim import registry
 from cosim.delay.estimator import xcorr_delay
 from cosim.device.bridge import make_bridge
 
-from loops import delayed_signal_system, run
+from loops import delayed_signal_system, hybrid_order, hybrid_system, run
 
 
 @pytest.mark.parametrize("delay", [0.010, 0.020, 0.040])
@@ -19,6 +19,15 @@ def test_estimate_of_a_pure_delay_in_a_simulated_loop(delay):
     assert abs(df["est.delay"].iloc[-1] - delay) < 1e-3
     assert abs(df["est.delay"].iloc[-1] - delay) < 1e-5     # whole steps: found exactly
     assert df["est.rho"].iloc[-1] > 0.999
+
+
+@pytest.mark.parametrize("delay", [0.010, 0.020, 0.040])
+def test_estimate_inside_a_closed_hybrid_loop(delay):
+    """The motion sent to the delayed actuator vs the motion it delivers, in the loop."""
+    s = hybrid_system(delay, adaptive_estimator={"window": 4.0, "max_delay": 0.1})
+    df = run(s, ["est.delay", "est.rho"], stop=12.0, order=hybrid_order(s))
+    assert abs(df["est.delay"].iloc[-1] - delay) < 1e-4
+    assert df["est.rho"].iloc[-1] > 0.99
 
 
 def test_a_fractional_delay_is_refined_below_one_step():
