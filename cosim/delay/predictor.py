@@ -71,7 +71,7 @@ class PolyPredictor(NativeComponent):
     def initialize(self):
         self._xs = deque([self.x], maxlen=self.order + 1)
         self._vs = deque([self.v], maxlen=self.order + 1)
-        self._h = None
+        self._key = None
         self.x_pred, self.v_pred = self.x, self.v
 
     def step(self, t, dt):
@@ -79,6 +79,9 @@ class PolyPredictor(NativeComponent):
         self._vs.appendleft(self.v)
         tau = self.tau if self.adaptive else self.delay
         tau = min(max(tau, 0.0), self.max_delay)
-        w = lagrange_weights(len(self._xs) - 1, tau, dt)
+        key = (len(self._xs) - 1, tau, dt)
+        if key != self._key:                 # weights change only with tau (adaptive)
+            self._key, self._w = key, lagrange_weights(*key)
+        w = self._w
         self.x_pred = sum(wj * xj for wj, xj in zip(w, self._xs))
         self.v_pred = sum(wj * vj for wj, vj in zip(w, self._vs))
