@@ -5,6 +5,7 @@ Components (registered on import, like :mod:`cosim.models`):
 * ``pure_delay`` (:mod:`.transport`): y(t) = u(t - delay), fractional delays by linear
   interpolation between samples;
 * ``first_order_lag`` (:mod:`.transport`): T dy/dt + y = u, exact for a piecewise linear u;
+  ``lead_lag``: its band-limited inverse (1 + s T) / (1 + s T_f), a feedforward;
 * ``multisine`` (:mod:`.multisine`): sum of sines at whole harmonics of a period, seeded
   random phases (the actuator benchmark's reference);
 * ``delay_estimator`` (:mod:`.estimator`): online delay from a reference to a measured

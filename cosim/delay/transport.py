@@ -1,4 +1,5 @@
-"""Transport blocks for delay studies: a pure (transport) delay and a first-order lag.
+"""Transport blocks for delay studies: a pure (transport) delay, a first-order lag and
+its band-limited inverse (a lead-lag).
 
 Both see their input as a sequence of samples, one per communication point (the value
 the master wrote before the step), and treat it as linear between samples.
@@ -50,6 +51,19 @@ class PureDelay(NativeComponent):
         self.y = (1.0 - self._frac) * a + self._frac * b
 
 
+def lag_step(y: float, u0: float, u1: float, T: float, dt: float) -> float:
+    """y after dt of T y' + y = u, u linear from u0 to u1 over the step (exact)."""
+    a = math.exp(-dt / T)
+    return a * y + (1.0 - a) * u0 + (u1 - u0) / dt * (dt - T * (1.0 - a))
+
+
+def _positive_time(comp, *keys):
+    for key in keys:
+        v = getattr(comp, key)
+        if not (math.isfinite(v) and v > 0):
+            raise ValueError(f"{key} must be a time > 0 s, got {v}")
+
+
 @register
 class FirstOrderLag(NativeComponent):
     """T dy/dt + y = K u, starting in steady state (y = K u).
@@ -64,16 +78,41 @@ class FirstOrderLag(NativeComponent):
                  Real("u", "input", 0.0), Real("y", "output", 0.0)]
 
     def check_parameters(self):
-        if not (math.isfinite(self.T) and self.T > 0):
-            raise ValueError(f"T must be a time > 0 s, got {self.T}")
+        _positive_time(self, "T")
 
     def initialize(self):
         self.y = self.K * self.u
         self._u0 = self.u
 
     def step(self, t, dt):
-        a = math.exp(-dt / self.T)
-        u0, u1 = self._u0, self.u
-        r = (u1 - u0) / dt
-        self.y = a * self.y + self.K * ((1.0 - a) * u0 + r * (dt - self.T * (1.0 - a)))
-        self._u0 = u1
+        self.y = lag_step(self.y, self.K * self._u0, self.K * self.u, self.T, dt)
+        self._u0 = self.u
+
+
+@register
+class LeadLag(NativeComponent):
+    """y = (1 + j w T) / (1 + j w T_f) u: the inverse of a first-order lag T, band-limited
+    by T_f (a feedforward for identified actuator dynamics; T_f < T gives a lead).
+
+    Computed as y = (T/T_f) u + (1 - T/T_f) z with T_f z' + z = u (exact for u linear
+    between samples); starts in steady state (y = u).
+    """
+
+    type_name = "lead_lag"
+    variables = [Real("T", "parameter", 0.05, "s", "lag to cancel (> 0)"),
+                 Real("T_f", "parameter", 0.005, "s", "band limit (> 0)"),
+                 Real("u", "input", 0.0),
+                 Real("y", "output", 0.0, depends_on=("u",))]
+
+    def check_parameters(self):
+        _positive_time(self, "T", "T_f")
+
+    def initialize(self):
+        self._z = self._u0 = self.u
+        self.y = self.u
+
+    def step(self, t, dt):
+        self._z = lag_step(self._z, self._u0, self.u, self.T_f, dt)
+        self._u0 = self.u
+        r = self.T / self.T_f
+        self.y = r * self.u + (1.0 - r) * self._z

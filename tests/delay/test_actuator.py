@@ -110,7 +110,8 @@ def test_cli_bench_actuator_needs_a_multisine_reference(tmp_path):
 
 def test_the_rig_benchmark_and_its_compensation(tmp_path):
     """Simulated case-1 rig: ~22 deg lag at 2 Hz; with the reference advanced by the
-    identified lag + delay (31 ms, order-2 predictor), within 5 deg over 0.1-2 Hz."""
+    identified lag + delay (31 ms, order-2 predictor), within 5 deg over 0.1-2 Hz; with
+    the feedforward (lead_lag + predictor) within 1 deg and 1 %."""
     from cosim.analysis.actuator import benchmark
     rig = benchmark(ROOT / "scenarios/actuator/case1_rig.yaml", out_dir=tmp_path / "a",
                     plot=False)
@@ -121,3 +122,26 @@ def test_the_rig_benchmark_and_its_compensation(tmp_path):
     fit = rig["lag_delay_fit"]
     assert 0.020 < fit["T"] + fit["tau"] < 0.040               # measured 24.2 + 6.6 ms
     assert max(abs(p) for p in comp["phase_deg"]) < 5.0         # measured 1.1
+    ff = benchmark(ROOT / "scenarios/actuator/case1_rig_feedforward.yaml",
+                   out_dir=tmp_path / "c", plot=False)
+    assert ff["exit_code"] == 0
+    assert max(abs(p) for p in ff["phase_deg"]) < 1.0           # measured 0.09
+    assert max(abs(a - 1) for a in ff["amplitude_ratio"]) < 0.01   # measured 0.002
+    assert min(rig["amplitude_ratio"]) < 0.97                    # measured 0.957
+
+
+def test_lead_lag_cancels_a_first_order_lag_down_to_its_band_limit():
+    """lead_lag(T, T_f) then first_order_lag(T) = 1 / (1 + j w T_f), analytically."""
+    s = System()
+    s.add("ref", registry.create("multisine", "ref", {"period": 10.0, "f_min": 0.2,
+                                                      "f_max": 3.0, "count": 12, "seed": 1}))
+    s.add("ff", registry.create("lead_lag", "ff", {"T": 0.05, "T_f": 0.005}))
+    s.add("lag", registry.create("first_order_lag", "lag", {"T": 0.05}))
+    s.connect("ref.y", "ff.u")
+    s.connect("ff.y", "lag.u")
+    df = run(s, ["ref.y", "lag.y"], stop=32.0)
+    f = multisine_frequencies(10.0, 0.2, 3.0, 12)
+    res = frequency_response(df.time, df["ref.y"], df["lag.y"], f, 10.0, settle=2.0)
+    amp, ph = analytic(f, 0.005, 0.0)
+    assert np.max(np.abs(np.array(res["amplitude_ratio"]) / amp - 1)) < 0.001
+    assert np.max(np.abs(np.array(res["phase_deg"]) - ph)) < 0.1
