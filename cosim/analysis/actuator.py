@@ -63,10 +63,15 @@ def fit_lag_delay(freqs, H) -> dict:
             "rms_rel_error": float(math.sqrt(2 * best.cost / len(freqs)))}
 
 
-def frequency_response(time, ref, meas, freqs, period: float, settle: float = 0.0) -> dict:
+def frequency_response(time, ref, meas, freqs, period: float, settle: float = 0.0,
+                       disturbance_hz=()) -> dict:
     """Amplitude ratio, phase [deg], coherence per frequency, delay and a lag-delay fit.
 
     Uses the whole periods of ``period`` [s] after ``settle`` [s] (at least one).
+    ``disturbance_hz``: frequencies of a known disturbance (the heave motion), fitted
+    along with the excited ones so that they do not leak into them; reported as
+    ``disturbance``: the measurement's amplitude there (its unit), the disturbance
+    left after rejection.
     """
     t, r, m = (np.asarray(a, float) for a in (time, ref, meas))
     if not (len(t) == len(r) == len(m)) or len(t) < 4:
@@ -81,7 +86,14 @@ def frequency_response(time, ref, meas, freqs, period: float, settle: float = 0.
     sl = slice(len(t) - n_periods * n_per, len(t))
     ts, rs, ms = t[sl], r[sl], m[sl]
     freqs = np.asarray(freqs, float)
-    R, M = harmonic_fit(ts, rs, freqs), harmonic_fit(ts, ms, freqs)
+    dist = np.asarray(disturbance_hz, float)
+    if np.any(np.abs(dist[:, None] - freqs[None, :]) < 0.5 / (n_periods * period)):
+        raise UserError(f"a disturbance frequency {dist.tolist()} Hz is within half a bin "
+                        f"of an excited one; move the multisine or the motion")
+    both = np.concatenate([freqs, dist])
+    R, M = harmonic_fit(ts, rs, both), harmonic_fit(ts, ms, both)
+    D = M[len(freqs):]
+    R, M = R[:len(freqs)], M[:len(freqs)]
     H = M / R
     coh = np.full(len(freqs), np.nan)
     if n_periods >= 2:
@@ -95,7 +107,9 @@ def frequency_response(time, ref, meas, freqs, period: float, settle: float = 0.
     return {"freqs_hz": freqs.tolist(), "amplitude_ratio": np.abs(H).tolist(),
             "phase_deg": np.degrees(np.unwrap(np.angle(H))).tolist(),
             "coherence": coh.tolist(), "delay_xcorr_s": lag * dt, "xcorr_rho": rho,
-            "lag_delay_fit": fit, "periods_used": n_periods, "step_s": dt}
+            "lag_delay_fit": fit, "periods_used": n_periods, "step_s": dt,
+            "disturbance": [{"freq_hz": float(f), "meas_amplitude": float(abs(d))}
+                            for f, d in zip(dist, D)]}
 
 
 def bode_figure(path: str, response: dict, title: str = "",
@@ -125,7 +139,7 @@ def bode_figure(path: str, response: dict, title: str = "",
 
 
 def benchmark(path, ref: str = "ref.y", meas: str = "ring.f_meas", out_dir=None,
-              settle: float = 2.0, plot: bool = True) -> dict:
+              settle: float = 2.0, plot: bool = True, disturbance_hz=()) -> dict:
     """Run the scenario at ``path`` and analyse ``meas`` against ``ref`` (``comp.var``).
 
     The component of ``ref`` must be a ``multisine``; its frequencies and period are the
@@ -160,7 +174,8 @@ def benchmark(path, ref: str = "ref.y", meas: str = "ring.f_meas", out_dir=None,
             raise UserError(f"'{name}' is not in the recording (columns: "
                             f"{', '.join(c for c in frame.columns if c != 'time')})", opt)
     resp = frequency_response(frame["time"].to_numpy(), frame[ref].to_numpy(),
-                              frame[meas].to_numpy(), source._f, source.period, settle)
+                              frame[meas].to_numpy(), source._f, source.period, settle,
+                              disturbance_hz)
     resp = {"scenario": summary.get("scenario"), "ref": ref, "meas": meas,
             "exit_code": summary["exit_code"], **resp,
             "max_phase_lag_deg": float(-min(resp["phase_deg"]))}

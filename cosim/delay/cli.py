@@ -12,7 +12,7 @@ import json
 def cmd_bench(args) -> int:
     from ..analysis.actuator import benchmark
     r = benchmark(args.scenario, args.ref, args.meas, args.output, args.settle,
-                  plot=not args.no_plot)
+                  plot=not args.no_plot, disturbance_hz=args.disturbance)
     if args.json:
         print(json.dumps({k: v for k, v in r.items()}, indent=2, default=str))
     else:
@@ -25,11 +25,14 @@ def cmd_bench(args) -> int:
             print(f"  {f:6.3f}  {a:6.4f}  {p:10.3f}  {c:9.4f}")
         print(f"delay (cross-correlation) {r['delay_xcorr_s'] * 1e3:.2f} ms; fit: K "
               f"{fit['K']:.4f}, lag {fit['T'] * 1e3:.2f} ms, delay {fit['tau'] * 1e3:.2f} ms")
+        for d in r["disturbance"]:
+            print(f"disturbance at {d['freq_hz']:.4g} Hz: {d['meas_amplitude']:.4g} "
+                  f"(amplitude of {r['meas']})")
     return r["exit_code"]
 
 
 def register(subparsers) -> None:
-    from ..cli import SECONDS
+    from ..cli import SECONDS, number_option
     b = subparsers.add_parser("bench", help="qualification benchmarks: 'cosim bench actuator "
                                             "SCENARIO' (frequency response, delay)")
     b.add_argument("kind", choices=["actuator"], help="the benchmark")
@@ -39,6 +42,9 @@ def register(subparsers) -> None:
                    help="measured signal (default ring.f_meas)")
     b.add_argument("--settle", type=SECONDS, default=2.0,
                    help="s skipped at the start (default 2)")
+    b.add_argument("--disturbance", type=number_option(1e-6, 1e6, "a frequency in Hz"),
+                   action="append", default=[], metavar="HZ",
+                   help="frequency of a known disturbance (the heave motion), repeatable")
     b.add_argument("-o", "--output", help="output directory (default results/<name>)")
     b.add_argument("--no-plot", action="store_true", help="no Bode figure")
     b.add_argument("--json", action="store_true", help="print the result as JSON")

@@ -145,3 +145,31 @@ def test_lead_lag_cancels_a_first_order_lag_down_to_its_band_limit():
     amp, ph = analytic(f, 0.005, 0.0)
     assert np.max(np.abs(np.array(res["amplitude_ratio"]) / amp - 1)) < 0.001
     assert np.max(np.abs(np.array(res["phase_deg"]) - ph)) < 0.1
+
+
+def test_a_known_disturbance_is_fitted_out_and_its_amplitude_reported():
+    """A sine of 0.37 at 0.6452 Hz (not a harmonic) added to the lag-delay plant's output."""
+    t, r, m = lag_delay_run(0.05, 0.03)
+    fw = 1 / 1.55
+    m = m + 0.37 * np.sin(2 * math.pi * fw * t + 0.3)
+    f = multisine_frequencies(10.0, 0.2, 3.0, 12)
+    res = frequency_response(t, r, m, f, 10.0, settle=2.0, disturbance_hz=[fw])
+    amp, ph = analytic(f, 0.05, 0.03)
+    assert np.max(np.abs(np.array(res["amplitude_ratio"]) / amp - 1)) < 0.01
+    assert np.max(np.abs(np.array(res["phase_deg"]) - ph)) < 1.0
+    assert res["disturbance"][0]["meas_amplitude"] == pytest.approx(0.37, rel=1e-3)
+    from cosim.errors import UserError
+    with pytest.raises(UserError, match="within half a bin"):
+        frequency_response(t, r, m, f, 10.0, settle=2.0, disturbance_hz=[f[3] + 0.001])
+
+
+def test_the_rig_benchmark_under_heave_matches_the_still_rig(tmp_path):
+    from cosim.analysis.actuator import benchmark
+    still = benchmark(ROOT / "scenarios/actuator/case1_rig.yaml", out_dir=tmp_path / "a",
+                      plot=False)
+    heave = benchmark(ROOT / "scenarios/actuator/case1_rig_heave.yaml",
+                      out_dir=tmp_path / "b", plot=False, disturbance_hz=[1 / 1.55])
+    assert np.max(np.abs(np.array(heave["amplitude_ratio"])
+                         / np.array(still["amplitude_ratio"]) - 1)) < 0.005
+    assert np.max(np.abs(np.array(heave["phase_deg"]) - np.array(still["phase_deg"]))) < 0.5
+    assert 0.05 < heave["disturbance"][0]["meas_amplitude"] < 2.0   # measured 0.35 N
