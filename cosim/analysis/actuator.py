@@ -144,7 +144,9 @@ def benchmark(path, ref: str = "ref.y", meas: str = "ring.f_meas", out_dir=None,
 
     The component of ``ref`` must be a ``multisine``; its frequencies and period are the
     analysis's.  Writes ``actuator.json`` (and ``actuator.png``, a Bode figure) into the
-    run's output directory and returns the result (with the run's ``exit_code``).
+    run's output directory and returns the result (with the run's ``exit_code``); a run
+    that stopped early (exit 3, 4, 5, 130) is not analysed: the result then only has
+    ``exit_code``, ``status``, ``error`` and ``output``.
     """
     import json
     from pathlib import Path
@@ -168,6 +170,10 @@ def benchmark(path, ref: str = "ref.y", meas: str = "ring.f_meas", out_dir=None,
         raise UserError(str(e), src.where("components", comp, "parameters")) from None
     out = Path(out_dir) if out_dir else default_output(path, sc.name)
     summary = run_scenario(path, out, plot=False)
+    if summary["exit_code"] not in (0, 1):      # stopped early: nothing to analyse
+        return {"scenario": summary.get("scenario"), "exit_code": summary["exit_code"],
+                "status": summary.get("status"), "error": summary.get("error"),
+                "output": str(out)}
     frame = read_recording(out)
     for name, opt in ((ref, "--ref"), (meas, "--meas")):
         if name not in frame.columns:

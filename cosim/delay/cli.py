@@ -7,12 +7,17 @@ Exit status: the scenario run's (0 completed, 1 an expectation failed, 3/4/5 as 
 from __future__ import annotations
 
 import json
+import sys
 
 
 def cmd_bench(args) -> int:
     from ..analysis.actuator import benchmark
     r = benchmark(args.scenario, args.ref, args.meas, args.output, args.settle,
                   plot=not args.no_plot, disturbance_hz=args.disturbance)
+    if "freqs_hz" not in r:
+        print(f"{r['scenario']}: the run stopped ({r['status']}: {r['error']}); "
+              f"not analysed, see {r['output']}", file=sys.stderr)
+        return r["exit_code"]
     if args.json:
         print(json.dumps({k: v for k, v in r.items()}, indent=2, default=str))
     else:

@@ -173,3 +173,13 @@ def test_the_rig_benchmark_under_heave_matches_the_still_rig(tmp_path):
                          / np.array(still["amplitude_ratio"]) - 1)) < 0.005
     assert np.max(np.abs(np.array(heave["phase_deg"]) - np.array(still["phase_deg"]))) < 0.5
     assert 0.05 < heave["disturbance"][0]["meas_amplitude"] < 2.0   # measured 0.35 N
+
+
+def test_a_run_stopped_by_a_safety_limit_is_not_analysed(tmp_path):
+    text = PLANT.read_text() + "safety:\n  limits:\n    - {signal: line.y, max: 5.1}\n"
+    p = tmp_path / "stopped.yaml"
+    p.write_text(text)
+    r = cosim("bench", "actuator", str(p), "--meas", "line.y", "-o", str(tmp_path / "o"),
+              cwd=tmp_path)
+    assert r.returncode == 5, r.stderr
+    assert "not analysed" in r.stderr and not (tmp_path / "o" / "actuator.json").exists()
