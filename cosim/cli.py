@@ -44,6 +44,7 @@ SECONDS = number_option(-MAX_SECONDS, MAX_SECONDS, "a time in s (finite, |t| <= 
 STEP = number_option(1e-9, MAX_SECONDS, "a duration in s (finite, >= 1 ns)")
 SPEED = number_option(1e-300, 1e6, "a speed factor > 0 (at most 1e6)")
 COUNT = number_option(1, 2**31, "a whole number >= 1", integer=True)
+PRIORITY = number_option(1, 99, "a real-time priority 1..99", integer=True)
 
 
 class Progress:
@@ -220,21 +221,6 @@ def cmd_export_ssp(args) -> int:
     return 0
 
 
-def _seconds(text: str) -> float:
-    """A finite number > 0 (argparse type)."""
-    v = float(text)
-    if not 0 < v < float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text}")
-    return v
-
-
-def _priority(text: str) -> int:
-    v = int(text)
-    if not 1 <= v <= 99:
-        raise argparse.ArgumentTypeError(f"expected a priority 1..99, got {text}")
-    return v
-
-
 def _cpus(text: str) -> list[int]:
     try:
         cpus = [int(c) for c in text.split(",")]
@@ -264,7 +250,7 @@ def parser() -> argparse.ArgumentParser:
                    help="real time: stop (safe state, exit 5) when a step starts this late")
     r.add_argument("--overrun", choices=("catch-up", "skip", "abort"),
                    help="real time: what a missed deadline does (default catch-up)")
-    r.add_argument("--rt-priority", type=_priority, metavar="N",
+    r.add_argument("--rt-priority", type=PRIORITY, metavar="N",
                    help="real time: run the loop at real-time priority N (1-99)")
     r.add_argument("--rt-scheduler", choices=("fifo", "rr"),
                    help="with --rt-priority: SCHED_FIFO (default) or SCHED_RR")
