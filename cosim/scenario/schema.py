@@ -193,7 +193,7 @@ class PlotSpec(_Spec):
 
 class RealtimeSpec(_Spec):
     """``realtime:``: pace to the wall clock (cosim.master.clock, cosim.master.hardening)."""
-    speed: float = Field(1.0, gt=0, le=1e6, allow_inf_nan=False)
+    speed: float = Field(1.0, gt=0, le=1e6)
     overrun: Literal["catch-up", "skip", "abort"] = "catch-up"
     tolerance: Step | None = None      # s; default 10 % of a step
     watchdog: Step | None = None       # s
@@ -211,14 +211,14 @@ _LIMIT_NAMES = ("max_line_tension", "min_pretension", "max_motor_speed", "max_mo
 class LimitSpec(_Spec):
     """One safety limit: ``signal`` and min/max/max_rate, or one named form (cosim.safety)."""
     signal: str
-    min: float | None = Field(None, allow_inf_nan=False)
-    max: float | None = Field(None, allow_inf_nan=False)
-    max_rate: float | None = Field(None, gt=0, allow_inf_nan=False)
-    max_line_tension: float | None = Field(None, allow_inf_nan=False)
-    min_pretension: float | None = Field(None, allow_inf_nan=False)
-    max_motor_speed: float | None = Field(None, allow_inf_nan=False)
-    max_motor_current: float | None = Field(None, allow_inf_nan=False)
-    max_command_rate: float | None = Field(None, gt=0, allow_inf_nan=False)
+    min: float | None = None
+    max: float | None = None
+    max_rate: float | None = Field(None, gt=0)
+    max_line_tension: float | None = None
+    min_pretension: float | None = None
+    max_motor_speed: float | None = None
+    max_motor_current: float | None = None
+    max_command_rate: float | None = Field(None, gt=0)
 
     @model_validator(mode="after")
     def _bounds(self):
