@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import time
 
+from ..master.clock import sleep_until
+
 
 class MonotonicClock:
     """``time.monotonic_ns``; ``sleep_until`` sleeps to ``spin_ns`` before and spins the rest
@@ -20,11 +22,7 @@ class MonotonicClock:
         return time.monotonic_ns()
 
     def sleep_until(self, t_ns: int) -> None:
-        left = t_ns - time.monotonic_ns()
-        if left > self.spin_ns:
-            time.sleep((left - self.spin_ns) / 1e9)
-        while time.monotonic_ns() < t_ns:
-            pass
+        sleep_until(t_ns, time.monotonic_ns, time.sleep, self.spin_ns)
 
 
 class FakeClock:

@@ -57,6 +57,22 @@ log = logging.getLogger("cosim.master")
 OVERRUN_POLICIES = ("catch-up", "skip", "abort")
 
 
+def sleep_until(deadline_ns: int, now_ns: Callable[[], int], sleep: Callable[[float], None],
+                spin_ns: int) -> int:
+    """Wait for ``deadline_ns`` on the clock ``now_ns``: ``sleep`` (s) until ``spin_ns``
+    before it, then spin the rest (a sleep alone wakes up too late). Returns the time
+    then, ns. The one wait of the wall clock, the device bridge and the bare benchmark loop.
+    """
+    now = now_ns()
+    if now < deadline_ns:
+        if deadline_ns - now > spin_ns:
+            sleep((deadline_ns - now - spin_ns) / 1e9)
+        now = now_ns()
+        while now < deadline_ns:
+            now = now_ns()
+    return now
+
+
 class SimulationClock:
     """As fast as possible."""
 
@@ -186,14 +202,7 @@ class WallClock:
 
     def _wait(self, deadline: int) -> int:
         """Sleep until ``spin`` before ``deadline``, spin the rest; the time then (ns)."""
-        now = self._now()
-        if now < deadline:
-            if deadline - now > self.spin_ns:
-                self._sleep((deadline - now - self.spin_ns) / 1e9)
-            now = self._now()
-            while now < deadline:
-                now = self._now()
-        return now
+        return sleep_until(deadline, self._now, self._sleep, self.spin_ns)
 
     def _overrun(self, late: int, deadline: int, t_ns: int) -> int:
         """Watchdog and overrun policy for a step ``late`` ns late; its new deadline."""

@@ -39,7 +39,7 @@ import time
 from array import array
 from pathlib import Path
 
-from cosim.master.clock import percentiles
+from cosim.master.clock import percentiles, sleep_until
 from cosim.master.hardening import Hardening
 from cosim.observers import Recorder
 from cosim.scenario import build, load
@@ -57,13 +57,7 @@ def bare_loop(period_ns: int, steps: int) -> array:
     w0 = now_ns()
     for n in range(steps):
         deadline = w0 + n * period_ns
-        now = now_ns()
-        if now < deadline:
-            if deadline - now > SPIN_NS:
-                sleep((deadline - now - SPIN_NS) / 1e9)
-            now = now_ns()
-            while now < deadline:
-                now = now_ns()
+        now = sleep_until(deadline, now_ns, sleep, SPIN_NS)
         late.append((now - deadline) / 1e9)
     return late
 
