@@ -16,6 +16,17 @@ Options::
 
 The internal system steps Gauss-Seidel from bridge time 0 (``open``) to the
 bridge's clock at every read; commands wait in a queue until their time.
+
+When a command takes effect: a command that arrived at t is *due* at t + latency
+(+ jitter); it is the input of the internal step that ends at the first step
+boundary at or after its due time, so its effect is in the outputs from that
+boundary on.  This is the master's Gauss-Seidel convention (an input sampled at a
+communication point acts over the step that ends there): a unit gain inside
+shows a command exactly ``latency`` after it arrived (on the step grid), and a
+dynamic system inside matches the same system simulated in-process behind a
+``pure_delay`` of ``latency``.  (Setting it at the boundary instead and letting
+the next step show it would add one internal step to every feed-through path.)
+A safe command is a command due now.
 """
 
 from __future__ import annotations
@@ -119,19 +130,28 @@ class EmulatedDriver(Driver):
         self.dropped = 0
         return [s for s, _, _ in self._in], [s for s, _, _ in self._out]
 
-    def _advance(self, now_ns: int) -> None:
+    def _advance(self, now_ns: int, values=None) -> None:
+        """Run to ``now_ns``, applying the queued commands due by then (and ``values`` now)."""
         if self._t0 is None:
             self._t0 = now_ns
         while self._queue and self._queue[0][0] <= now_ns:
-            due, _, values = self._queue.pop(0)
-            self._run_to(due)
-            self._set(values)
-        self._run_to(now_ns)
+            due, _, queued = self._queue.pop(0)
+            self._apply(due, queued)
+        if values is not None:
+            self._apply(now_ns, values)
+        self._run_to(now_ns - self._t0)
+
+    def _apply(self, due_ns: int, values) -> None:
+        """``values`` as the input of the internal step ending at the first boundary >= due."""
+        h = self.ex.base_ns
+        boundary = -(-(due_ns - self._t0) // h) * h
+        self._run_to(boundary - h)
+        self._set(values)
 
     def _run_to(self, t_ns: int) -> None:
-        until = (t_ns - self._t0) / 1e9
-        if until >= self.ex.time + self.opt.step:
-            r = self.ex.run(until=until)
+        """Step the internal system to the last boundary <= ``t_ns`` (ns after open)."""
+        if t_ns >= self.ex.time_ns + self.ex.base_ns:
+            r = self.ex.run(until=t_ns / 1e9)
             if r.status != "completed":
                 raise RuntimeError(f"emulated device stopped: {r.error}")
 
@@ -154,9 +174,8 @@ class EmulatedDriver(Driver):
         bisect.insort(self._queue, (now_ns + round(delay * 1e9), self._order, tuple(values)))
 
     def safe(self, values, now_ns):
-        self._advance(now_ns)
-        self._queue.clear()
-        self._set(values)
+        self._queue = [c for c in self._queue if c[0] <= now_ns]   # the rest never arrives
+        self._advance(now_ns, values)
 
     def close(self):
         for e in self.system.entries.values():

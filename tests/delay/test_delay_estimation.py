@@ -9,6 +9,7 @@ import yaml
 from cosim import registry
 from cosim.delay.estimator import xcorr_delay
 from cosim.device.bridge import make_bridge
+from cosim.master import System
 
 from loops import delayed_signal_system, hybrid_order, hybrid_system, run
 
@@ -61,44 +62,92 @@ def test_xcorr_delay_against_an_independent_shift_with_noise():
     assert abs(k - lag) < 0.1 and rho > 0.9
 
 
-def device_file(path, latency):
-    """An emulated device: a unit gain u -> y behind ``latency``."""
+def device_file(path, latency, components=None, inputs=None, outputs=None):
+    """An emulated device at 1 kHz, by default a unit gain u -> y behind ``latency``."""
     spec = {"device": "g", "rate": 1000, "watchdog": 0.05, "safe": {"u": 0.0},
             "driver": "emulated",
             "options": {"step": 0.001, "latency": latency,
-                        "components": {"g": {"type": "gain", "parameters": {"k": 1.0}}},
-                        "inputs": {"u": "g.u"}, "outputs": {"y": "g.y"}}}
+                        "components": components or {"g": {"type": "gain",
+                                                           "parameters": {"k": 1.0}}},
+                        "inputs": inputs or {"u": "g.u"}, "outputs": outputs or {"y": "g.y"}}}
     path.write_text(yaml.safe_dump(spec))
     return path
 
 
-@pytest.mark.parametrize("latency", [0.010, 0.020, 0.040])
-def test_estimate_of_the_emulated_device_latency(tmp_path, latency):
-    """Fake clock at 1 kHz: write the reference, read the device, feed the estimator.
-
-    End to end the device adds its latency plus one internal step (1 ms): a command
-    taking effect at t shows in the gain's output after the device's next step.
-    """
-    d = make_bridge(device_file(tmp_path / "dev.yaml", latency), log=lambda text: None).driver
+def drive_device(path, signal, n, h=0.001, estimator=None):
+    """Fake clock at 1/h: at tick k write signal(k h), read the device (as the bridge
+    does: command first, then sample); feed both to a delay_estimator if given.
+    Returns (ref, meas) arrays of the n ticks."""
+    d = make_bridge(path, log=lambda text: None).driver
     d.open()
     d.safe([0.0], 0)
-    ref = registry.create("multisine", "ref", {"period": 20.0, "f_min": 0.1, "f_max": 5.0,
-                                               "count": 12, "seed": 3})
-    est = registry.create("delay_estimator", "est", {"window": 2.0, "max_delay": 0.1})
-    for c in (ref, est):
+    ref, meas = np.empty(n), np.empty(n)
+    try:
+        for k in range(1, n + 1):
+            now = k * round(h * 1e9)
+            ref[k - 1] = signal(k * h)
+            d.write([ref[k - 1]], now)
+            (meas[k - 1],) = d.read(now)
+            if estimator is not None:
+                estimator.set({"ref": ref[k - 1], "meas": meas[k - 1]})
+                estimator.do_step((k - 1) * h, h)
+    finally:
+        d.close()
+    return ref, meas
+
+
+def started(*components):
+    for c in components:
         c.setup_experiment(0.0)
         c.enter_initialization_mode()
         c.exit_initialization_mode()
-    h, n = 0.001, 3000
-    try:
-        for k in range(1, n + 1):
-            now = k * 1_000_000
-            r = ref.signal(k * h)
-            d.write([r], now)
-            (y,) = d.read(now)
-            est.set({"ref": r, "meas": y})
-            est.do_step((k - 1) * h, h)
-    finally:
-        d.close()
-    assert abs(est.get("delay") - (latency + h)) < 1e-4, est.get("delay")
-    assert abs(est.get("delay") - latency) <= 1e-3 + 1e-4
+    return components
+
+
+MULTISINE = {"period": 20.0, "f_min": 0.1, "f_max": 5.0, "count": 12, "seed": 3}
+
+
+@pytest.mark.parametrize("latency", [0.010, 0.020, 0.040])
+def test_estimate_of_the_emulated_device_latency(tmp_path, latency):
+    """A unit gain behind the emulated device's latency: the online estimate is the
+    configured latency (whole steps: found exactly; the goal is 1 ms)."""
+    ref, est = started(registry.create("multisine", "ref", MULTISINE),
+                       registry.create("delay_estimator", "est",
+                                       {"window": 2.0, "max_delay": 0.1}))
+    drive_device(device_file(tmp_path / "dev.yaml", latency), ref.signal, 3000, estimator=est)
+    assert abs(est.get("delay") - latency) < 1e-5, est.get("delay")
+    assert est.get("rho") > 0.999
+
+
+@pytest.mark.parametrize("latency", [0.0, 0.020])
+def test_emulated_device_is_the_same_system_in_process_behind_a_pure_delay(tmp_path, latency):
+    """Oracle: ref -> pure_delay(latency) -> first_order_lag run by the master
+    (Gauss-Seidel) gives, sample for sample, what the emulated lag device returns."""
+    lag = {"lag": {"type": "first_order_lag", "parameters": {"T": 0.05}}}
+    ref = registry.create("multisine", "ref", MULTISINE)
+    started(ref)
+    _, meas = drive_device(device_file(tmp_path / "dev.yaml", latency, lag, {"u": "lag.u"},
+                                       {"y": "lag.y"}), ref.signal, 2000)
+    s = System()
+    s.add("ref", registry.create("multisine", "ref", MULTISINE))
+    s.add("line", registry.create("pure_delay", "line", {"delay": latency}))
+    s.add("lag", registry.create("first_order_lag", "lag", {"T": 0.05}))
+    s.connect("ref.y", "line.u")
+    s.connect("line.y", "lag.u")
+    df = run(s, ["lag.y"], stop=2.0)
+    inproc = df["lag.y"].to_numpy()[1:]            # at t = k h, k = 1..2000
+    settled = slice(1500, None)   # the start differs (0 until the first command), decays e^-t/T
+    assert np.max(np.abs(meas[settled] - inproc[settled])) < 1e-10
+    # one internal step off would be visible: the signal moves ~1e-2 per step
+    assert np.max(np.abs(meas[settled][1:] - inproc[settled][:-1])) > 1e-3
+
+
+def test_an_off_grid_latency_takes_effect_at_the_next_step_boundary(tmp_path):
+    d = make_bridge(device_file(tmp_path / "dev.yaml", 0.0104), log=lambda text: None).driver
+    d.open()
+    d.safe([0.0], 0)
+    d.write([1.0], 1_000_000)                      # due at 11.4 ms
+    assert d.read(11_000_000) == [0.0]
+    assert d.read(11_900_000) == [0.0]             # the device's time is still 11 ms
+    assert d.read(12_000_000) == [1.0]             # never before it is due
+    d.close()
