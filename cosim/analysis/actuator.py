@@ -10,7 +10,8 @@ whole number of periods, and gives
 
 the magnitude-squared coherence at f_k (Welch, one period per segment, Hann window;
 1 for a noise-free linear plant), the delay by cross-correlation
-(:func:`cosim.delay.estimator.xcorr_delay`, the online estimator's method) and a fit
+(:func:`cosim.delay.estimator.xcorr_delay`, the online estimator's method, with the
+known disturbance frequencies projected out) and a fit
 of a first-order lag plus delay, K e^{-j w tau} / (1 + j w T), to the H_k
 (:func:`fit_lag_delay`).  :func:`bode_figure` draws amplitude and phase.
 """
@@ -102,7 +103,9 @@ def frequency_response(time, ref, meas, freqs, period: float, settle: float = 0.
         coh = np.interp(freqs, f_w, c_w)
     from ..delay.estimator import xcorr_delay
     max_lag = min(n_per // 4, len(ms) // 4)
-    lag, rho = xcorr_delay(rs, ms[max_lag:], max_lag)
+    wd = 2 * math.pi * dist[None, :] * ts[max_lag:, None]      # the disturbance out
+    lag, rho = xcorr_delay(rs, ms[max_lag:], max_lag,
+                           np.hstack([np.sin(wd), np.cos(wd)]) if len(dist) else None)
     fit = fit_lag_delay(freqs, H)
     return {"freqs_hz": freqs.tolist(), "amplitude_ratio": np.abs(H).tolist(),
             "phase_deg": np.degrees(np.unwrap(np.angle(H))).tolist(),

@@ -3,7 +3,9 @@ description: >
   actuator_case1_rig with the case-1 heave motion (0.057 m, 1.55 s period, bias 0.5 m)
   during the multisine: 'cosim bench actuator ... --disturbance 0.6451612903' fits the
   wave frequency along with the excited ones, so the response matches the still rig and
-  the force left at the wave frequency (disturbance rejection) is reported.
+  the force left at the wave frequency (disturbance rejection) is reported.  The online
+  estimator projects the heave motion (est.dist = wave.z, disturbance: 1) out of the
+  correlation, so under heave it reads the still rig's delay (30.4 ms; without: 0-100 ms).
 start: 0.0
 stop: 32.0
 base_step: 0.001
@@ -33,10 +35,11 @@ components:
     type: force_controller
     parameters: {kp: 7.0, ki: 0.0, kd: 0.0}
   est:
-    type: delay_estimator     # online: measured force behind the reference, 2 s window
-    parameters: {window: 2.0, max_delay: 0.1, update_every: 10}
+    type: delay_estimator     # online: measured force behind the reference, 2 s window,
+    parameters: {window: 2.0, max_delay: 0.1, update_every: 10, disturbance: 1}  # heave out
 connections:
   - ref.y -> est.ref
+  - wave.z -> est.dist
   - ring.f_meas -> est.meas
   - wave.z -> vessel.z_osc
   - wave.z -> observer.z_meas
@@ -53,6 +56,7 @@ record:
   variables: [ref.y, vessel.T, ring.f_meas, observer.f_hat, ctrl.u, est.delay, est.rho]
 expect:
   - {name: "line never pushes", metric: min, signal: vessel.T, min: 0.0}
-  # the heave force is not in the reference but correlates with it over a 2 s window:
-  # the online estimate is biased (measured 41.9 ms against 30.4 ms on the still rig)
-  - {name: "online delay estimate (s), biased by heave", metric: mean, signal: est.delay, window: [4.0, 32.0], min: 0.025, max: 0.05}
+  # the still rig (case1_rig.yaml) reads 30.4 ms: within 1 ms of it under heave
+  - {name: "online delay estimate (s), heave projected out", metric: mean, signal: est.delay, window: [4.0, 32.0], min: 0.0294, max: 0.0314}
+  - {name: "online delay estimate never wanders (s)", metric: max, signal: est.delay, window: [4.0, 32.0], max: 0.0324}
+  - {name: "online delay estimate never wanders, low side (s)", metric: min, signal: est.delay, window: [4.0, 32.0], min: 0.0284}

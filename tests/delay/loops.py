@@ -6,6 +6,8 @@ through an actuator that delivers the body's motion ``delay`` late.  The force t
 mooring returns, F = -(k_m x_a + c_m v_a), uses the delivered motion (x_a, v_a).
 """
 
+from pathlib import Path
+
 import numpy as np
 from scipy.linalg import expm
 
@@ -13,6 +15,8 @@ from cosim import registry
 from cosim.component import NativeComponent, Real
 from cosim.master import Execution, System
 from cosim.observers import MemoryRecorder
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def run(system, variables, h=1e-3, stop=10.0, order=None):

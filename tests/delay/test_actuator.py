@@ -158,6 +158,8 @@ def test_a_known_disturbance_is_fitted_out_and_its_amplitude_reported():
     assert np.max(np.abs(np.array(res["amplitude_ratio"]) / amp - 1)) < 0.01
     assert np.max(np.abs(np.array(res["phase_deg"]) - ph)) < 1.0
     assert res["disturbance"][0]["meas_amplitude"] == pytest.approx(0.37, rel=1e-3)
+    clean = frequency_response(t, r, lag_delay_run(0.05, 0.03)[2], f, 10.0, settle=2.0)
+    assert abs(res["delay_xcorr_s"] - clean["delay_xcorr_s"]) < 1e-4   # projected out
     from cosim.errors import UserError
     with pytest.raises(UserError, match="within half a bin"):
         frequency_response(t, r, m, f, 10.0, settle=2.0, disturbance_hz=[f[3] + 0.001])
@@ -173,6 +175,8 @@ def test_the_rig_benchmark_under_heave_matches_the_still_rig(tmp_path):
                          / np.array(still["amplitude_ratio"]) - 1)) < 0.005
     assert np.max(np.abs(np.array(heave["phase_deg"]) - np.array(still["phase_deg"]))) < 0.5
     assert 0.05 < heave["disturbance"][0]["meas_amplitude"] < 2.0   # measured 0.35 N
+    # the cross-correlation delay with the heave frequency projected out: 30.42 ms both
+    assert abs(heave["delay_xcorr_s"] - still["delay_xcorr_s"]) < 1e-3
 
 
 def test_a_run_stopped_by_a_safety_limit_is_not_analysed(tmp_path):

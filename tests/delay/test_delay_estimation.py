@@ -10,8 +10,10 @@ from cosim import registry
 from cosim.delay.estimator import xcorr_delay
 from cosim.device.bridge import make_bridge
 from cosim.master import System
+from cosim.observers import read_recording
+from cosim.scenario import run_scenario
 
-from loops import delayed_signal_system, hybrid_order, hybrid_system, run
+from loops import ROOT, delayed_signal_system, hybrid_order, hybrid_system, run
 
 
 @pytest.mark.parametrize("delay", [0.010, 0.020, 0.040])
@@ -151,3 +153,84 @@ def test_an_off_grid_latency_takes_effect_at_the_next_step_boundary(tmp_path):
     assert d.read(11_900_000) == [0.0]             # the device's time is still 11 ms
     assert d.read(12_000_000) == [1.0]             # never before it is due
     d.close()
+
+
+def disturbed_delay_system(delay, disturbance):
+    """meas = ref delayed + the response (lag 50 ms, 3.5 N/m) to a 0.645 Hz heave of
+    0.1 m: the case-1 rig's heave force (0.35 N) against sines of 0.1 N, one at 0.7 Hz."""
+    s = System()
+    s.add("ref", registry.create("multisine", "ref", {
+        "period": 10.0, "f_min": 0.1, "f_max": 2.0, "count": 10, "amplitude": 0.1,
+        "seed": 1}))
+    s.add("wave", registry.create("wave_sine", "wave", {"amplitude": 0.1, "period": 1.55}))
+    s.add("line", registry.create("pure_delay", "line", {"delay": delay}))
+    s.add("lag", registry.create("first_order_lag", "lag", {"T": 0.05, "K": 3.5}))
+    s.add("meas", registry.create("sum", "meas", {}))
+    s.add("est", registry.create("delay_estimator", "est", {
+        "window": 2.0, "max_delay": 0.1, "disturbance": disturbance}))
+    for a, b in [("ref.y", "line.u"), ("wave.z", "lag.u"), ("line.y", "meas.u1"),
+                 ("lag.y", "meas.u2"), ("ref.y", "est.ref"), ("meas.y", "est.meas"),
+                 ("wave.z", "est.dist")]:
+        s.connect(a, b)
+    return s
+
+
+@pytest.mark.parametrize("delay", [0.010, 0.020, 0.040])
+def test_a_known_disturbance_projected_out_leaves_the_delay(delay):
+    df = run(disturbed_delay_system(delay, 1), ["est.delay", "est.rho"], stop=12.0)
+    late = df[df.time > 4.0]
+    assert np.max(np.abs(late["est.delay"] - delay)) < 1e-4
+    assert late["est.rho"].min() > 0.999         # what is left is the delayed reference
+
+
+def test_without_projection_the_disturbance_makes_the_estimate_wander():
+    """The cause of the bias under heave (the last session read 41.9 ms for 30.4 ms)."""
+    df = run(disturbed_delay_system(0.020, 0), ["est.delay"], stop=12.0)
+    late = df[df.time > 4.0]
+    assert np.max(np.abs(late["est.delay"] - 0.020)) > 5e-3
+
+
+def test_a_zero_constant_or_repeated_regressor_adds_nothing():
+    rng = np.random.default_rng(1)
+    x = np.convolve(rng.standard_normal(2200), np.ones(8) / 8, "same")
+    ref, meas = x[60:2100], x[77:2077] + 3.0          # meas 23 samples behind, offset
+    plain = xcorr_delay(ref, meas, 40)
+    assert plain[0] == pytest.approx(23.0, abs=0.05)
+    for reg in (np.zeros((2000, 2)), np.full((2000, 1), 7.0)):   # unconnected / constant
+        assert xcorr_delay(ref, meas, 40, reg) == pytest.approx(plain, abs=1e-9)
+    d = np.sin(np.arange(2000) * 0.01)
+    once = xcorr_delay(ref, meas, 40, d[:, None])
+    assert xcorr_delay(ref, meas, 40, np.column_stack([d, d])) == pytest.approx(once, abs=1e-9)
+
+
+SCENARIOS = ROOT / "scenarios" / "actuator"
+
+
+def rig_estimate(tmp_path, name, heave, injected=0.0):
+    """Mean online estimate [s] over 4-32 s of the case-1 rig benchmark scenario, the
+    heave one with ``heave`` (else the still rig), the force reference reaching the
+    controller ``injected`` s late (a pure_delay on ref.y -> ctrl.f_ref)."""
+    sc = yaml.safe_load((SCENARIOS / ("case1_rig_heave.yaml" if heave
+                                      else "case1_rig.yaml")).read_text())
+    if injected:
+        sc["components"]["line"] = {"type": "pure_delay", "parameters": {"delay": injected}}
+        sc["order"].insert(sc["order"].index("ref") + 1, "line")
+        sc["connections"] = [c for c in sc["connections"] if c != "ref.y -> ctrl.f_ref"]
+        sc["connections"] += ["ref.y -> line.u", "line.y -> ctrl.f_ref"]
+    sc["expect"] = []
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(sc))
+    summary = run_scenario(path, tmp_path / name, plot=False)
+    assert summary["exit_code"] == 0
+    df = read_recording(tmp_path / name)
+    return float(df["est.delay"][df.time >= 4.0].mean())
+
+
+def test_under_heave_the_rig_estimate_is_the_still_rigs_and_follows_an_injected_delay(
+        tmp_path):
+    still = rig_estimate(tmp_path, "still", False)
+    heave = rig_estimate(tmp_path, "heave", True)
+    heave_20 = rig_estimate(tmp_path, "heave_20", True, 0.020)
+    assert 0.028 < still < 0.033                   # the rig's own lag, measured 30.4 ms
+    assert abs(heave - still) < 1e-3
+    assert abs(heave_20 - (still + 0.020)) < 1e-3
