@@ -48,7 +48,7 @@ connections:
 record:
   variables: [mooring.f_ref, wave.heave, rig.T, rig.f_meas, observer.f_hat, ctrl.u, rig.speed,
               rig.i, rig.sample_age, rig.sample_gaps, rig.sample_duplicates, rig.late_commands,
-              rig.device_flags, rig.command_gap]
+              rig.device_flags, rig.command_gap, rig.loop_delay]
 expect:
   - {name: "tracking RMS", metric: rms_error, signal: rig.T, reference: mooring.f_ref, window: [2, 6], max: 0.15}
   - {name: "tracking max", metric: max_error, signal: rig.T, reference: mooring.f_ref, window: [2, 6], max: 0.3}

@@ -4,7 +4,9 @@ It runs at its own ``rate`` on its own clock; every tick (:meth:`DeviceBridge.ti
 it takes the newest COMMAND that arrived (older ones are superseded), checks it
 against the command limits (:class:`cosim.safety.Limit`, plus the ranges the
 driver declares), hands it to the driver, reads a sample and publishes it with
-the seq of the last command applied (ack) and its state flags.
+the seq of the last command applied (ack: in effect, for a driver that reports
+it, :meth:`cosim.device.driver.Driver.in_effect`; else handed over) and its state
+flags.
 
 Safe state, on the device side and without the master:
 
@@ -24,6 +26,7 @@ from __future__ import annotations
 
 import sys
 import threading
+from collections import deque
 
 import zenoh
 
@@ -60,6 +63,9 @@ class DeviceBridge:
         self.seq = 0
         self.last_cmd_ns: int | None = None
         self._prev: tuple[tuple, int] | None = None     # last applied values, their t_ns
+        self._in_effect = getattr(driver, "in_effect", None)
+        self._writes: deque[tuple[int, int]] = deque()   # (write number, seq) not in effect
+        self._n_writes = 0
         self.counts = {"commands": 0, "superseded": 0, "garbage": 0, "refused": 0,
                        "watchdog_trips": 0, "samples": 0, "overruns": 0}
         self.events: list[tuple[int, str]] = []         # (clock ns, what) of state changes
@@ -117,6 +123,8 @@ class DeviceBridge:
             self._go_safe(now, WATCHDOG, f"watchdog: no command for "
                           f"{(now - self.last_cmd_ns) / 1e6:.1f} ms")
         values = self.driver.read(now)
+        if self._writes:
+            self._acknowledge()
         if values is not None:
             self.seq += 1
             self.counts["samples"] += 1
@@ -141,11 +149,21 @@ class DeviceBridge:
                 self._go_safe(now, LIMIT, f"command {cmd.seq} refused: {why}")
                 return
         self.driver.write(cmd.values, now)
-        self.ack = cmd.seq
+        self._n_writes += 1
+        if self._in_effect is not None and self._in_effect() is not None:
+            self._writes.append((self._n_writes, cmd.seq))
+        else:
+            self.ack = cmd.seq
         self._prev = (cmd.values, cmd.t_ns)
         if self.flags & SAFE:
             self.flags &= ~(SAFE | WATCHDOG)
             self._event(now, f"commands applied from seq {cmd.seq}")
+
+    def _acknowledge(self) -> None:
+        """ack := the seq of the latest write the driver reports in effect."""
+        n = self._in_effect()
+        while self._writes and self._writes[0][0] <= n:
+            self.ack = max(self.ack, self._writes.popleft()[1])
 
     def run(self, stop: threading.Event, duration: float | None = None) -> None:
         """Tick every period until ``stop`` is set (or ``duration`` s passed)."""

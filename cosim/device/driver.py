@@ -8,6 +8,10 @@ calls, on its own thread and clock (``now_ns``, integer ns):
 ``write(values, now_ns)``  apply a command (inputs, INFO order and units)
 ``safe(values, now_ns)``  apply the safe command at once (local, never delayed)
 ``close()``  release the hardware (after ``safe``)
+``in_effect() -> int | None``  optional: which write is in effect now (1 = the first
+    ``write`` call; after ``read``), for a driver that knows when a command takes
+    effect (``emulated``: after its latency); None (the default): each write at once.
+    The bridge acknowledges a command (SAMPLE ``ack``) when it is in effect.
 
 A driver class is constructed as ``cls(options, config, source)``: ``options``
 is the bridge file's ``options:`` mapping (validate it with
@@ -50,6 +54,9 @@ class Driver:
 
     def close(self) -> None:
         pass
+
+    def in_effect(self) -> int | None:
+        return None
 
     def stats(self) -> dict:
         """Counters worth printing when the bridge stops."""

@@ -26,7 +26,9 @@ shows a command exactly ``latency`` after it arrived (on the step grid), and a
 dynamic system inside matches the same system simulated in-process behind a
 ``pure_delay`` of ``latency``.  (Setting it at the boundary instead and letting
 the next step show it would add one internal step to every feed-through path.)
-A safe command is a command due now.
+A safe command is a command due now.  The bridge acknowledges a command when it
+is in effect (:meth:`EmulatedDriver.in_effect`), so the proxy's ``loop_delay``
+includes the latency.
 """
 
 from __future__ import annotations
@@ -126,6 +128,7 @@ class EmulatedDriver(Driver):
         self._noise = [opt.noise.get(s.name, 0.0) for s, _, _ in self._out]
         self._queue: list[tuple[int, int, tuple]] = []   # (due_ns, order, values)
         self._order = 0
+        self._effect = 0                                  # the latest write applied
         self._t0: int | None = None
         self.dropped = 0
         return [s for s, _, _ in self._in], [s for s, _, _ in self._out]
@@ -135,8 +138,9 @@ class EmulatedDriver(Driver):
         if self._t0 is None:
             self._t0 = now_ns
         while self._queue and self._queue[0][0] <= now_ns:
-            due, _, queued = self._queue.pop(0)
+            due, order, queued = self._queue.pop(0)
             self._apply(due, queued)
+            self._effect = max(self._effect, order)
         if values is not None:
             self._apply(now_ns, values)
         self._run_to(now_ns - self._t0)
@@ -176,6 +180,9 @@ class EmulatedDriver(Driver):
     def safe(self, values, now_ns):
         self._queue = [c for c in self._queue if c[0] <= now_ns]   # the rest never arrives
         self._advance(now_ns, values)
+
+    def in_effect(self):
+        return self._effect
 
     def close(self):
         for e in self.system.entries.values():

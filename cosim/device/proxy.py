@@ -9,10 +9,16 @@ linearly to now from the last two samples (``"linear"``, at most
 ``sample_age``  s, local time since the latest sample arrived
 ``sample_gaps``  samples lost so far (sequence jumps)
 ``sample_duplicates``  samples that came twice or out of order
-``late_commands``  commands the device had not acknowledged one step after they went out
+``late_commands``  steps in which the device's ack did not advance although the previous
+    command was not acknowledged yet (a command stuck on the way; a device whose acks lag
+    by a steady latency counts only its first steps, until the first ack)
 ``device_flags``  the device's state bits (docs/device_protocol.md)
 ``command_gap``  s, local time between this step's command and the previous one (the
     master's timing as the device sees it: ``dt`` when the loop holds real time)
+``loop_delay``  s, command-to-sample loop delay: local time from sending the command
+    the latest sample acknowledges to the arrival of the first sample acknowledging it
+    (transport both ways, the device's pick-up, and its latency when its driver acks
+    commands in effect, as the ``emulated`` one does); 0 until the first ack
 
 Faults, reported to the run's :class:`~cosim.safety.Supervisor` in the step
 that sees them (once until the condition clears): ``liveliness`` (the bridge's
@@ -27,6 +33,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 from typing import Mapping
 
 from ..component import Component, ComponentError, ModelDescription, Real, Variable
@@ -36,7 +43,8 @@ from .clock import MonotonicClock
 from .protocol import ESTOP, LIMIT, SAFE, WATCHDOG, DeviceInfo, encode_command, flag_text
 
 DIAGNOSTICS = ("sample_age", "sample_gaps", "sample_duplicates", "late_commands", "device_flags",
-               "command_gap")
+               "command_gap", "loop_delay")
+SECONDS = ("sample_age", "command_gap", "loop_delay")
 SAMPLING = ("hold", "linear")
 
 
@@ -55,13 +63,14 @@ def proxy_description(info: DeviceInfo) -> ModelDescription:
     safe = info.safe_values()
     variables: list[Variable] = [s.variable("input", safe[i]) for i, s in enumerate(info.inputs)]
     variables += [s.variable("output") for s in info.outputs]
-    variables += [Real(n, "output", 0.0, "s" if n in ("sample_age", "command_gap") else "1", d)
+    variables += [Real(n, "output", 0.0, "s" if n in SECONDS else "1", d)
                   for n, d in zip(DIAGNOSTICS, (
                       "time since the latest sample arrived", "samples lost (sequence jumps)",
                       "samples received twice or out of order",
                       "commands not acknowledged one step after they went out",
                       "device state bits (1 safe, 2 watchdog, 4 e-stop, 8 limit)",
-                      "time between this command and the previous one"))]
+                      "time between this command and the previous one",
+                      "command sent to its first acknowledging sample"))]
     variables = [Variable(**{**v.__dict__, "vr": i}) for i, v in enumerate(variables)]
     return ModelDescription(type_name=f"device:{info.name}", variables=variables,
                             description=f"hardware proxy of device '{info.name}'")
@@ -111,6 +120,9 @@ class HardwareProxy(Component):
         self._gap = 0.0
         self._late = 0
         self._counted = 0                   # the last command counted as late
+        self._ack_before = 0                # the ack at the previous update
+        self._sent = deque(maxlen=100_000)  # (seq, local send ns) not acknowledged yet
+        self._loop_delay = 0.0
         self._safe = False
         self._active: set[str] = set()      # fault kinds reported and not cleared yet
         self._supervisor: Supervisor | None = None
@@ -192,6 +204,7 @@ class HardwareProxy(Component):
         now = self.clock.now_ns()
         self._gap = (now - self._sent_ns) / 1e9 if self._sent_ns is not None else 0.0
         self._sent_ns = now
+        self._sent.append((self._seq, now))
         flags = SAFE if self._safe else 0
         values = self.safe_values if self._safe else self._inputs
         self.link.send(encode_command(self._seq, values, round(t * 1e9), round(dt * 1e9),
@@ -212,13 +225,24 @@ class HardwareProxy(Component):
                 out[:self.n_out] = [b + (b - a) * h for a, b in zip(prev.values, last.values)]
             else:
                 out[:self.n_out] = last.values
-            if self._seq > 1 and last.ack < self._seq - 1 and self._counted < self._seq - 1:
+            if (self._seq > 1 and last.ack < self._seq - 1 and last.ack <= self._ack_before
+                    and self._counted < self._seq - 1):
                 self._late += 1            # the previous command, not acknowledged yet
                 self._counted = self._seq - 1
+            if last.ack > self._ack_before:
+                self._ack_before = last.ack
+                self._measure_loop(last.ack, snap.ack_recv_ns)
         n = self.n_out
         out[n:] = [age, snap.gaps, snap.duplicates, self._late,
-                   last.flags if last is not None else 0, self._gap]
+                   last.flags if last is not None else 0, self._gap, self._loop_delay]
         return snap
+
+    def _measure_loop(self, ack: int, ack_recv_ns: int | None) -> None:
+        sent = self._sent
+        while sent and sent[0][0] < ack:
+            sent.popleft()
+        if sent and sent[0][0] == ack and ack_recv_ns is not None:
+            self._loop_delay = (ack_recv_ns - sent[0][1]) / 1e9
 
     def enter_safe_state(self):
         self._safe = True

@@ -4,7 +4,8 @@
 Zenoh thread) with its local receive time; the proxy takes a consistent
 :meth:`snapshot` once per macro step. Sequence numbers are the device's: a
 jump of k > 1 counts k - 1 gaps (samples lost), a number not above the last
-one counts a duplicate (and is not used).
+one counts a duplicate (and is not used). ``ack_recv_ns`` is when the latest
+sample's ``ack`` first arrived (the first sample acknowledging that command).
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ class Snapshot(NamedTuple):
     duplicates: int
     garbage: int
     error: str | None    # the last garbage message's problem
+    ack_recv_ns: int | None = None   # local clock when last.ack first arrived, ns
 
 
 class SampleBuffer:
@@ -45,6 +47,7 @@ class SampleBuffer:
         self._prev: Sample | None = None
         self._received = self._gaps = self._dups = self._garbage = 0
         self._error: str | None = None
+        self._ack_ns: int | None = None
         self.notify = None      # optional callable(sample), after a new sample is stored
 
     def deliver(self, data: bytes, recv_ns: int) -> None:
@@ -63,6 +66,8 @@ class SampleBuffer:
                 return
             if last is not None and s.seq > last.seq + 1:
                 self._gaps += s.seq - last.seq - 1
+            if last is None or s.ack != last.ack:
+                self._ack_ns = recv_ns
             self._prev, self._last = last, s
             self._received += 1
         if self.notify is not None:
@@ -71,4 +76,4 @@ class SampleBuffer:
     def snapshot(self) -> Snapshot:
         with self._lock:
             return Snapshot(self._last, self._prev, self._received, self._gaps, self._dups,
-                            self._garbage, self._error)
+                            self._garbage, self._error, self._ack_ns)

@@ -45,7 +45,8 @@ def test_variables_are_the_devices_plus_diagnostics():
     assert [(v.name, v.unit) for v in md.outputs][:2] == [("f", "N"), ("speed", "rpm")]
     assert [v.name for v in md.outputs][2:] == ["sample_age", "sample_gaps",
                                                  "sample_duplicates", "late_commands",
-                                                 "device_flags", "command_gap"]
+                                                 "device_flags", "command_gap",
+                                                 "loop_delay"]
     assert md.variable("f").max == 50.0
 
 
