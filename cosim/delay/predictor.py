@@ -8,7 +8,10 @@ prediction is its value at t + tau (Lagrange extrapolation),
 
 The same weights predict ``v`` (velocity, or any second channel).  tau is ``delay``
 [s], or the input ``tau`` when ``adaptive`` is 1 (wire a delay_estimator to it), clipped
-to [0, ``max_delay``].  For x = A sin(w t) the error is at most
+to [0, ``max_delay``]; ``max_tau_rate`` [s/s] limits how fast the tau in use follows,
+starting from 0 (bumpless: a step in tau, at the start or in the estimate, would
+otherwise step the prediction by tau times the motion's rate).
+For x = A sin(w t) the error is at most
 A w^(p+1) prod_j (tau + j h) / (p+1)!  (the Lagrange remainder), ~ A (w tau)^(p+1) / (p+1)!
 when h << tau: small for w tau << 1, and growing with the order when w tau > 1.
 Until p + 1 samples are in, a lower order is used.
@@ -52,6 +55,8 @@ class PolyPredictor(NativeComponent):
              variability="tunable"),
         Integer("adaptive", start=0, description="1: take tau from the input tau"),
         Real("max_delay", "parameter", 0.2, "s", "tau is clipped to [0, max_delay]"),
+        Real("max_tau_rate", "parameter", math.inf, "s/s",
+             "tau in use follows at most this fast (adaptive)"),
         Real("x", "input", 0.0, "", "signal to predict (e.g. heave [m], a force [N])"),
         Real("v", "input", 0.0, "", "second channel (e.g. heave velocity [m/s])"),
         Real("tau", "input", 0.0, "s", "estimated delay (adaptive = 1)"),
@@ -67,11 +72,15 @@ class PolyPredictor(NativeComponent):
         for key in ("delay", "max_delay"):
             if not (math.isfinite(getattr(self, key)) and getattr(self, key) >= 0):
                 raise ValueError(f"{key} must be a time >= 0 s, got {getattr(self, key)}")
+        if not self.max_tau_rate > 0:
+            raise ValueError(f"max_tau_rate must be > 0 s/s (inf: no limit), "
+                             f"got {self.max_tau_rate}")
 
     def initialize(self):
         self._xs = deque([self.x], maxlen=self.order + 1)
         self._vs = deque([self.v], maxlen=self.order + 1)
         self._key = None
+        self._tau = 0.0                      # tau in use: from 0, at most max_tau_rate
         self.x_pred, self.v_pred = self.x, self.v
 
     def step(self, t, dt):
@@ -79,6 +88,8 @@ class PolyPredictor(NativeComponent):
         self._vs.appendleft(self.v)
         tau = self.tau if self.adaptive else self.delay
         tau = min(max(tau, 0.0), self.max_delay)
+        step = self.max_tau_rate * dt
+        tau = self._tau = min(max(tau, self._tau - step), self._tau + step)
         key = (len(self._xs) - 1, tau, dt)
         if key != self._key:                 # weights change only with tau (adaptive)
             self._key, self._w = key, lagrange_weights(*key)

@@ -8,6 +8,7 @@ import pytest
 from cosim import registry
 from cosim.delay.predictor import lagrange_weights
 from cosim.master import System
+from cosim.signals import Source
 
 from loops import hybrid_order, hybrid_system, run
 
@@ -87,3 +88,33 @@ def test_adaptive_compensation_follows_the_estimated_delay():
     ad = hybrid_errors(0.02, {"order": 2, "adaptive": 1}, {"window": 4.0, "max_delay": 0.1})
     assert abs(ad["delay"] - 0.02) < 1e-4
     assert ad["force"] < none["force"] / 20 and ad["heave"] < none["heave"] / 20
+
+
+class Ramp(Source):
+    """y = t."""
+    type_name = "test_ramp"
+
+    def signal(self, t):
+        return t
+
+
+def test_tau_ramps_in_at_max_tau_rate():
+    """On x = t an order-1 prediction is exact, so x_pred - x is the tau in use:
+    min(rate * t, delay) from 0 (bumpless start); without a limit, delay at once."""
+    s = System()
+    s.add("src", Ramp("src"))
+    s.add("pred", registry.create("poly_predictor", "pred",
+                                  {"order": 1, "delay": 0.02, "max_tau_rate": 0.01}))
+    s.add("fast", registry.create("poly_predictor", "fast", {"order": 1, "delay": 0.02}))
+    s.connect("src.y", "pred.x")
+    s.connect("src.y", "fast.x")
+    df = run(s, ["src.y", "pred.x_pred", "fast.x_pred"], stop=3.0)
+    late = df[df.time >= 0.01]
+    tau = late["pred.x_pred"] - late["src.y"]
+    assert np.allclose(tau, np.minimum(0.01 * late.time, 0.02), atol=1e-12)
+    assert np.allclose(late["fast.x_pred"] - late["src.y"], 0.02, atol=1e-12)
+
+
+def test_max_tau_rate_must_be_positive():
+    with pytest.raises(ValueError, match="max_tau_rate"):
+        registry.create("poly_predictor", "p", {"max_tau_rate": 0.0}).check_parameters()
