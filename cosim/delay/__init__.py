@@ -11,7 +11,8 @@ Components (registered on import, like :mod:`cosim.models`):
 * ``delay_estimator`` (:mod:`.estimator`): online delay from a reference to a measured
   signal by cross-correlation over a sliding window;
 * ``poly_predictor`` (:mod:`.predictor`): polynomial extrapolation (order 1-3) of a
-  motion ahead by a configured or estimated delay;
+  motion ahead by a configured or estimated delay; ``model_predictor``: the same by
+  the body's linear heave model propagated exactly (matrix exponential);
 * ``energy_monitor`` (:mod:`.energy`): energy a delayed force loop injects beyond the
   reference, with an alarm.
 

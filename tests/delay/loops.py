@@ -75,8 +75,10 @@ class SpringDamper(NativeComponent):
 
 
 def hybrid_system(delay=0.0, predictor=None, adaptive_estimator=None, seed=7, moor=None,
-                  monitor=None):
+                  monitor=None, model=None):
     """The hybrid loop; ``predictor``: poly_predictor parameters (None: no compensation);
+    ``model``: model_predictor parameters instead (the body's m, c, k by default; its
+    force input is wave.y + moor.F, the total force on the body);
     ``adaptive_estimator``: delay_estimator parameters (motion sent vs delivered),
     feeding the predictor's tau if there is one;
     ``moor``: SpringDamper parameters; ``monitor``: energy_monitor parameters (it
@@ -91,6 +93,15 @@ def hybrid_system(delay=0.0, predictor=None, adaptive_estimator=None, seed=7, mo
     x, v = "body.x", "body.v"
     if predictor is not None:
         s.add("pred", registry.create("poly_predictor", "pred", predictor))
+    elif model is not None:
+        body = s.entries["body"].component
+        s.add("pred", registry.create("model_predictor", "pred",
+                                      {"m": body.m, "c": body.c, "k": body.k, **model}))
+        s.add("fsum", registry.create("sum", "fsum", {}))
+        s.connect("wave.y", "fsum.u1")
+        s.connect("moor.F", "fsum.u2")
+        s.connect("fsum.y", "pred.f")
+    if "pred" in s.entries:
         s.connect(x, "pred.x")
         s.connect(v, "pred.v")
         x, v = "pred.x_pred", "pred.v_pred"
@@ -104,7 +115,7 @@ def hybrid_system(delay=0.0, predictor=None, adaptive_estimator=None, seed=7, mo
         s.add("est", registry.create("delay_estimator", "est", adaptive_estimator))
         s.connect(x, "est.ref")
         s.connect("act_x.y", "est.meas")
-        if predictor is not None:
+        if "pred" in s.entries:
             s.connect("est.delay", "pred.tau")
     if monitor is not None:
         s.add("ref_moor", SpringDamper("ref_moor", moor))
@@ -117,7 +128,7 @@ def hybrid_system(delay=0.0, predictor=None, adaptive_estimator=None, seed=7, mo
     return s
 
 
-HYBRID_ORDER = ["wave", "body", "pred", "act_x", "act_v", "moor", "est", "ref_moor", "mon"]
+HYBRID_ORDER = ["wave", "body", "fsum", "pred", "act_x", "act_v", "moor", "est", "ref_moor", "mon"]
 
 
 def hybrid_order(system):

@@ -118,3 +118,69 @@ def test_tau_ramps_in_at_max_tau_rate():
 def test_max_tau_rate_must_be_positive():
     with pytest.raises(ValueError, match="max_tau_rate"):
         registry.create("poly_predictor", "p", {"max_tau_rate": 0.0}).check_parameters()
+
+
+def test_heave_propagator_against_an_ode_solver():
+    """[x, v](tau) of m x'' + c x' + k x = f0 + f1 s from (x0, v0): scipy's solve_ivp."""
+    from scipy.integrate import solve_ivp
+    from cosim.delay.predictor import heave_propagator
+    m, c, k, tau = 10.0, 4.0, 400.0, 0.037
+    x0, v0, f0, f1 = 0.01, -0.2, 3.0, 40.0
+    sol = solve_ivp(lambda s, y: [y[1], (f0 + f1 * s - c * y[1] - k * y[0]) / m],
+                    (0.0, tau), [x0, v0], rtol=1e-12, atol=1e-14)
+    got = heave_propagator(m, c, k, tau) @ np.array([x0, v0, f0, f1])
+    assert got == pytest.approx(sol.y[:, -1], rel=1e-9, abs=1e-13)
+
+
+def test_model_prediction_of_the_body_under_a_constant_force_is_exact():
+    """The body (stepped exactly, inputs held) under a constant force: x_pred(t) is
+    x(t + tau), to rounding."""
+    from loops import HeaveBody
+    s = System()
+    s.add("f", registry.create("constant", "f", {"value": 5.0}))
+    s.add("body", HeaveBody("body"))
+    s.add("pred", registry.create("model_predictor", "pred",
+                                  {"m": 10.0, "c": 4.0, "k": 400.0, "delay": 0.02}))
+    s.connect("f.y", "body.f_wave")
+    s.connect("f.y", "pred.f")
+    s.connect("body.x", "pred.x")
+    s.connect("body.v", "pred.v")
+    df = run(s, ["body.x", "body.v", "pred.x_pred", "pred.v_pred"], stop=1.0)
+    for a, b in (("body.x", "pred.x_pred"), ("body.v", "pred.v_pred")):
+        ahead, pred = df[a].to_numpy()[21:], df[b].to_numpy()[1:-20]
+        assert np.max(np.abs(pred - ahead)) < 1e-12 * max(1.0, np.max(np.abs(ahead)))
+        assert np.max(np.abs(df[a].to_numpy()[1:-20] - ahead)) > 1e-3   # it does move
+
+
+def hybrid_errors_model(delay, model):
+    """As hybrid_errors, with a model_predictor (the body's m, c, k)."""
+    names = ["moor.F", "body.x"]
+    s0 = hybrid_system(0.0)
+    ref = run(s0, names, stop=40.0, order=hybrid_order(s0))
+    s = hybrid_system(delay, model=model)
+    df = run(s, names, stop=40.0, order=hybrid_order(s))
+    m = df.time > 10.0
+    return {"force": rms(df["moor.F"][m] - ref["moor.F"][m]),
+            "heave": rms(df["body.x"][m] - ref["body.x"][m])}
+
+
+def test_model_predictor_against_the_polynomial_one_in_the_hybrid_loop():
+    """Oracle: the undelayed loop (seed 7).  Measured RMS force / heave error at 20 ms:
+    none 0.259 N / 1.37 mm, poly order 2 1.23e-3 N / 5.2 um, model (force held)
+    8.1e-3 N / 27 um, model (force extrapolated) 6.3e-4 N / 2.0 um.  At 40 ms: poly
+    order 1 0.077 N, poly order 2 and the force-extrapolating model diverge, the model
+    with the force held 0.032 N / 0.11 mm."""
+    p2 = hybrid_errors(0.02, {"order": 2, "delay": 0.02})
+    held = hybrid_errors_model(0.02, {"delay": 0.02, "force_hold": 0})
+    ramp = hybrid_errors_model(0.02, {"delay": 0.02, "force_hold": 1})
+    none = hybrid_errors(0.02)
+    for key in ("force", "heave"):
+        assert held[key] < none[key] / 20
+        assert ramp[key] < p2[key] / 1.5          # the model, force extrapolated, wins
+    p1_40 = hybrid_errors(0.04, {"order": 1, "delay": 0.04})
+    held_40 = hybrid_errors_model(0.04, {"delay": 0.04, "force_hold": 0})
+    assert math.isfinite(held_40["force"])        # stable where poly order 2 diverges
+    with np.errstate(all="ignore"):
+        assert not hybrid_errors(0.04, {"order": 2, "delay": 0.04})["force"] < 1.0
+    for key in ("force", "heave"):
+        assert held_40[key] < p1_40[key] / 2
