@@ -73,3 +73,37 @@ def test_a_device_picking_commands_up_one_tick_late_adds_that_tick(tmp_path, lat
 def test_before_the_first_ack_the_loop_delay_is_zero(tmp_path):
     out = loop(tmp_path, 0.020, n=15)
     assert all(d == 0.0 for d, _, _ in out)
+
+
+def test_live_loop_delay_over_zenoh_is_at_least_the_latency(tmp_path):
+    """The same over the bus, in real time: cosim starts the bridge (a unit gain behind
+    20 ms) and the proxy records loop_delay.  One host, one monotonic clock: a command
+    cannot be acknowledged before its latency; above it come the bridge's pick-up
+    (up to a 2 ms tick), transport and scheduling (generous bound: a shared machine)."""
+    import yaml
+
+    from cosim.observers import read_recording
+    from cosim.scenario import run_scenario
+    dev = device_file(tmp_path / "dev.yaml", 0.020)
+    spec = yaml.safe_load(dev.read_text())
+    spec.update(rate=500, watchdog=0.5)
+    dev.write_text(yaml.safe_dump(spec))
+    (tmp_path / "s.yaml").write_text(f"""\
+stop: 2.0
+base_step: 0.002
+real_time: true
+components:
+  ref: {{type: sine, parameters: {{amplitude: 1.0, period: 0.5}}}}
+  rig:
+    proxy: {{device: g, bridge: {dev}, stale_after: 0.5, safe: {{u: 0.0}}}}
+connections:
+  - ref.y -> rig.u
+record:
+  variables: [ref.y, rig.y, rig.loop_delay, rig.late_commands]
+""")
+    s = run_scenario(tmp_path / "s.yaml", tmp_path / "out", plot=False)
+    assert s["exit_code"] == 0, s.get("error")
+    df = read_recording(tmp_path / "out")
+    d = df["rig.loop_delay"][df.time > 0.5]
+    assert d.min() >= 0.020
+    assert d.median() < 0.020 + 0.015, d.describe()
