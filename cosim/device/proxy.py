@@ -67,7 +67,7 @@ def proxy_description(info: DeviceInfo) -> ModelDescription:
                   for n, d in zip(DIAGNOSTICS, (
                       "time since the latest sample arrived", "samples lost (sequence jumps)",
                       "samples received twice or out of order",
-                      "commands not acknowledged one step after they went out",
+                      "steps in which the ack stalled behind an unacknowledged command",
                       "device state bits (1 safe, 2 watchdog, 4 e-stop, 8 limit)",
                       "time between this command and the previous one",
                       "command sent to its first acknowledging sample"))]
