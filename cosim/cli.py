@@ -24,7 +24,7 @@ from .timebase import MAX_SECONDS
 
 PLUGINS = ("cosim.fmi.cli", "cosim.bus.cli", "cosim.device.cli", "cosim.analysis.cli",
            "cosim.models.mooring_cli", "cosim.sweep.cli", "cosim.models.barge_cli",
-           "cosim.delay.cli")
+           "cosim.delay.cli", "cosim.ui.cli")
 
 
 def number_option(low: float, high: float, what: str, integer: bool = False):
@@ -98,16 +98,41 @@ def _print_summary(s: dict) -> None:
         print(f"figure    {s['figure']}")
 
 
+def _live_observers(args) -> tuple[list, object, object]:
+    """``--telemetry``/``--ui``: (observers, the bus session, the page) of ``cosim run``.
+    The run publishes its telemetry and events, obeys its e-stop and, with ``--ui``,
+    serves its live page."""
+    if not (args.telemetry or args.ui):
+        return [], None, None
+    from .bus.estop import EstopListener
+    from .bus.session import loopback_endpoint, open_session
+    from .bus.telemetry import TelemetryPublisher
+    ui = None
+    if args.ui:
+        from .scenario.loader import load
+        from .ui.cli import require_bokeh
+        from .ui.layout import panels_from
+        from .ui.live import LiveUi
+        require_bokeh()
+        sc = load(args.scenario)[0]
+        panels = panels_from(sc.plot, args.ui_signal) if (sc.plot or args.ui_signal) else None
+        ui = LiveUi(None, panels, args.ui_listen, args.ui_token, title=sc.name or "")
+    endpoint = args.telemetry or loopback_endpoint()
+    session = open_session(listen=[endpoint])
+    observers = [TelemetryPublisher(decimation=args.telemetry_decimation, session=session),
+                 EstopListener(session)]
+    print(f"telemetry on {endpoint}: cosim monitor <run id> --connect {endpoint}; "
+          f"cosim estop <run id> --connect {endpoint}", file=sys.stderr)
+    if ui is not None:
+        ui.session = session
+        observers.append(ui)
+    return observers, session, ui
+
+
 def cmd_run(args) -> int:
     from .scenario import run_scenario
     prog = Progress()
-    observers = []
-    if args.telemetry:
-        from .bus.telemetry import TelemetryPublisher
-        observers.append(TelemetryPublisher(decimation=args.telemetry_decimation,
-                                            listen=[args.telemetry]))
-        print(f"telemetry on {args.telemetry}: cosim monitor <run id> --connect {args.telemetry}",
-              file=sys.stderr)
+    observers, session, ui = _live_observers(args)
     realtime = {k: v for k, v in (
         ("speed", args.real_time), ("watchdog", args.watchdog), ("overrun", args.overrun),
         ("priority", args.rt_priority), ("scheduler", args.rt_scheduler),
@@ -117,8 +142,17 @@ def cmd_run(args) -> int:
         s = run_scenario(args.scenario, args.output, args.until, progress=prog,
                          plot=not args.no_plot, observers=observers,
                          realtime=realtime or None)
+        if ui is not None and ui.page is not None and args.ui_linger:
+            print(f"cosim ui: the page stays up {args.ui_linger:g} s (Ctrl-C ends it)",
+                  file=sys.stderr, flush=True)
+            from .ui.cli import wait
+            wait(args.ui_linger)
     finally:
         prog.close()
+        if ui is not None:
+            ui.close()
+        if session is not None:
+            session.close()
     if args.json:
         print(json.dumps(s, indent=2, default=str))
     else:
@@ -264,6 +298,17 @@ def parser() -> argparse.ArgumentParser:
                         "(e.g. tcp/127.0.0.1:7450)")
     r.add_argument("--telemetry-decimation", type=COUNT, default=10, metavar="N",
                    help="publish every N-th step (default 10)")
+    r.add_argument("--ui", action="store_true",
+                   help="serve the run's live page (plots, state, faults, e-stop; cosim ui)")
+    r.add_argument("--ui-listen", default="127.0.0.1:8050", metavar="HOST:PORT",
+                   help="where --ui serves the page (default 127.0.0.1:8050; off loopback "
+                        "it needs ?token=)")
+    r.add_argument("--ui-token", metavar="TOKEN", help="--ui access token (default: random "
+                                                       "off loopback, none on loopback)")
+    r.add_argument("--ui-signal", action="append", metavar="COMP.VAR",
+                   help="--ui plots these signals instead of the scenario's panels")
+    r.add_argument("--ui-linger", type=SECONDS, default=10.0, metavar="S",
+                   help="--ui keeps the page up S s after the run (default 10)")
     r.set_defaults(func=cmd_run)
 
     v = sub.add_parser("validate", help="check a scenario without running it")

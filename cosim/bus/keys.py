@@ -15,11 +15,12 @@ on one bus never mix::
     cosim/v1/<run>/device/<device>/command  proxy -> device: COMMAND every macro step
     cosim/v1/<run>/device/<device>/alive    liveliness token of the device bridge
     cosim/v1/<run>/estop                    any put: every device and master of the run safe
+    cosim/v1/<run>/events                   master -> viewers: faults and the end status (CTL, JSON)
 
 ``<run>`` and ``<component>`` are single key chunks (``[A-Za-z0-9_.-]+``);
-``telemetry``, ``device`` and ``estop`` are reserved as component names. Every key has
+``telemetry``, ``device``, ``estop`` and ``events`` are reserved as component names. Every key has
 one writer, which is what an ACL enforces (``examples/zenoh/server_acl.json5``): the
-master writes ``in``, ``ctl``, ``master/<id>``, telemetry and ``device/*/command``; the
+master writes ``in``, ``ctl``, ``master/<id>``, telemetry, ``events`` and ``device/*/command``; the
 server writes ``out``, ``state`` and ``alive`` (its own, never through a node's
 ingress); a device bridge writes its own ``device/<device>/{info,sample,alive}``; any
 operator identity may put on ``estop``; anyone authenticated may read. A new key
@@ -37,7 +38,8 @@ ROOT = f"cosim/v{VERSION}"
 TELEMETRY = "telemetry"
 DEVICE = "device"
 ESTOP = "estop"
-RESERVED = (TELEMETRY, DEVICE, ESTOP)
+EVENTS = "events"
+RESERVED = (TELEMETRY, DEVICE, ESTOP, EVENTS)
 CHANNELS = ("in", "out", "ctl", "state", "alive", "master")
 DEVICE_CHANNELS = ("info", "sample", "command", "alive")
 
@@ -76,6 +78,12 @@ def estop_key(run: str) -> str:
     """The run's e-stop key: any put on it sends every device and master of the run safe."""
     check_chunk(run, "run id")
     return f"{ROOT}/{run}/{ESTOP}"
+
+
+def events_key(run: str) -> str:
+    """The run's event key: the master puts each fault and, at the end, its status."""
+    check_chunk(run, "run id")
+    return f"{ROOT}/{run}/{EVENTS}"
 
 
 def master_token_key(run: str, component: str, master_id: int | str = "*") -> str:

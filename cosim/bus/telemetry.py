@@ -4,7 +4,10 @@
 Every ``decimation``-th observation it puts, per component, one TELEMETRY
 message on ``cosim/v1/<run>/telemetry/<component>``: the selected values as
 float64, ``t_ns`` the simulation time, ``seq`` the observation count and a JSON
-body with the variable names (so a monitor needs nothing else).
+body with the variable names (so a monitor needs nothing else). On
+``cosim/v1/<run>/events`` it puts each fault (``{"event": "fault", **Fault.as_dict()}``)
+and, when the run ends, ``{"event": "end", "status", "exit_code", "error", "t_end"}``
+(CTL messages, JSON body): what ``cosim ui`` shows as the run's fault log and state.
 """
 
 from __future__ import annotations
@@ -41,6 +44,7 @@ class TelemetryPublisher:
         self._session, self._own = session, session is None
         self._options = session_options
         self._groups: list = []
+        self._events = None
         self.count = 0
 
     def start(self, execution) -> None:
@@ -52,6 +56,7 @@ class TelemetryPublisher:
             self._session = open_session(**self._options)
         try:
             self._declare(execution.system)
+            self._events = self._session.declare_publisher(keys.events_key(self.run_id))
         except BaseException:   # the execution calls stop() only after a good start
             self.stop(None)
             raise
@@ -86,10 +91,24 @@ class TelemetryPublisher:
             values = [float(r()[0]) for r in readers]
             pub.put(codec.encode(codec.TELEMETRY, self.count, values, t_ns, 0, schema, body))
 
+    def _event(self, body: dict) -> None:
+        if self._events is not None:
+            self._events.put(codec.encode(codec.CTL, 0, body=body))
+
+    def on_fault(self, fault) -> None:
+        """Publish a :class:`cosim.safety.Fault` on the run's events key."""
+        self._event({"event": "fault", **fault.as_dict()})
+
     def stop(self, status) -> None:
+        if status is not None:
+            self._event({"event": "end", "status": status.status, "exit_code": status.exit_code,
+                         "error": status.error, "t_end": status.t_end})
         for pub, *_ in self._groups:
             pub.undeclare()
         self._groups = []
+        if self._events is not None:
+            self._events.undeclare()
+            self._events = None
         if self._own and self._session is not None:
             self._session.close()
             self._session = None

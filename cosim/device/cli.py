@@ -3,20 +3,17 @@
 from __future__ import annotations
 
 import argparse
-import getpass
-import os
-import socket
 import sys
 
 
 def cmd_estop(args) -> int:
     """Put on the run's e-stop key; every bridge and master of the run goes safe."""
-    import time
-    from ..bus import codec, keys
+    from ..bus import keys
+    from ..bus.estop import send_estop
     from ..bus.session import config_from_args, open_session
     from ..errors import UserError
     try:
-        key = keys.estop_key(args.run)
+        keys.estop_key(args.run)
     except UserError as e:
         raise UserError(e.message, "RUN") from None
     if not args.connect and not args.zenoh_config:
@@ -28,11 +25,7 @@ def cmd_estop(args) -> int:
         args.listen = []
     session = open_session(config_from_args(args))
     try:
-        body = {"by": f"{getpass.getuser()}@{socket.gethostname()} pid {os.getpid()}",
-                "reason": args.reason, "wall_time": time.time()}
-        for _ in range(max(1, args.repeat)):
-            session.put(key, codec.encode(codec.CTL, 0, body={"op": "estop", **body}))
-            time.sleep(0.02)
+        key = send_estop(session, args.run, args.reason, repeat=args.repeat)
     finally:
         session.close()
     print(f"cosim estop: sent on {key}", file=sys.stderr)

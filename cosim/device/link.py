@@ -76,17 +76,9 @@ class ZenohLink:
             self.alive = False
 
     def _estop(self, sample: zenoh.Sample) -> None:
-        text = f"e-stop on {sample.key_expr}"
-        try:
-            from ..bus import codec
-            body = codec.decode(sample.payload.to_bytes()).json() or {}
-            if isinstance(body, dict) and body.get("by"):
-                reason = f": {body['reason']}" if body.get("reason") else ""
-                text += f" from {body['by']}{reason}"
-        except Exception:  # noqa: BLE001 - any put on the key is an e-stop
-            pass
         if self.on_estop is not None:
-            self.on_estop(text)
+            from ..bus.estop import estop_text
+            self.on_estop(estop_text(sample))
 
     def send(self, data: bytes) -> None:
         if not self._closed:
