@@ -70,7 +70,7 @@ def cmd_ui(args) -> int:
     session = open_session(config_from_args(bus))
     try:
         page = LivePage(session, args.run, panels, args.listen, args.token,
-                        title=f"cosim run {args.run}").start()
+                        title=f"cosim run {args.run}", probe=args.probe).start()
         try:
             wait(args.duration)
         finally:
@@ -98,6 +98,9 @@ def register(subparsers) -> None:
     p.add_argument("--scenario", metavar="FILE", help="take the plot panels from this scenario")
     p.add_argument("--signal", action="append", metavar="COMP.VAR",
                    help="plot these signals instead of the scenario's panels (repeatable)")
+    p.add_argument("--probe", metavar="COMP.VAR",
+                   help="a signal of wall-clock stamps (s since the epoch): the page records "
+                        "its update latency in window.cosim_latency (tools/bench/ui_latency.py)")
     p.add_argument("--duration", type=STEP, metavar="S",
                    help="stop serving after S seconds (default: until Ctrl-C)")
     p.add_argument("--zenoh-config", metavar="FILE", help="Zenoh config file (JSON5), as is")

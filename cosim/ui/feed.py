@@ -13,6 +13,7 @@ page's callbacks read.
 
 from __future__ import annotations
 
+import itertools
 import math
 import sys
 import threading
@@ -45,6 +46,7 @@ class TelemetryFeed:
         self._done = 0                        # highest seq completed
         self._lock = threading.Lock()
         self._subs: list = []
+        self.listeners: list[Callable[[], None]] = []   # called (Zenoh thread) on new rows
 
     # bus side --------------------------------------------------------------------
     def start(self) -> "TelemetryFeed":
@@ -100,11 +102,16 @@ class TelemetryFeed:
             for n, v in zip(names, values):
                 row[f"{comp}.{n}"] = v
             parts.add(comp)
+            before = self._count
             for s in sorted(self._pending):
                 if s < seq or len(self._pending[s][1]) >= len(self.components):
                     self._complete(s)
                 else:
                     break
+            fresh = self._count > before
+        if fresh:
+            for call in list(self.listeners):
+                call()
 
     def _complete(self, seq: int) -> None:
         row, _ = self._pending.pop(seq)
@@ -126,8 +133,9 @@ class TelemetryFeed:
         with self._lock:
             first = self._count - len(self._rows)
             start = max(cursor, first)
-            rows = list(self._rows)[start - first:] if start < self._count else []
             count = self._count
+            new = itertools.islice(reversed(self._rows), count - start)
+            rows = list(new)[::-1] if start < count else []
         data = {c: [r.get(c, NAN) for r in rows] for c in ("time", "wall", *columns)}
         return count, data
 

@@ -174,15 +174,18 @@ def _page(title: str, status, controls: list, figs: list, side: list):
 
 def live_document(feed, panels: Sequence[Panel] | Callable[[], Sequence[Panel]], estop: Callable[[str], None] | None,
                   authorised: Callable = lambda doc: True, title: str = "",
-                  window_s: float = 30.0, period_ms: int = 50, probe: str | None = None):
+                  window_s: float = 30.0, period_ms: int = 250, probe: str | None = None):
     """A Bokeh application function: the live page of ``feed``.
 
     ``estop(by)`` sends the run's e-stop (None: no button); ``authorised(doc)`` says if
     the session may use it. ``panels`` may be a function (called per page, e.g. one
-    panel per component seen so far). The plots stream the feed's new rows every ``period_ms``
-    and scroll over the last ``window_s``. ``probe``: a column holding wall-clock
+    panel per component seen so far). New rows are streamed to the plots as the feed
+    completes them (its listeners schedule the session's next tick) and at least every
+    ``period_ms``, with the state, health and fault texts; the plots scroll over the
+    last ``window_s``. ``probe``: a column holding wall-clock
     stamps (s since the epoch); the page then records, in ``window.cosim_latency``,
-    Date.now() minus the stamp of each new row at the next animation frame (ms).
+    Date.now() minus the stamp of every new row at the next animation frame (ms; the
+    probe assumes the rows do not roll over).
     """
     from bokeh.models import Button, ColumnDataSource, CustomJS, DataRange1d, Div
 
@@ -198,9 +201,12 @@ def live_document(feed, panels: Sequence[Panel] | Callable[[], Sequence[Panel]],
                                                    range_padding=0.0))
         js = "window.cosim_updates = (window.cosim_updates || 0) + 1;"
         if probe:
-            js += ("const d = source.data[col]; const v = d[d.length - 1];"
-                   "requestAnimationFrame(() => { (window.cosim_latency ||= [])"
-                   ".push(Date.now() - 1000 * v); });")
+            js += ("const d = source.data[col]; const seen = window.cosim_seen || 0;"
+                   "const stamps = Array.from(d.slice(Math.min(seen, d.length)));"
+                   "window.cosim_seen = d.length;"
+                   "requestAnimationFrame(() => { const now = Date.now();"
+                   " const out = (window.cosim_latency ||= []);"
+                   " for (const v of stamps) { if (v > 0) out.push(now - 1000 * v); } });")
         source.js_on_change("streaming", CustomJS(args=dict(source=source, col=probe or ""),
                                                   code=js))
         status = Div(text=status_html(feed.state()), name="status", width=560)
@@ -223,25 +229,34 @@ def live_document(feed, panels: Sequence[Panel] | Callable[[], Sequence[Panel]],
                 status.text = status_html(feed.state(), sent[-1])
             button.on_click(press)
             controls.insert(0, button)
-        cursor, tick = [0], [0]
+        cursor, queued = [0], [False]
         shown = {}
 
-        def update():
+        def stream():
+            queued[0] = False
             n, data = feed.since(cursor[0], cols)
             if data["time"]:
                 source.stream(add_errors(data, pans), rollover=feed.capacity)
             cursor[0] = n
-            tick[0] += 1
-            if tick[0] % 5 == 1:
-                st = feed.state()
-                for div, text in ((status, status_html(st, sent[-1] if sent else None)),
-                                  (state, state_html(st)), (health, health_html(st)),
-                                  (log, faults_html(st["faults"]))):
-                    if shown.get(div.name) != text:
-                        div.text = shown[div.name] = text
+
+        def wake():                     # a Zenoh thread: new rows; the only thread-safe call
+            if not queued[0]:
+                queued[0] = True
+                doc.add_next_tick_callback(stream)
+
+        def update():
+            stream()
+            st = feed.state()
+            for div, text in ((status, status_html(st, sent[-1] if sent else None)),
+                              (state, state_html(st)), (health, health_html(st)),
+                              (log, faults_html(st["faults"]))):
+                if shown.get(div.name) != text:
+                    div.text = shown[div.name] = text
         if ok:
             update()
             doc.add_periodic_callback(update, period_ms)
+            feed.listeners.append(wake)
+            doc.on_session_destroyed(lambda ctx: feed.listeners.remove(wake))
             page = _page(title or f"cosim run {feed.run}", status, controls, figs, [health, log])
         else:
             page = Div(text="<h2>access refused</h2>", name="status")

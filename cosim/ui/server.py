@@ -130,6 +130,9 @@ class UiServer:
         from bokeh.application.handlers.function import FunctionHandler
         from bokeh.server.server import Server
         from tornado.ioloop import IOLoop
+        if self.port == 0:                     # the origins name the port: choose it now
+            from ..bus.session import free_port
+            self.port = free_port(self.host)
         ready = threading.Event()
         app = Application(FunctionHandler(self.make_doc))
         options = dict(port=self.port, address=self.host, num_procs=1,
@@ -147,8 +150,6 @@ class UiServer:
             try:
                 self._server = Server({"/": app}, io_loop=loop, **options)
                 self._server.start()
-                if self.port == 0:
-                    self.port = self._server.port
             except BaseException as e:  # noqa: BLE001 - reported by start()
                 self._error = e
                 ready.set()

@@ -1,11 +1,11 @@
 name: ui_live_sine
-description: a short real-time run for the browser page tests (a sine through a gain)
+description: >
+  the browser page tests' run (a sine through a gain; the live test adds --real-time)
 stop: 30.0
 base_step: 0.01
-real_time: true
 components:
-  ref:  {type: wave_sine, parameters: {amplitude: 2.0, period: 2.0}}
-  gain: {type: gain, parameters: {k: 3.0}}
+  ref:  {type: wave_sine, parameters: {amplitude: 2.0, period: 2.0, bias: 0.0}}
+  gain: {type: gain, parameters: {k: 1.5}}
 connections:
   - ref.z -> gain.u
 plot:
