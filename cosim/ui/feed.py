@@ -4,8 +4,9 @@ The run's :class:`~cosim.bus.telemetry.TelemetryPublisher` puts one message per
 component per observation, all with the same ``seq``; :class:`TelemetryFeed`
 merges them back into rows like the recording's (``time`` in s, one column per
 ``component.variable``, plus ``wall``: the arrival time, s since the epoch). A row
-is complete when every component seen so far gave its part, or when a newer row
-begins (the missing values are NaN). The newest ``capacity`` rows are kept; every
+is complete when every component seen so far gave its part (from the second row on:
+the first row teaches which components there are), or when a newer row begins (the
+missing values are NaN). The newest ``capacity`` rows are kept; every
 reader keeps its own cursor (:meth:`since`). The run's events (faults, its end)
 come from ``cosim/v1/<run>/events``. Thread-safe: Zenoh callbacks write, the
 page's callbacks read.
@@ -104,7 +105,7 @@ class TelemetryFeed:
             parts.add(comp)
             before = self._count
             for s in sorted(self._pending):
-                if s < seq or len(self._pending[s][1]) >= len(self.components):
+                if s < seq or (self._count and len(self._pending[s][1]) >= len(self.components)):
                     self._complete(s)
                 else:
                     break

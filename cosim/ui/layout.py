@@ -4,7 +4,8 @@ fault log and the e-stop (live), or a time slider (replay). One layout for both.
 Columns are the recording's names (``time`` in s, ``component.variable``); an error
 panel of a scenario's ``plot:`` draws ``signal - reference`` as the column
 ``"A - B"``. The model names (``status``, ``state``, ``health``, ``faults``, ``estop``,
-``slider``, ``readout``) are what tests and tools look up in the page's document.
+``telemetry``/``recording`` (the data source), ``panel<i>``, ``slider``, ``readout``,
+``cursor<i>``) are what tests and tools look up in the page's document.
 """
 
 from __future__ import annotations
@@ -292,8 +293,9 @@ def replay_document(frame, panels: Sequence[Panel], faults: Sequence[dict], summ
         source = ColumnDataSource(data, name="recording")
         figs = figures(source, panels)
         spans = []
-        for f in figs:
-            s = Span(location=t0, dimension="height", line_color="black", line_dash="dashed")
+        for i, f in enumerate(figs):
+            s = Span(location=t0, dimension="height", line_color="black", line_dash="dashed",
+                     name=f"cursor{i}")
             f.add_layout(s)
             spans.append(s)
         slider = Slider(start=t0, end=t1 if t1 > t0 else t0 + step, value=t0, step=step,

@@ -16,6 +16,7 @@ max, the number of rows measured, the rate, and the load average.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -47,8 +48,10 @@ def stamp_component(n_signals: int):
     return WallStamp
 
 
-def measure(seconds: float = 20.0, rate: float = 20.0, n_signals: int = 6) -> dict:
-    """Run it; the latencies (ms) as measured in the browser, and their statistics."""
+def measure(seconds: float = 20.0, rate: float = 20.0, n_signals: int = 6,
+            browser=None) -> dict:
+    """Run it; the latencies (ms) as measured in the browser, and their statistics.
+    ``browser``: a playwright browser to use (default: one launched here)."""
     import subprocess
 
     from playwright.sync_api import sync_playwright
@@ -82,25 +85,25 @@ def measure(seconds: float = 20.0, rate: float = 20.0, n_signals: int = 6) -> di
             if not line:
                 raise RuntimeError(f"cosim ui ended: {ui.wait()}")
         url = line.split(" on ", 1)[1].strip()
-        with sync_playwright() as pw:
-            browser = launch(pw)
-            try:
-                tab = browser.new_page()
-                tab.goto(url, timeout=60000)
-                tab.wait_for_function("window.Bokeh !== undefined && Bokeh.documents.length"
-                                      " > 0 && Bokeh.documents[0].get_model_by_name("
-                                      "'telemetry') !== null", timeout=60000)
-                ex = Execution(system, base_step=1.0 / rate, stop=seconds, clock=WallClock())
-                ex.run_id = run
-                ex.add_observer(TelemetryPublisher(run, decimation=1, session=session))
-                worker = threading.Thread(target=ex.run)
-                worker.start()
-                worker.join(seconds + 60)
-                time.sleep(1.0)
-                lat = tab.evaluate("window.cosim_latency || []")
-                result["rows_on_page"] = len(doc_value(tab, "telemetry", "data")["time"])
-            finally:
-                browser.close()
+        with contextlib.ExitStack() as stack:
+            b = browser or launch(stack.enter_context(sync_playwright()))
+            if browser is None:
+                stack.callback(b.close)
+            tab = b.new_page()
+            stack.callback(tab.close)
+            tab.goto(url, timeout=60000)
+            tab.wait_for_function("window.Bokeh !== undefined && Bokeh.documents.length"
+                                  " > 0 && Bokeh.documents[0].get_model_by_name("
+                                  "'telemetry') !== null", timeout=60000)
+            ex = Execution(system, base_step=1.0 / rate, stop=seconds, clock=WallClock())
+            ex.run_id = run
+            ex.add_observer(TelemetryPublisher(run, decimation=1, session=session))
+            worker = threading.Thread(target=ex.run)
+            worker.start()
+            worker.join(seconds + 60)
+            time.sleep(1.0)
+            lat = tab.evaluate("window.cosim_latency || []")
+            result["rows_on_page"] = len(doc_value(tab, "telemetry", "data")["time"])
     finally:
         ui.terminate()
         ui.wait(20)
