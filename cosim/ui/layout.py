@@ -175,14 +175,15 @@ def _page(title: str, status, controls: list, figs: list, side: list):
 
 def live_document(feed, panels: Sequence[Panel] | Callable[[], Sequence[Panel]], estop: Callable[[str], None] | None,
                   authorised: Callable = lambda doc: True, title: str = "",
-                  window_s: float = 30.0, period_ms: int = 250, probe: str | None = None):
+                  window_s: float = 30.0, period_ms: int = 250,
+                  min_push_s: float = 0.04, probe: str | None = None):
     """A Bokeh application function: the live page of ``feed``.
 
     ``estop(by)`` sends the run's e-stop (None: no button); ``authorised(doc)`` says if
     the session may use it. ``panels`` may be a function (called per page, e.g. one
     panel per component seen so far). New rows are streamed to the plots as the feed
-    completes them (its listeners schedule the session's next tick) and at least every
-    ``period_ms``, with the state, health and fault texts; the plots scroll over the
+    completes them (its listeners schedule the session's next tick; at most one push per
+    ``min_push_s``, each redraws the plots) and at least every ``period_ms``, with the state, health and fault texts; the plots scroll over the
     last ``window_s``. ``probe``: a column holding wall-clock
     stamps (s since the epoch); the page then records, in ``window.cosim_latency``,
     Date.now() minus the stamp of every new row at the next animation frame (ms; the
@@ -230,11 +231,16 @@ def live_document(feed, panels: Sequence[Panel] | Callable[[], Sequence[Panel]],
                 status.text = status_html(feed.state(), sent[-1])
             button.on_click(press)
             controls.insert(0, button)
-        cursor, queued = [0], [False]
+        cursor, queued, last = [0], [False], [0.0]
         shown = {}
 
         def stream():
+            wait = last[0] + min_push_s - time.monotonic()
+            if wait > 0:                # at most 1 / min_push_s pushes a second: the
+                doc.add_timeout_callback(stream, 1e3 * wait)    # browser redraws each
+                return
             queued[0] = False
+            last[0] = time.monotonic()
             n, data = feed.since(cursor[0], cols)
             if data["time"]:
                 source.stream(add_errors(data, pans), rollover=feed.capacity)
