@@ -121,8 +121,8 @@ def _live_observers(args) -> tuple[list, object, object]:
     session = open_session(listen=[endpoint])
     observers = [TelemetryPublisher(decimation=args.telemetry_decimation, session=session),
                  EstopListener(session)]
-    print(f"telemetry on {endpoint}: cosim monitor <run id> --connect {endpoint}; "
-          f"cosim estop <run id> --connect {endpoint}", file=sys.stderr)
+    print(f"run {args.run_id}, telemetry on {endpoint}: cosim monitor|ui|estop {args.run_id} "
+          f"--connect {endpoint}", file=sys.stderr)
     if ui is not None:
         ui.session = session
         observers.append(ui)
@@ -130,7 +130,16 @@ def _live_observers(args) -> tuple[list, object, object]:
 
 
 def cmd_run(args) -> int:
+    import uuid
     from .scenario import run_scenario
+    if args.run_id is None:
+        args.run_id = uuid.uuid4().hex[:12]
+    else:
+        from .bus.keys import check_chunk
+        try:
+            check_chunk(args.run_id, "run id")
+        except UserError as e:
+            raise UserError(e.message, "--run-id") from None
     prog = Progress()
     observers, session, ui = _live_observers(args)
     realtime = {k: v for k, v in (
@@ -141,7 +150,7 @@ def cmd_run(args) -> int:
     try:
         s = run_scenario(args.scenario, args.output, args.until, progress=prog,
                          plot=not args.no_plot, observers=observers,
-                         realtime=realtime or None)
+                         realtime=realtime or None, run_id=args.run_id)
         if ui is not None and ui.page is not None and args.ui_linger:
             print(f"cosim ui: the page stays up {args.ui_linger:g} s (Ctrl-C ends it)",
                   file=sys.stderr, flush=True)
@@ -298,6 +307,9 @@ def parser() -> argparse.ArgumentParser:
                         "(e.g. tcp/127.0.0.1:7450)")
     r.add_argument("--telemetry-decimation", type=COUNT, default=10, metavar="N",
                    help="publish every N-th step (default 10)")
+    r.add_argument("--run-id", metavar="ID",
+                   help="the run's namespace on the bus (default random; give a device "
+                        "proxy's run: here so the page's e-stop also reaches its bridge)")
     r.add_argument("--ui", action="store_true",
                    help="serve the run's live page (plots, state, faults, e-stop; cosim ui)")
     r.add_argument("--ui-listen", default="127.0.0.1:8050", metavar="HOST:PORT",

@@ -40,11 +40,12 @@ def _writable(out: Path) -> None:
 def run_scenario(path: str | os.PathLike, out_dir: str | os.PathLike | None = None,
                  until: float | None = None, progress: Callable[[float], None] | None = None,
                  plot: bool = True, observers=(), clock=None,
-                 realtime: dict | None = None) -> dict:
+                 realtime: dict | None = None, run_id: str | None = None) -> dict:
     """Run the scenario at ``path``; returns the summary (also written to summary.json).
 
     ``realtime``: options of a ``realtime:`` block that override the scenario's
-    (and make the run real-time). ``exit_code`` in the summary: 0 completed and
+    (and make the run real-time). ``run_id``: the run's namespace on the bus (default
+    random). ``exit_code`` in the summary: 0 completed and
     every expectation passed, 1 an expectation failed, 3 a component (or the
     recording) failed, 4 a remote component or device was lost, 5 a safety stop,
     130 interrupted. Bad input raises :class:`UserError`. The summary and
@@ -56,7 +57,7 @@ def run_scenario(path: str | os.PathLike, out_dir: str | os.PathLike | None = No
         raise UserError(f"{until} s must be after the scenario's start ({sc.start} s)", "--until")
     out = Path(out_dir) if out_dir else default_output(path, sc.name)
     _writable(out)
-    ex = build(sc, src, clock=clock, realtime=realtime)
+    ex = build(sc, src, run_id=run_id, clock=clock, realtime=realtime)
     try:
         variables, notes = check_references(sc, src, ex.system)
         extra = [lim.signal for lim in sc.safety.limits]

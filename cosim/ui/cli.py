@@ -29,12 +29,13 @@ def wait(duration: float | None) -> None:
 def cmd_ui(args) -> int:
     require_bokeh()
     from .layout import panels_from
+    from .server import UiServer
+    args.token = UiServer(None, args.listen, args.token).token  # a bad --listen/--token: now
     if args.replay:
         if args.run or args.connect:
             raise UserError("give either RUN --connect ENDPOINT or --replay RUN_DIR", "cosim ui")
         from .layout import replay_document
         from .replay import load_run
-        from .server import UiServer
         run = load_run(args.replay)
         panels = panels_from(run.plot, args.signal, list(run.frame.columns))
         server = UiServer(replay_document(run.frame, panels, run.faults, run.summary,

@@ -25,12 +25,12 @@ class LivePage:
 
     def __init__(self, session, run: str, panels: Sequence[Panel] | None = None,
                  listen: str = DEFAULT_LISTEN, token: str | None = None, title: str = "",
-                 probe: str | None = None):
+                 probe: str | None = None, where: str = "--listen"):
         self.session, self.run = session, run
         self.feed = TelemetryFeed(session, run)
         chosen: Sequence[Panel] | Callable = (
             panels if panels else (lambda: panels_from(columns=self.feed.columns)))
-        self.server = UiServer(None, listen, token)
+        self.server = UiServer(None, listen, token, where)
         token = self.server.token
         self.server.make_doc = live_document(
             self.feed, chosen, self.estop,
@@ -65,14 +65,14 @@ class LiveUi:
     def __init__(self, session, panels: Sequence[Panel] | None = None,
                  listen: str = DEFAULT_LISTEN, token: str | None = None, title: str = ""):
         self.session, self.panels, self.listen = session, panels, listen
-        self.token = UiServer(None, listen, token).token   # refuses a bad listen/token now
+        self.token = UiServer(None, listen, token, "--ui-listen").token  # refused now
         self.title = title
         self.page: LivePage | None = None
 
     def start(self, execution) -> None:
         run = getattr(execution, "run_id", None) or "default"
         self.page = LivePage(self.session, run, self.panels, self.listen, self.token,
-                             self.title).start()
+                             self.title, where="--ui-listen").start()
 
     def observe(self, t_ns: int) -> None:
         pass

@@ -93,17 +93,20 @@ class UiServer:
     """Serve ``make_doc(doc)`` (a Bokeh application function) at ``/`` on ``listen``.
 
     ``token``: required on the page request; None on loopback means none needed, and a
-    non-loopback address without one gets a random token. ``start()`` returns once the
+    non-loopback address without one gets a random token. ``where``: the option named
+    in errors (``--listen``; its token option is named alike). ``start()`` returns once the
     server listens; ``stop()`` ends it and its thread.
     """
 
     def __init__(self, make_doc: Callable, listen: str = DEFAULT_LISTEN,
-                 token: str | None = None):
-        self.host, self.port = parse_listen(listen)
+                 token: str | None = None, where: str = "--listen"):
+        self.where = where
+        self.host, self.port = parse_listen(listen, where)
         if token is None and not is_loopback(self.host):
             token = secrets.token_urlsafe(16)
         if token is not None and (not token or not token.isprintable() or " " in token):
-            raise UserError("the token must be printable text without spaces", "--token")
+            raise UserError("the token must be printable text without spaces",
+                            where.replace("listen", "token"))
         self.token = token
         self.make_doc = make_doc
         self._thread: threading.Thread | None = None
@@ -165,7 +168,7 @@ class UiServer:
             e, self._error = self._error, None
             reason = getattr(e, "strerror", None) or e
             raise UserError(f"cannot serve the page on {self.host}:{self.port}: {reason}",
-                            "--listen") from None
+                            self.where) from None
         return self
 
     def stop(self) -> None:
