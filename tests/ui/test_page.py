@@ -93,7 +93,7 @@ def test_without_the_token_the_page_is_refused_and_no_estop_can_be_sent(page, bo
                 urllib.request.urlopen(url, timeout=30)
             assert e.value.code == 403
         from bokeh.client import pull_session   # a session without the page: unsigned
-        with pytest.raises(Exception):
+        with pytest.raises(OSError):                    # "Invalid token signature"
             with pull_session(url=base, arguments={"token": "s3cret-token"}):
                 pass
         time.sleep(0.5)
