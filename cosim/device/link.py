@@ -13,6 +13,7 @@ import time
 import zenoh
 
 from ..bus import keys
+from ..bus.estop import estop_text
 from ..errors import UserError
 from .clock import MonotonicClock
 from .protocol import DeviceInfo, decode_info
@@ -77,7 +78,6 @@ class ZenohLink:
 
     def _estop(self, sample: zenoh.Sample) -> None:
         if self.on_estop is not None:
-            from ..bus.estop import estop_text
             self.on_estop(estop_text(sample))
 
     def send(self, data: bytes) -> None:
