@@ -73,6 +73,27 @@ def test_live_run_plots_update_and_the_estop_stops_it_safe(page, tmp_path):
     assert rec["time"].iloc[-1] >= faults[0]["t"] - 0.011
 
 
+def pull_without_page(url, token):
+    """Open a session on the websocket with bokeh.client (no page request: unsigned), on a
+    thread of its own (it runs an event loop; playwright's runs in this one)."""
+    import threading
+    out = []
+
+    def pull():
+        import asyncio
+        asyncio.set_event_loop(asyncio.new_event_loop())
+        from bokeh.client import pull_session
+        try:
+            with pull_session(url=url, arguments={"token": token}):
+                out.append("opened")
+        except OSError as e:                        # "Invalid token signature" -> HTTP 500
+            out.append("refused" if "HTTP-Error" in str(e) else f"other: {e}")
+    t = threading.Thread(target=pull)
+    t.start()
+    t.join(60)
+    return out[0] if out else "no answer"
+
+
 def test_without_the_token_the_page_is_refused_and_no_estop_can_be_sent(page, bokeh):
     from cosim.ui.layout import Panel
     from cosim.ui.live import LivePage
@@ -92,10 +113,7 @@ def test_without_the_token_the_page_is_refused_and_no_estop_can_be_sent(page, bo
             with pytest.raises(urllib.error.HTTPError) as e:
                 urllib.request.urlopen(url, timeout=30)
             assert e.value.code == 403
-        from bokeh.client import pull_session   # a session without the page: unsigned
-        with pytest.raises(OSError):                    # "Invalid token signature"
-            with pull_session(url=base, arguments={"token": "s3cret-token"}):
-                pass
+        assert pull_without_page(base, "s3cret-token") == "refused"   # unsigned session
         time.sleep(0.5)
         assert estops == []
         assert page.goto(live.url).status == 200            # the right token: served,
