@@ -102,8 +102,9 @@ def status_html(state: dict, estop_sent: str | None = None) -> str:
     """The big status line: RUNNING, WAITING, NO TELEMETRY, STOPPING, SAFE STOP, ..."""
     end, faults = state.get("end"), state.get("faults") or []
     stops = [f for f in faults if f.get("action") == "stop"]
-    why = (f"{stops[0].get('source')}: {stops[0].get('kind')}: {stops[0].get('message')}"
-           if stops else "")
+    first = stops[0] if stops else {}
+    who = [str(first.get(k)) for k in ("source", "kind")]
+    why = (f"{': '.join(dict.fromkeys(who))}: {first.get('message')}" if stops else "")
     if end:
         status = end.get("status", "?")
         word, color = {"completed": ("COMPLETED", "#2ca02c"), "safe_stop": ("SAFE STOP", "#d62728"),

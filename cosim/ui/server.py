@@ -69,7 +69,7 @@ def session_authorised(doc, token: str | None) -> bool:
 def _auth_provider(token: str):
     from bokeh.server.auth_provider import AuthProvider
     from bokeh.server.views.ws import WSHandler
-    from tornado.web import RequestHandler
+    from tornado.web import HTTPError, RequestHandler
 
     class Denied(RequestHandler):
         def get(self):
@@ -79,7 +79,9 @@ def _auth_provider(token: str):
     def get_user(handler):
         if isinstance(handler, WSHandler):     # the signed session token decides
             return "session"
-        return "viewer" if token_ok(handler.get_argument("token", None), token) else None
+        if not token_ok(handler.get_argument("token", None), token):
+            raise HTTPError(403, reason="token required")   # at once, no redirect
+        return "viewer"
 
     class TokenAuth(AuthProvider):
         get_user = property(lambda self: get_user)

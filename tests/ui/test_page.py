@@ -112,7 +112,7 @@ def test_without_the_token_the_page_is_refused_and_no_estop_can_be_sent(page, bo
             assert page.get_by_role("button", name="E-STOP").count() == 0
             with pytest.raises(urllib.error.HTTPError) as e:
                 urllib.request.urlopen(url, timeout=30)
-            assert e.value.code == 403
+            assert e.value.code == 403 and e.value.url == url       # refused, not redirected
         assert pull_without_page(base, "s3cret-token") == "refused"   # unsigned session
         time.sleep(0.5)
         assert estops == []
@@ -178,3 +178,5 @@ def test_update_latency_in_the_browser(browser):
     assert r["rows_measured"] >= 0.8 * r["rows_published"]
     assert r["median_ms"] < 1000.0
     assert min(r["latencies_ms"]) > 0.0
+    print(f"update latency: median {r['median_ms']:.1f} ms, p90 {r['p90_ms']:.1f} ms over "
+          f"{r['rows_measured']} rows")
