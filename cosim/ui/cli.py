@@ -16,8 +16,16 @@ def require_bokeh() -> None:
         raise UserError('needs Bokeh: pip install -e ".[ui]"', "cosim ui") from None
 
 
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
 def wait(duration: float | None) -> None:
-    """Until Ctrl-C, or ``duration`` s."""
+    """Until Ctrl-C (or SIGTERM), or ``duration`` s."""
+    import signal
+    import threading
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _interrupt)
     end = None if duration is None else time.monotonic() + duration
     try:
         while end is None or time.monotonic() < end:

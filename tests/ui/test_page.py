@@ -12,7 +12,7 @@ import pytest
 from browser import doc_value
 from cosim.bus.session import free_port, loopback_endpoint, open_session
 from cosim.observers import read_recording
-from ui_helpers import SCENARIO, cosim, url_of, wait_for, wait_page
+from ui_helpers import SCENARIO, cosim, read_line_with, url_of, wait_for, wait_page
 
 
 def ref_z(t):
@@ -71,6 +71,36 @@ def test_live_run_plots_update_and_the_estop_stops_it_safe(page, tmp_path):
     rec = read_recording(out)
     assert 0.5 < rec["time"].iloc[-1] < 29.0                # stopped early, recorded to then
     assert rec["time"].iloc[-1] >= faults[0]["t"] - 0.011
+
+
+def test_cosim_ui_in_its_own_process_shows_a_run_and_its_estop_stops_it(page, tmp_path):
+    """The operator's setup: cosim run --telemetry in one process, cosim ui --connect in
+    another, the page's e-stop over the bus."""
+    endpoint = loopback_endpoint()
+    run = cosim("run", str(SCENARIO), "--real-time", "--run-id", "lab1", "--telemetry",
+                endpoint, "-o", str(tmp_path / "out"), "--no-plot")
+    ui = None
+    try:
+        assert "run lab1, telemetry on" in read_line_with(run, "telemetry on", 60)
+        ui = cosim("ui", "lab1", "--connect", endpoint, "--scenario", str(SCENARIO),
+                   "--listen", f"127.0.0.1:{free_port()}", "--duration", "300")
+        assert page.goto(url_of(ui)).status == 200
+        wait_page(page)
+        page.wait_for_function("(window.cosim_updates || 0) >= 3")
+        assert "RUNNING" in doc_value(page, "status")
+        page.get_by_role("button", name="E-STOP").click()
+        assert run.wait(60) == 5
+        page.wait_for_function("Bokeh.documents[0].get_model_by_name('status').text"
+                               ".includes('SAFE STOP, exit 5')")
+    finally:
+        for p in (run, ui):
+            if p is not None and p.poll() is None:
+                p.terminate()
+                p.wait(30)
+    assert ui.returncode == 0                                 # SIGTERM ends it cleanly
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert (summary["status"], summary["run_id"]) == ("safe_stop", "lab1")
+    assert summary["faults"][0]["source"] == "estop"
 
 
 def pull_without_page(url, token):
