@@ -116,7 +116,7 @@ def cmd_run(args) -> int:
     try:
         s = run_scenario(args.scenario, args.output, args.until, progress=prog,
                          plot=not args.no_plot, observers=observers,
-                         realtime=realtime or None)
+                         realtime=realtime or None, stop=args.stop, step=args.step)
     finally:
         prog.close()
     if args.json:
@@ -241,6 +241,11 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("scenario")
     r.add_argument("-o", "--output", help="results directory (default results/<name>)")
     r.add_argument("--until", type=SECONDS, help="stop early at this time (s)")
+    r.add_argument("--stop", type=SECONDS, metavar="T",
+                   help="system file (.ssd/.ssp/OspSystemStructure.xml): stop time (s), "
+                        "over the file's own")
+    r.add_argument("--step", type=STEP, metavar="H",
+                   help="system file: base step (s), over the file's own")
     r.add_argument("--json", action="store_true", help="print the summary as JSON")
     r.add_argument("--no-plot", action="store_true", help="skip the figure")
     r.add_argument("--real-time", nargs="?", type=SPEED, const=1.0, metavar="SPEED",

@@ -202,8 +202,17 @@ def _bindings(el: Element, base: Path) -> dict[str, tuple[object, str]]:
     return values
 
 
-def fmu_variables(el: Element, fmu: Path, source: str) -> tuple[Path, set[str]]:
-    """The resolved path of the FMU ``el`` names (as ``source``) and its variable names."""
+@dataclass
+class FmuInfo:
+    """An FMU a system file names: resolved path, model name, variable -> causality."""
+    path: Path
+    model_name: str
+    causality: dict[str, str]
+
+
+def fmu_variables(el: Element, fmu: Path, source: str) -> FmuInfo:
+    """The FMU ``el`` names (as ``source``): path, model name and variables. FMI 1.0,
+    which cosim does not import, is refused here, at ``el``."""
     from fmpy import read_model_description
     fmu = fmu.resolve()
     if not fmu.is_file():
@@ -212,7 +221,17 @@ def fmu_variables(el: Element, fmu: Path, source: str) -> tuple[Path, set[str]]:
         md = read_model_description(str(fmu), validate=False)
     except Exception as e:  # noqa: BLE001 - fmpy raises many kinds
         raise UserError(f"cannot read FMU '{source}': {e}", el.where) from None
-    return fmu, {v.name for v in md.modelVariables}
+    if md.fmiVersion.startswith("1"):
+        raise UserError(f"FMU '{source}' is FMI {md.fmiVersion}: cosim imports FMI 2 and 3 "
+                        "co-simulation FMUs only", el.where)
+    return FmuInfo(fmu, md.modelName, {v.name: v.causality for v in md.modelVariables})
+
+
+def init_iterations(simulators: int) -> int:
+    """Initialization iterations of a system file: libcosim's fixed-step algorithm
+    exchanges values as many times as the system has simulators and functions, so
+    an algebraic loop is resolved (or not) as far as that many iterations go."""
+    return max(1, simulators)
 
 
 def _component(el: Element, base: Path) -> tuple[str, dict]:
@@ -221,7 +240,8 @@ def _component(el: Element, base: Path) -> tuple[str, dict]:
         raise el.unsupported(f"component type '{el.attrib['type']}' (only FMUs)")
     if el.attrib.get("implementation", "CoSimulation") not in ("CoSimulation", "any"):
         raise el.unsupported(f"implementation '{el.attrib['implementation']}'")
-    fmu, variables = fmu_variables(el, base / el.require("source"), el.require("source"))
+    info = fmu_variables(el, base / el.require("source"), el.require("source"))
+    fmu, variables = info.path, info.causality
     params: dict[str, object] = {}
     connectors: set[str] = set()
     for c in el.only({"ssd:Connectors", "ssd:ParameterBindings"}):
@@ -246,7 +266,9 @@ def _component(el: Element, base: Path) -> tuple[str, dict]:
 
 
 def scenario_data(path: str | Path) -> dict:
-    """The scenario (as plain data) of SSP file ``path`` (.ssd or .ssp)."""
+    """The scenario (as plain data) of SSP file ``path`` (.ssd or .ssp). ``missing``:
+    {"stop"|"base_step": (message, where)} for what the file does not give (the
+    command line or a scenario may)."""
     path = Path(path)
     if not path.exists():
         raise UserError(f"system file {path} does not exist")
@@ -280,12 +302,13 @@ def scenario_data(path: str | Path) -> dict:
                         step = fixed.number("baseStepSize")
     if system is None:
         raise UserError("no <ssd:System> in the file", root.where)
+    missing = {}
     if stop is None or stop < 0:
-        raise UserError("give <ssd:DefaultExperiment stopTime=...> (s)", root.where)
+        missing["stop"] = ("give <ssd:DefaultExperiment stopTime=...> (s)", root.where)
     if step is None:
-        raise UserError("no step size: add <ssc:Annotation type=\"com.opensimulationplatform\">"
-                        "<osp:Algorithm><osp:FixedStepAlgorithm baseStepSize=\"0.001\"/>"
-                        " to <ssd:DefaultExperiment>", root.where)
+        missing["base_step"] = ("no step size: add <ssc:Annotation type=\"com.opensimulation"
+                                "platform\"><osp:Algorithm><osp:FixedStepAlgorithm baseStepSize="
+                                "\"0.001\"/> to <ssd:DefaultExperiment>", root.where)
     components: dict[str, dict] = {}
     connections: list[dict] = []
     for part in system.only({"ssd:Elements", "ssd:Connections"}):
@@ -314,7 +337,12 @@ def scenario_data(path: str | Path) -> dict:
             connections.append(spec)
     for spec in components.values():
         del spec["_connectors"], spec["_variables"]
-    return {"name": root.attrib.get("name") or path.stem, "start": start, "stop": stop,
-            "base_step": step, **master, "components": components,
-            "connections": connections}
+    data = {"name": root.attrib.get("name") or path.stem, "start": start, **master,
+            "init_iterations": init_iterations(len(components)), "components": components,
+            "connections": connections, "missing": missing}
+    if "stop" not in missing:
+        data["stop"] = stop
+    if "base_step" not in missing:
+        data["base_step"] = step
+    return data
 

@@ -239,13 +239,18 @@ def validation_error(e: ValidationError, src: Source, prefix: tuple = ()) -> Use
 SYSTEM_SUFFIXES = (".ssd", ".ssp", ".xml")   # SSP (cosim.ssp), OSP-IS (cosim.osp) systems
 
 
-def system_data(path: Path) -> dict:
-    """Scenario data of a system file: SSP (.ssd/.ssp) or OspSystemStructure (.xml)."""
+def system_data(path: Path) -> tuple[dict, dict]:
+    """Scenario data of a system file: SSP (.ssd/.ssp) or OspSystemStructure (.xml), and
+    what it lacks: {"stop"|"base_step": (message, where)}."""
     if path.suffix.lower() == ".xml":
         from ..osp import scenario_data
     else:
         from ..ssp import scenario_data
-    return scenario_data(path)
+    data = scenario_data(path)
+    return data, data.pop("missing", {})
+
+
+OPTIONS = {"stop": "--stop", "base_step": "--step"}     # what the command line may add
 
 
 def with_system(data: dict, src: Source) -> dict:
@@ -259,11 +264,15 @@ def with_system(data: dict, src: Source) -> dict:
                         f"got {ref!r}", where)
     file = Path(ref) if Path(ref).is_absolute() else src.path.parent / ref
     try:
-        system = system_data(file)
+        system, missing = system_data(file)
     except UserError as e:
         raise UserError(e.message, e.where or where) from None
+    for key, (message, at) in missing.items():
+        if key not in data:
+            raise UserError(f"{message}, or give '{key}:' in the scenario", at)
     merged = {**{k: system[k] for k in ("start", "stop", "base_step", "algorithm",
-                                        "extrapolation", "order") if k in system}, **data}
+                                        "extrapolation", "order", "init_iterations")
+                 if k in system}, **data}
     own = data.get("components") or {}
     if isinstance(own, dict):
         for name in own:
@@ -277,14 +286,25 @@ def with_system(data: dict, src: Source) -> dict:
     return merged
 
 
-def load(path: str | Path, model=Scenario, what: str = "scenario") -> tuple[Scenario, Source]:
+def load(path: str | Path, model=Scenario, what: str = "scenario",
+         stop: float | None = None, step: float | None = None) -> tuple[Scenario, Source]:
+    """The scenario at ``path`` (YAML or a system file). ``stop``, ``step`` (s): the
+    stop time and base step of a system file (``cosim run X.ssd --stop T --step H``),
+    over the file's own."""
     path = Path(path)
+    given = {k: v for k, v in (("stop", stop), ("base_step", step)) if v is not None}
     if model is Scenario and path.suffix.lower() in SYSTEM_SUFFIXES:
-        data = system_data(path)
-        if "stop" not in data:
-            raise UserError("an OspSystemStructure has no stop time: run it from a scenario "
-                            "with 'system: FILE' and 'stop:'", str(path))
+        data, missing = system_data(path)
+        data.update(given)
+        for key, (message, at) in missing.items():
+            if key not in data:
+                raise UserError(f"{message}, or run it with {OPTIONS[key]} "
+                                f"{'T' if key == 'stop' else 'H'}", at)
         return parse(yaml.safe_dump(data, sort_keys=False), path, model)
+    if given:
+        raise UserError("--stop and --step are for system files (.ssd, .ssp, "
+                        "OspSystemStructure.xml); a scenario sets stop: and base_step:",
+                        OPTIONS[next(iter(given))])
     try:
         data = path.read_bytes()
     except FileNotFoundError:

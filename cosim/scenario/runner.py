@@ -40,8 +40,11 @@ def _writable(out: Path) -> None:
 def run_scenario(path: str | os.PathLike, out_dir: str | os.PathLike | None = None,
                  until: float | None = None, progress: Callable[[float], None] | None = None,
                  plot: bool = True, observers=(), clock=None,
-                 realtime: dict | None = None) -> dict:
+                 realtime: dict | None = None, stop: float | None = None,
+                 step: float | None = None) -> dict:
     """Run the scenario at ``path``; returns the summary (also written to summary.json).
+
+    ``stop``, ``step`` (s): a system file's stop time and base step (over its own).
 
     ``realtime``: options of a ``realtime:`` block that override the scenario's
     (and make the run real-time). ``exit_code`` in the summary: 0 completed and
@@ -51,7 +54,7 @@ def run_scenario(path: str | os.PathLike, out_dir: str | os.PathLike | None = No
     ``metadata.json`` are written whatever happens after the build, as far as
     the disk lets them.
     """
-    sc, src = load(path)
+    sc, src = load(path, stop=stop, step=step)
     if until is not None and not sc.start < until:
         raise UserError(f"{until} s must be after the scenario's start ({sc.start} s)", "--until")
     out = Path(out_dir) if out_dir else default_output(path, sc.name)

@@ -48,12 +48,12 @@ def test_run_directly_it_asks_for_a_scenario_with_a_stop(osp):
         run_scenario(osp, None, plot=False)
 
 
-def test_a_function_or_signal_connection_is_named_with_file_and_line(osp, tmp_path):
-    text = osp.read_text().replace("<Connections>", "<Functions><Sum name='s' inputCount='2'/>"
+def test_an_unknown_function_is_named_with_file_and_line(osp, tmp_path):
+    text = osp.read_text().replace("<Connections>", "<Functions><Product name='s'/>"
                                    "</Functions>\n    <Connections>")
     osp.write_text(text)
     with pytest.raises(UserError) as e:
         run_scenario(_scenario(osp, tmp_path), None, plot=False)
     line = next(i + 1 for i, t in enumerate(text.splitlines()) if "<Functions>" in t)
     assert e.value.where == f"{osp}:{line}"
-    assert "unsupported element <ospis:Functions>" in e.value.message
+    assert "unsupported element <ospis:Product>: function type" in e.value.message
