@@ -166,9 +166,6 @@ class _Builder:
     def simulator(self, el: Element, base_ns: int) -> None:
         name = el.require("name")
         source = el.require("source")
-        if "://" in source:
-            raise UserError(f"source '{source}': only FMU files (no {source.split('://')[0]}:// "
-                            "URIs such as libcosim's proxyfmu)", el.where)
         if name in self.components:
             raise UserError(f"simulator '{name}' defined twice", el.where)
         fmu = fmu_variables(el, self.path.parent / source, source)

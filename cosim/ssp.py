@@ -214,6 +214,9 @@ def fmu_variables(el: Element, fmu: Path, source: str) -> FmuInfo:
     """The FMU ``el`` names (as ``source``): path, model name and variables. FMI 1.0,
     which cosim does not import, is refused here, at ``el``."""
     from fmpy import read_model_description
+    if "://" in source:
+        raise UserError(f"source '{source}': only FMU files (no {source.split('://')[0]}:// "
+                        "URIs such as libcosim's proxyfmu)", el.where)
     fmu = fmu.resolve()
     if not fmu.is_file():
         raise UserError(f"FMU '{source}' does not exist", el.where)

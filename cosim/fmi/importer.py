@@ -354,6 +354,7 @@ class FmuComponent(Component):
         else:
             self._step_args = (self._cv, self._t_c, self._dt_c, c_int(no_prior))
         self._do_step = self.do_step = self._make_do_step()
+        self._start_values = dict(parameters or {})
         if parameters:
             try:
                 self._apply_parameters(parameters)
@@ -492,6 +493,10 @@ class FmuComponent(Component):
                        self._start, self._stop is not None, self._stop or 0.0)
         else:
             self._call("fmi2EnterInitializationMode")
+            # set again: some FMI 2 FMUs (20-sim's) reset their parameters in
+            # fmi2SetupExperiment/EnterInitializationMode; FMI 2 allows setting the
+            # same variables here, and libcosim sets them only here
+            self._set_parameters(self._start_values)
 
     def exit_initialization_mode(self):
         self._call("fmi3ExitInitializationMode" if self.fmi3 else "fmi2ExitInitializationMode")

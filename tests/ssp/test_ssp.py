@@ -233,3 +233,27 @@ def test_export_ssp_names_a_native_component(tmp_path, capsys):
     assert capsys.readouterr().err.startswith(
         f"error: {f}:{_line_of(f, '  g:')}: components.g: component(s) g are not FMUs")
     assert not (tmp_path / "x.ssp").exists()
+
+
+def test_an_ssd_without_stop_or_step_runs_with_stop_and_step_options(system, tmp_path, capsys):
+    """libcosim's own SSP test systems give no stopTime (and some no step): --stop and
+    --step supply them; without them the error stays located at the file."""
+    full = _run(system, tmp_path / "full")
+    _edit(system, 'stopTime="1.0"', "")
+    out = tmp_path / "half"
+    assert main(["run", str(system), "-o", str(out), "--no-plot"]) == 2
+    assert capsys.readouterr().err == (f"error: {system}:2: give <ssd:DefaultExperiment "
+                                       "stopTime=...> (s), or run it with --stop T\n")
+    assert main(["run", str(system), "-o", str(out), "--no-plot", "--stop", "0.5"]) == 0
+    half = read_recording(out)
+    assert half["time"].iloc[-1] == 0.5
+    assert (half.to_numpy() == full.to_numpy()[:501]).all()
+    text = system.read_text()
+    start = text.index("    <ssd:Annotations>")
+    end = text.index("</ssd:Annotations>") + len("</ssd:Annotations>")
+    system.write_text(text[:start] + text[end:])
+    assert main(["run", str(system), "-o", str(out), "--no-plot", "--stop", "0.5"]) == 2
+    assert "no step size" in capsys.readouterr().err
+    assert main(["run", str(system), "-o", str(tmp_path / "step"), "--no-plot", "--stop",
+                 "0.5", "--step", "0.001"]) == 0
+    assert (read_recording(tmp_path / "step").to_numpy() == half.to_numpy()).all()
