@@ -249,3 +249,16 @@ def test_ecco_runs_fixed_step_with_a_warning_and_a_step_is_rounded_down(tmp_path
                "steps (0.002 s)" in w for w in warned)
     y = np.unique(read_recording(tmp_path / "out")["a.y"].to_numpy())
     np.testing.assert_allclose(y, 1 - np.exp(-0.002 * np.arange(251) / 0.1), atol=1e-12)
+
+
+def test_a_scenario_gives_the_stop_a_system_file_lacks(tmp_path):
+    path = _system(tmp_path / "plain", _sim("a", u=1.0, T=0.1), "", end="")
+    f = tmp_path / "s.yaml"
+    f.write_text(f"name: s\nsystem: {path}\n")
+    with pytest.raises(UserError) as e:
+        run_scenario(f, None, plot=False)
+    assert e.value.message == ("an OspSystemStructure without <EndTime> has no stop time, "
+                               "or give 'stop:' in the scenario")
+    f.write_text(f"name: s\nsystem: {path}\nstop: 0.1\n")
+    s = run_scenario(f, tmp_path / "out", plot=False)
+    assert s["status"] == "completed" and read_recording(tmp_path / "out")["time"].iloc[-1] == 0.1
