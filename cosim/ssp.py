@@ -211,8 +211,7 @@ class FmuInfo:
 
 
 def fmu_variables(el: Element, fmu: Path, source: str) -> FmuInfo:
-    """The FMU ``el`` names (as ``source``): path, model name and variables. FMI 1.0,
-    which cosim does not import, is refused here, at ``el``."""
+    """The FMU ``el`` names (as ``source``): path, model name and variables."""
     from fmpy import read_model_description
     if "://" in source:
         raise UserError(f"source '{source}': only FMU files (no {source.split('://')[0]}:// "
@@ -224,9 +223,6 @@ def fmu_variables(el: Element, fmu: Path, source: str) -> FmuInfo:
         md = read_model_description(str(fmu), validate=False)
     except Exception as e:  # noqa: BLE001 - fmpy raises many kinds
         raise UserError(f"cannot read FMU '{source}': {e}", el.where) from None
-    if md.fmiVersion.startswith("1"):
-        raise UserError(f"FMU '{source}' is FMI {md.fmiVersion}: cosim imports FMI 2 and 3 "
-                        "co-simulation FMUs only", el.where)
     return FmuInfo(fmu, md.modelName, {v.name: v.causality for v in md.modelVariables})
 
 

@@ -47,7 +47,8 @@ _FMI3_TYPES = {
 _FMI2_TYPES = {"Real": (VarType.REAL, "Real"), "Integer": (VarType.INTEGER, "Integer"),
                "Enumeration": (VarType.INTEGER, "Integer"),
                "Boolean": (VarType.BOOLEAN, "Boolean"), "String": (VarType.STRING, "String")}
-_CAUSALITY = {"structuralParameter": Causality.PARAMETER}
+_CAUSALITY = {"structuralParameter": Causality.PARAMETER,
+              "none": Causality.LOCAL}           # FMI 1.0's "none" (fmpy keeps it)
 
 # FMI integer type -> (min, max) of its C type; FMI 2 Integer is a C int
 _INT_RANGE = {"Int8": (-2**7, 2**7 - 1), "UInt8": (0, 2**8 - 1),
@@ -181,6 +182,19 @@ def read_description(path: str | os.PathLike, fmpy_md=None) -> tuple[ModelDescri
                             default_step=step), fmpy_md
 
 
+def _fmi_version(path) -> str:
+    """The fmiVersion of the FMU at ``path`` ("" when it cannot be read: the caller's
+    own checks then say why)."""
+    import re
+    try:
+        with zipfile.ZipFile(os.fspath(path)) as z:
+            head = z.read("modelDescription.xml")[:4096].decode("utf-8", "replace")
+    except (OSError, KeyError, zipfile.BadZipFile):
+        return ""
+    m = re.search(r"""fmiVersion\s*=\s*["']([^"']*)""", head)
+    return m.group(1) if m else ""
+
+
 def _base(v):
     """The variable an FMI 3 alias stands for (fmpy lists aliases as copies), else ``v``."""
     return getattr(v, "alias", None) or v
@@ -276,6 +290,13 @@ class FmuComponent(Component):
     """
 
     feedthrough_at_inputs = True    # FMI: outputs with direct feed-through valid after set
+
+    def __new__(cls, path=None, *args, **kwargs):
+        """An FMI 1.0 file gives a :class:`cosim.fmi.fmi1.Fmu1Component` instead."""
+        if cls is FmuComponent and path is not None and _fmi_version(path).startswith("1"):
+            from .fmi1 import Fmu1Component
+            return Fmu1Component(path, *args, **kwargs)
+        return super().__new__(cls)
 
     def __init__(self, path: str | os.PathLike, name: str,
                  parameters: Mapping[str, Any] | None = None, *,

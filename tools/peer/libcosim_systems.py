@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import subprocess
 import sys
@@ -26,6 +27,8 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from cosim.timebase import to_ns
 
 TIMEOUT = 600       # s, per tool and file
 TINY = 1e-9
@@ -47,15 +50,16 @@ def system_files(root: Path) -> list[Path]:
     return found
 
 
-def own_times(path: Path) -> tuple[float, float | None, float | None]:
-    """(start, stop, step) the file gives itself, None where it gives none (start 0 and
-    None, None when cosim cannot read it)."""
+def own_times(path: Path) -> tuple[float, float | None, float | None, list[float]]:
+    """(start, stop, step, the components' own steps) the file gives itself, None
+    where it gives none (0, None, None, [] when cosim cannot read it)."""
     from cosim.scenario.loader import system_data
     try:
         data, _ = system_data(path)
     except Exception:  # noqa: BLE001 - cosim refuses it: the run says why
-        return 0.0, None, None
-    return data.get("start", 0.0), data.get("stop"), data.get("base_step")
+        return 0.0, None, None, []
+    steps = [c["step"] for c in data["components"].values() if c.get("step")]
+    return data.get("start", 0.0), data.get("stop"), data.get("base_step"), steps
 
 
 # --- the two runs, each in its own process ------------------------------------
@@ -162,10 +166,15 @@ def _in_process(tool: str, path: Path, stop: float, step: float | None, out: Pat
     return json.loads(f.read_text())
 
 
-def compare(a: dict, b: dict) -> dict:
-    """Largest differences of the variables both record, at the times both reach (cosim
-    ``a`` interpolated linearly to ``b``'s times when ``b`` stepped off ``a``'s grid,
-    as libcosim's adaptive ECCO does)."""
+def compare(a: dict, b: dict, every_ns: int = 1) -> dict:
+    """Largest differences of the variables both record, at the times both reach that
+    are multiples of ``every_ns`` (cosim ``a`` interpolated linearly to ``b``'s times
+    when ``b`` stepped off ``a``'s grid, as libcosim's adaptive ECCO does).
+
+    ``every_ns``: the least common multiple of the components' steps. Between those
+    times the two record a slower component differently: libcosim shows its outputs
+    from the end of its step, cosim's recorder from the first base step after it
+    started (the others see them from the end in both)."""
     common = sorted(set(a["values"]) & set(b["values"]))
     ta, tb = np.array(a["time_ns"]), np.array(b["time_ns"])
     both, ia, ib = np.intersect1d(ta, tb, return_indices=True)
@@ -173,6 +182,10 @@ def compare(a: dict, b: dict) -> dict:
     if interpolated:
         ib = np.flatnonzero((tb >= ta[0]) & (tb <= ta[-1]))
         both = tb[ib]
+    keep = both % every_ns == 0
+    both, ib = both[keep], ib[keep]
+    if not interpolated:
+        ia = ia[keep]
     out = {"variables": len(common), "times": int(len(both)), "interpolated": interpolated,
            "max_abs": 0.0, "max_rel": 0.0, "worst": None}
     for name in common:
@@ -197,7 +210,7 @@ def compare(a: dict, b: dict) -> dict:
 def run_all(root: Path, duration: float, step: float, conventions: str = "cosim") -> dict:
     systems = []
     for path in system_files(root):
-        start, own_stop, own_step = own_times(path)
+        start, own_stop, own_step, steps = own_times(path)
         s_stop = own_stop if own_stop is not None else start + duration
         s_step = None if own_step is not None else step
         entry: dict = {"file": str(path.relative_to(root)), "stop": s_stop,
@@ -213,7 +226,9 @@ def run_all(root: Path, duration: float, step: float, conventions: str = "cosim"
         for tool, r in results.items():
             entry[tool] = "refused: " + r["refused"] if "refused" in r else "ran"
         if all("refused" not in r for r in results.values()):
-            entry.update(compare(results["cosim"], results["libcosim"]))
+            every = math.lcm(*(to_ns(h) for h in steps)) if steps else 1
+            entry["compared_every_s"] = every / 1e9 if steps else None
+            entry.update(compare(results["cosim"], results["libcosim"], every))
         systems.append(entry)
     return {"data_dir": str(root), "fmu_step_conventions": conventions, "systems": systems}
 
