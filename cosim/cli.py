@@ -150,7 +150,8 @@ def cmd_run(args) -> int:
     try:
         s = run_scenario(args.scenario, args.output, args.until, progress=prog,
                          plot=not args.no_plot, observers=observers,
-                         realtime=realtime or None, run_id=args.run_id)
+                         realtime=realtime or None, run_id=args.run_id,
+                         stop=args.stop, step=args.step)
         if ui is not None and ui.page is not None and args.ui_linger:
             print(f"cosim ui: the page stays up {args.ui_linger:g} s (Ctrl-C ends it)",
                   file=sys.stderr, flush=True)
@@ -284,6 +285,11 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("scenario")
     r.add_argument("-o", "--output", help="results directory (default results/<name>)")
     r.add_argument("--until", type=SECONDS, help="stop early at this time (s)")
+    r.add_argument("--stop", type=SECONDS, metavar="T",
+                   help="system file (.ssd/.ssp/OspSystemStructure.xml): stop time (s), "
+                        "over the file's own")
+    r.add_argument("--step", type=STEP, metavar="H",
+                   help="system file: base step (s), over the file's own")
     r.add_argument("--json", action="store_true", help="print the summary as JSON")
     r.add_argument("--no-plot", action="store_true", help="skip the figure")
     r.add_argument("--real-time", nargs="?", type=SPEED, const=1.0, metavar="SPEED",
