@@ -364,16 +364,18 @@ class FmuComponent(Component):
         self._step_name = "fmi3DoStep" if self.fmi3 else "fmi2DoStep"
         self._do_step_c = self._raw(self._step_name)
         self._t_c, self._dt_c = c_double(), c_double()
-        # noSetFMUStatePriorToCurrentPoint: only promise it when rollback is impossible
-        no_prior = not self.description.can_get_and_set_state
+        # noSetFMUStatePriorToCurrentPoint: promised (as libcosim does) until a snapshot
+        # is taken; from the first get_state on a rollback may follow, so it is withdrawn.
+        # (Some FMUs that can roll back stop advancing when it is never promised.)
+        self._no_prior_c = ctypes.c_bool(True) if self.fmi3 else c_int(1)
         if self.fmi3:
             self._terminate_c = ctypes.c_bool()
             self._last_c = c_double()
-            self._step_args = (self._cv, self._t_c, self._dt_c, ctypes.c_bool(no_prior),
+            self._step_args = (self._cv, self._t_c, self._dt_c, self._no_prior_c,
                                byref(ctypes.c_bool()), byref(self._terminate_c),
                                byref(ctypes.c_bool()), byref(self._last_c))
         else:
-            self._step_args = (self._cv, self._t_c, self._dt_c, c_int(no_prior))
+            self._step_args = (self._cv, self._t_c, self._dt_c, self._no_prior_c)
         self._do_step = self.do_step = self._make_do_step()
         self._start_values = dict(parameters or {})
         if parameters:
@@ -805,6 +807,7 @@ class FmuComponent(Component):
     def get_state(self) -> FmuState:
         """Snapshot the FMU state; the snapshot is freed when dropped or on :meth:`free`."""
         self._require_state()
+        self._no_prior_c.value = False      # a rollback to this snapshot may follow
         ptr = c_void_p()
         self._call("fmi3GetFMUState" if self.fmi3 else "fmi2GetFMUstate", byref(ptr))
         fname = "fmi3FreeFMUState" if self.fmi3 else "fmi2FreeFMUstate"

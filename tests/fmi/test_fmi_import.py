@@ -156,7 +156,9 @@ def test_get_set_state_rolls_back(fmu_dir, name):
     c.set({"u": 1.0})
     c.exit_initialization_mode()
     c.do_step(0.0, 0.01)
+    assert bool(c._step_args[3].value)        # no snapshot yet: no rollback is promised
     s = c.get_state()
+    assert not c._step_args[3].value          # withdrawn once a snapshot exists
     y1 = c.get("y")
     c.do_step(0.01, 0.01)
     y2 = c.get("y")
