@@ -1,15 +1,41 @@
 """Mooring lines computed at full scale behind a Froude-scaled interface.
 
 Base of ``moordyn_mooring`` (dynamic) and ``catenary_mooring`` (quasi-static).  The
-lines come from a MoorDyn v2 file (:mod:`cosim.models.linefile`) at full scale.  The
-vessel's motion comes in at model scale (``surge`` along MoorDyn's +x, ``heave`` up
-positive from the rest pose, metres, as ``wave_sine.heave``); each fairlead of the file
-is moved rigidly by ``scale * (surge, 0, heave)``.  Forces go out at model scale
-(:class:`cosim.scaling.Froude`, full = model * rho_ratio * scale^3):
+lines come from a MoorDyn v2 file (:mod:`cosim.models.linefile`) at full scale; its
+coupled points (the fairleads) are at the vessel's rest pose.  The vessel's motion comes
+in at model scale, ``dofs`` says which:
 
-* ``f_ref`` [N]: the lines' vertical pull on the vessel, *down* positive (tension
-  positive, like ``lookup_mooring.f_ref``, which it can replace);
-* ``fx`` [N]: their horizontal pull along +x;
+* ``dofs: 1`` (default, the heave rig): ``heave`` (up positive from the rest pose, m, as
+  ``wave_sine.heave``) and ``surge`` (along MoorDyn's +x) translate every fairlead by
+  ``scale * (surge, 0, heave)``;
+* ``dofs: 3`` (vertical-plane body, e.g. ``barge_3dof``): ``surge``, ``heave`` and
+  ``pitch`` [rad] of the body reference point;
+* ``dofs: 6``: ``surge``, ``sway``, ``heave``, ``roll``, ``pitch``, ``yaw``.
+
+Body modes: the body reference point is at (``ref_x``, ``ref_y``, ``ref_z``) at rest
+(file frame, full scale m; the barge's centre of gravity), fairlead i at a_i = its file
+position - ref (body frame = file frame at rest).  At pose (d, angles) it is at::
+
+    p_i = ref + scale * d + R a_i,   R = Rz(yaw) Ry(pitch) Rx(roll)
+
+(intrinsic z-y'-x'' angles, MoorPy's ``rotationMatrix``; right-handed x, y, z up, so a
+positive pitch puts the bow (+x) *down*, as ``barge_3dof``'s theta).  Rigid-body
+kinematics: over a step the fairlead moves linearly from p_i(pose before) to p_i(pose
+now), i.e. MoorDyn gets the chord velocity (p_new - p_old) / dt_full, the mean of the
+rigid-body velocity v + omega x R a_i over the step (equal to first order in dt), which
+puts every fairlead exactly at the next pose.  A rotation input outside the mode (pitch
+with ``dofs: 1``, roll with ``dofs: 3``) is refused, never ignored.
+
+Forces go out at model scale (:class:`cosim.scaling.Froude`, full = model * rho_ratio *
+scale^3, moments * rho_ratio * scale^4), in every mode:
+
+* ``fx``, ``fy``, ``fz`` [N]: the lines' resultant pull on the vessel along +x, +y, +z
+  (up); ``f_ref`` [N] = -fz, *down* positive (tension positive, like
+  ``lookup_mooring.f_ref``, which it can replace);
+* ``mx``, ``my``, ``mz`` [N m]: their moment about the body reference point where it is
+  now (ref + scale d), sum of r_i x F_i, r_i = R a_i; ``my`` is ``barge_3dof``'s pitch
+  moment M (bow down positive).  In ``dofs: 1`` the reference point moves with the
+  fairleads too;
 * ``T1`` .. ``T8`` [N]: the line tension at each coupled point of the file, in point-ID
   order (0 for absent or broken lines).
 
@@ -17,26 +43,48 @@ Line break: setting the tunable parameter ``break_line`` to k (a scenario event,
 time or on a condition such as ``mooring.T3 > 8``) breaks the line at fairlead k at the
 start of the next step: its tension is 0 from then on and the run goes on with the
 others (the motion is prescribed, so the remaining lines keep their own tensions; the
-resultant ``fx``/``f_ref`` loses the broken line's share).  Broken lines stay broken;
-``lines_broken`` counts them.
+resultant loses the broken line's share).  Broken lines stay broken; ``lines_broken``
+counts them.
 
 Time is scaled too: a model-scale step dt is a full-scale step dt * sqrt(scale).  The
 outputs after a step are those at the step's end for the pose read at that step
-(no direct feed-through), so with Gauss-Seidel and the wave stepped first the pose is the
-one at t + dt.  ``scale = 1`` runs at full scale.
+(no direct feed-through), so with Gauss-Seidel and the vessel stepped first the pose is
+the one at t + dt.  ``scale = 1`` runs at full scale.
 """
 
 from __future__ import annotations
 
 import math
 
-from ..component import ComponentError, NativeComponent, Real, String
+from ..component import ComponentError, Integer, NativeComponent, Real, String
 from ..errors import UserError
 from ..scaling import Froude
 from . import linefile
 
 N_TENSIONS = linefile.MAX_FAIRLEADS
 _T = [f"T{i + 1}" for i in range(N_TENSIONS)]
+DOFS = {1: ("surge", "heave"), 3: ("surge", "heave", "pitch"),
+        6: ("surge", "sway", "heave", "roll", "pitch", "yaw")}
+"""The motion inputs each ``dofs`` mode uses."""
+_MOTION = DOFS[6]
+_MOTION_INPUTS = [
+    ("heave", "m", "vessel heave, up positive from the rest pose (model scale)"),
+    ("surge", "m", "vessel surge along the file's +x (model scale)"),
+    ("sway", "m", "vessel sway along +y (model scale, dofs 6)"),
+    ("roll", "rad", "roll about x (dofs 6)"),
+    ("pitch", "rad", "pitch about y, bow (+x) down positive (dofs 3, 6)"),
+    ("yaw", "rad", "yaw about z (dofs 6)"),
+]
+
+
+def rotation(roll: float, pitch: float, yaw: float):
+    """R = Rz(yaw) Ry(pitch) Rx(roll) as nested row tuples (body -> earth frame)."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    return ((cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr),
+            (sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr),
+            (-sp, cp * sr, cp * cr))
 
 
 def scaled_mooring_variables(kind: str):
@@ -47,14 +95,21 @@ def scaled_mooring_variables(kind: str):
              "L_model (1: full scale)"),
         Real("rho_ratio", "parameter", 1.025, "1", "rho_full / rho_model (sea water / "
              "basin water)"),
-        Real("heave", "input", 0.0, "m", "vessel heave, up positive from the rest pose "
-             "(model scale)"),
-        Real("surge", "input", 0.0, "m", "vessel surge along the file's +x (model scale)"),
+        Integer("dofs", start=1, description="motion inputs: 1 heave (+ surge), 3 surge/"
+                "heave/pitch of a body, 6 all six"),
+    ] + [Real(f"ref_{a}", "parameter", 0.0, "m", f"body reference point at rest, file "
+              f"{a} (full scale)") for a in "xyz"] + [
+        Real(name, "input", 0.0, unit, desc) for name, unit, desc in _MOTION_INPUTS
+    ] + [
         Real("break_line", "parameter", 0.0, "1", "set to k (1..8) to break the line at "
              "fairlead k; 0: none", variability="tunable"),
         Real("f_ref", "output", 0.0, "N", "vertical pull of the lines on the vessel, down "
              "positive (model scale)"),
-        Real("fx", "output", 0.0, "N", "horizontal pull along +x (model scale)"),
+    ] + [Real(f"f{a}", "output", 0.0, "N", f"resultant pull of the lines along +{a} "
+              "(model scale; z up)") for a in "xyz"] + [
+        Real(f"m{a}", "output", 0.0, "N.m", f"their moment about {a} at the body reference "
+             "point (model scale; my: pitch, bow down positive)") for a in "xyz"
+    ] + [
         Real("lines_broken", "output", 0.0, "1", "number of broken lines"),
     ] + [Real(f"T{i + 1}", "output", 0.0, "N", f"tension of the line at fairlead {i + 1} "
               "(model scale)") for i in range(N_TENSIONS)]
@@ -71,11 +126,18 @@ class ScaledMooring(NativeComponent):
     def check_parameters(self):
         froude = Froude(self.scale, self.rho_ratio)
         self._lam, self._tfac, self._kf = froude.length, froude.time, 1.0 / froude.force
+        self._km = 1.0 / froude.factor("N.m")
+        if self.dofs not in DOFS:
+            raise ValueError(f"dofs must be 1, 3 or 6, got {self.dofs}")
+        self._unused = [k for k in _MOTION if k not in DOFS[self.dofs]]
         self._lines = self._pose = None
         if not self.file:   # set later (an exported FMU's start value): initialize() checks
             return
         self._lines = linefile.read(self.file)
         self._base = [c for p in self._lines.fairleads for c in p]
+        ref = (self.ref_x, self.ref_y, self.ref_z)
+        self._ref = ref
+        self._arms = [tuple(c - r for c, r in zip(p, ref)) for p in self._lines.fairleads]
         self._broken: set[int] = set()
         self._check_break()
         self._open()
@@ -97,8 +159,27 @@ class ScaledMooring(NativeComponent):
         """Load the line file into the line code (errors: ValueError naming the file)."""
 
     def _positions(self):
-        d = (self.surge * self._lam, 0.0, self.heave * self._lam) * len(self._lines.fairleads)
-        return [b + e for b, e in zip(self._base, d)]
+        """Fairlead positions (flat, full scale) for the pose read now; sets
+        ``self._origin``, where the body reference point is."""
+        lam = self._lam
+        for k in self._unused:
+            if getattr(self, k):
+                raise ComponentError(f"input {k} = {getattr(self, k)} needs dofs: "
+                                     f"{3 if k == 'pitch' else 6} (dofs is {self.dofs})",
+                                     self.name, self.time)
+        dx, dy, dz = self.surge * lam, self.sway * lam, self.heave * lam
+        rx, ry, rz = self._ref
+        ox, oy, oz = self._origin = (rx + dx, ry + dy, rz + dz)
+        if self.dofs == 1:
+            d = (dx, 0.0, dz) * len(self._lines.fairleads)
+            return [b + e for b, e in zip(self._base, d)]
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = \
+            rotation(self.roll, self.pitch, self.yaw)
+        out = []
+        for ax, ay, az in self._arms:
+            out += (ox + r00 * ax + r01 * ay + r02 * az, oy + r10 * ax + r11 * ay + r12 * az,
+                    oz + r20 * ax + r21 * ay + r22 * az)
+        return out
 
     def _publish(self, forces):
         if self._broken:
@@ -107,10 +188,24 @@ class ScaledMooring(NativeComponent):
                 forces[3 * i:3 * i + 3] = (0.0, 0.0, 0.0)
         k = self._kf
         self.fx = k * sum(forces[0::3])
-        self.f_ref = -k * sum(forces[2::3])
+        self.fy = k * sum(forces[1::3])
+        self.fz = k * sum(forces[2::3])
+        self.f_ref = -self.fz
+        ox, oy, oz = self._origin
+        pose = self._pose
+        mx = my = mz = 0.0
         n = len(forces) // 3
-        for i in range(N_TENSIONS):
-            setattr(self, _T[i], k * math.hypot(*forces[3 * i:3 * i + 3]) if i < n else 0.0)
+        for i in range(n):
+            fx, fy, fz = forces[3 * i:3 * i + 3]
+            x, y, z = pose[3 * i] - ox, pose[3 * i + 1] - oy, pose[3 * i + 2] - oz
+            mx += y * fz - z * fy
+            my += z * fx - x * fz
+            mz += x * fy - y * fx
+            setattr(self, _T[i], k * math.hypot(fx, fy, fz))
+        km = self._km
+        self.mx, self.my, self.mz = km * mx, km * my, km * mz
+        for i in range(n, N_TENSIONS):
+            setattr(self, _T[i], 0.0)
 
     def initialize(self):
         if self._lines is None:   # bad input, found only now: a located UserError
