@@ -13,4 +13,5 @@ positive winch command winds line in and raises the tension.
 """
 
 from . import allocation, barge, controller, mooring, observer, sensor, vessel, wave, winch  # noqa: F401
+from . import winch_line  # noqa: F401
 from . import catenary_mooring, moordyn_mooring  # noqa: F401

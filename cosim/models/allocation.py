@@ -20,6 +20,7 @@ the arm r (earth frame, from the centre of gravity; pitch positive bow down, as 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -44,20 +45,21 @@ def allocate(b, tau, t_min, t_max, weights=None) -> Allocation:
     b = np.asarray(b, dtype=float)
     tau = np.asarray(tau, dtype=float)
     n = b.shape[1]
-    lo = np.broadcast_to(np.asarray(t_min, dtype=float), (n,)).copy()
-    hi = np.broadcast_to(np.asarray(t_max, dtype=float), (n,)).copy()
-    if np.any(lo < 0) or np.any(hi < lo):
+    lo, hi = _bounds(t_min, n), _bounds(t_max, n)
+    if (lo < 0).any() or (hi < lo).any():
         raise ValueError("need 0 <= t_min <= t_max")
     w = np.ones(n) if weights is None else np.asarray(weights, dtype=float)
-    if w.shape != (n,) or np.any(w <= 0):
+    if w.shape != (n,) or (w <= 0).any():
         raise ValueError(f"weights: {n} numbers > 0")
-    tol = 1e-9 * (np.linalg.norm(tau) + np.linalg.norm(b) * max(hi.max(), 1.0))
+    tol = 1e-9 * (math.sqrt(tau @ tau) + math.sqrt((b * b).sum()) * max(hi.max(), 1.0))
     bw = b / w                                         # B W^-1
     gram = bw @ b.T
-    if np.linalg.matrix_rank(gram) == b.shape[0]:
+    if _full_rank(gram):
         t = bw.T @ np.linalg.solve(gram, tau)         # min T^T W T s.t. B T = tau
-        if np.all(t >= lo) and np.all(t <= hi):       # no bound active: the QP's answer
-            return Allocation(t, b @ t, True, float(np.linalg.norm(b @ t - tau)))
+        if (t >= lo).all() and (t <= hi).all():       # no bound active: the QP's answer
+            achieved = b @ t
+            e = achieved - tau
+            return Allocation(t, achieved, True, math.sqrt(e @ e))
     if np.all(hi == lo):
         t = lo
     else:
@@ -75,6 +77,24 @@ def allocate(b, tau, t_min, t_max, weights=None) -> Allocation:
     if float(np.linalg.norm(b @ cand - tau)) <= tol:
         t = cand
     return Allocation(t, b @ t, True, float(np.linalg.norm(b @ t - tau)))
+
+
+def _bounds(v, n: int) -> np.ndarray:
+    """A scalar or per-line bound as an array of n."""
+    if np.ndim(v) == 0:
+        return np.full(n, float(v))
+    return np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy()
+
+
+def _full_rank(gram: np.ndarray) -> bool:
+    """B W^-1 B^T (symmetric, >= 0) is invertible: its Cholesky factor exists and no
+    pivot is below 1e-12 of the largest diagonal entry (a cheap stand-in for the rank by
+    SVD; a nearly singular layout goes to the bounded solver, which handles it)."""
+    try:
+        d = np.linalg.cholesky(gram).diagonal()
+    except np.linalg.LinAlgError:
+        return False
+    return bool(d.min() ** 2 > 1e-12 * gram.diagonal().max())
 
 
 def _polish(b, tau, t, lo, hi):
@@ -140,23 +160,28 @@ class LineAllocation(NativeComponent):
             raise ValueError(f"n_lines must be an integer 1..{N_LINES}, got {n}")
         if not 0 <= self.T_min <= self.T_max:
             raise ValueError(f"need 0 <= T_min <= T_max, got {self.T_min}, {self.T_max}")
+        lines = range(1, int(n) + 1)
+        self._p_keys = [f"p{i}_{c}" for i in lines for c in "xz"]
+        self._w = np.array([[getattr(self, f"w{i}_x"), getattr(self, f"w{i}_z")] for i in lines])
+        self._weights = np.array([getattr(self, f"weight{i}") for i in lines])
 
     def configuration(self) -> np.ndarray:
-        arms, dirs = [], []
-        for i in range(1, int(self.n_lines) + 1):
-            p = np.array([getattr(self, f"p{i}_x"), getattr(self, f"p{i}_z")])
-            d = np.array([getattr(self, f"w{i}_x"), getattr(self, f"w{i}_z")]) - p
-            length = np.linalg.norm(d)
-            if not length > 0:
-                raise ValueError(f"line {i}: attachment point at its earth point")
-            arms.append(p - (self.x, self.z))
-            dirs.append(d / length)
-        return configuration(arms, dirs)
+        """B (3 x n_lines) now, from the attachment points read and the earth points."""
+        v = self.__dict__
+        p = np.array([v[k] for k in self._p_keys]).reshape(-1, 2)
+        d = self._w - p
+        length = np.hypot(d[:, 0], d[:, 1])
+        if not (length > 0).all():
+            i = int(np.argmin(length > 0)) + 1
+            raise ValueError(f"line {i}: attachment point at its earth point")
+        u = d / length[:, None]
+        r = p - (self.x, self.z)
+        return np.array([u[:, 0], u[:, 1], r[:, 1] * u[:, 0] - r[:, 0] * u[:, 1]])
 
     def _allocate(self):
         n = int(self.n_lines)
         a = allocate(self.configuration(), [self.X_d, self.Z_d, self.M_d], self.T_min,
-                     self.T_max, [getattr(self, f"weight{i}") for i in range(1, n + 1)])
+                     self.T_max, self._weights)
         for i, t in enumerate(a.tensions, start=1):
             setattr(self, f"T{i}", float(t))
         self.X_a, self.Z_a, self.M_a = (float(v) for v in a.achieved)

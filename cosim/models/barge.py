@@ -24,7 +24,8 @@ fairlead or winch; the direction is recomputed from the geometry at the start of
 step (the only non-linear part, held over the step).  A line whose four coordinates
 a<i>_x, a<i>_z, w<i>_x, w<i>_z are all 0 is unused; a tension on it stops the run
 (ComponentError) instead of being dropped silently.  Outputs per line: the attachment
-point's position and velocity (what a mooring simulator and a winch need), its length.
+point's position and velocity (what a mooring simulator and a winch need), its length
+and the length's rate (what a winch's line stretches by: ``winch_line``).
 
 Matrices: the section-3 panel-code values at full scale, converted entry by entry by
 :meth:`cosim.scaling.Froude.matrix_to_model` (rotational DOFs add a power of length per
@@ -94,6 +95,34 @@ class VesselMatrices:
         return a, b
 
 
+def froude_krylov_box(length: float, beam: float, draught: float, amplitude: float,
+                      period: float, rho: float = 1025.0, g: float = 9.81,
+                      z_g: float = 0.0) -> tuple[complex, complex, complex]:
+    """Froude-Krylov wave excitation [X, Z, M] of a box barge, complex amplitudes.
+
+    Regular deep-water wave along +x, elevation ``amplitude`` cos(w t - k x) [m] at the
+    CoG (x = 0), k = w^2 / g; the undisturbed dynamic pressure rho g a e^(k z)
+    cos(w t - k x) (z up from the still water level) integrated over the wetted bottom
+    (z = -draught) and the two end walls of a box of ``length`` x ``beam`` x
+    ``draught`` [m] - no diffraction, no radiation, so a first estimate where no panel
+    code is at hand.  Pitch moment about the CoG at height ``z_g`` [m], bow down
+    positive (M = r_z F_x - r_x F_z, as :class:`Barge3dof`).  Each force is
+    Re(C e^(i w t)) [N, N m] = |C| sin(w t + arg C + pi/2)."""
+    k = (2.0 * math.pi / period) ** 2 / g
+    q = rho * g * amplitude * beam
+    half = 0.5 * length * k
+    bottom = math.exp(-k * draught)
+    wall = (1.0 - bottom) / k                           # int e^(kz) dz over the wall
+    # int (z - z_g) e^(kz) dz over [-draught, 0]
+    wall_arm = -1.0 / k**2 + bottom * (draught / k + 1.0 / k**2) - z_g * wall
+    x_sin = 2.0 * (math.sin(half) / k**2 - 0.5 * length * math.cos(half) / k)  # int x sin(kx)
+    ends = 2j * math.sin(half)                          # e^(ikL/2) - e^(-ikL/2)
+    X = q * wall * ends
+    Z = q * bottom * 2.0 * math.sin(half) / k + 0j
+    M = 1j * q * bottom * x_sin + q * wall_arm * ends
+    return X, Z, M
+
+
 def zero_order_hold(a: np.ndarray, b: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
     """Exact discretisation over h [s] with the input held: (Ad, Bd)."""
     n, m = b.shape
@@ -133,6 +162,7 @@ LINE_VARIABLES = [
     ("p{i}_vx", "output", 0.0, "m/s", "line {i} attachment point velocity x"),
     ("p{i}_vz", "output", 0.0, "m/s", "line {i} attachment point velocity z"),
     ("l{i}", "output", 0.0, "m", "line {i} length, attachment to earth point"),
+    ("l{i}_rate", "output", 0.0, "m/s", "line {i} length rate d l{i}/dt = -u . v_p"),
 ]
 
 
@@ -201,11 +231,11 @@ class Barge3dof(NativeComponent):
                 raise ComponentError(f"line {i} has tension {getattr(self, f'T{i}')} N but "
                                      f"no geometry (set a{i}_x/a{i}_z and w{i}_x/w{i}_z)",
                                      self.name, self.time)
-        for i in self._lines:
+        fx, fz, fm = f
+        for i, (wx, wz, wm) in self._wrenches:    # geometry at the start of the step
             t = max(0.0, getattr(self, f"T{i}"))
-            _, _, r, u, _ = self.line_geometry(i)
-            f += t * np.array(line_wrench(r, u))
-        return f
+            fx, fz, fm = fx + t * wx, fz + t * wz, fm + t * wm
+        return np.array([fx, fz, fm])
 
     def step(self, t, dt):
         f = self.generalised_force()
@@ -218,8 +248,12 @@ class Barge3dof(NativeComponent):
 
     def _outputs(self):
         (self.x, self.z, self.theta, self.vx, self.vz, self.omega) = (float(v) for v in self._s)
+        self._wrenches = []
         for i in range(1, N_LINES + 1):
-            p, v, _, _, length = self.line_geometry(i)
+            p, v, r, u, length = self.line_geometry(i)
+            if i in self._lines:
+                self._wrenches.append((i, line_wrench(r, u)))
             setattr(self, f"p{i}_x", p[0]); setattr(self, f"p{i}_z", p[1])    # noqa: E702
             setattr(self, f"p{i}_vx", v[0]); setattr(self, f"p{i}_vz", v[1])  # noqa: E702
             setattr(self, f"l{i}", length)
+            setattr(self, f"l{i}_rate", -(u[0] * v[0] + u[1] * v[1]))

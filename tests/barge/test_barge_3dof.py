@@ -128,14 +128,15 @@ def test_lines_and_waves_against_solve_ivp(h):
 
 
 def test_attachment_point_kinematics():
-    """p_vx, p_vz equal the time derivative of p_x, p_z (central differences)."""
+    """p_vx, p_vz and l1_rate equal the time derivatives of p_x, p_z and l1 (central
+    differences)."""
     b = barge(a1_x=0.6, a1_z=-0.04, w1_x=3.0, w1_z=-5.0, Z=20.0, M=3.0, X=5.0)
     h = 1e-4
     ps, vs = [], []
     for k in range(3000):
         b.do_step(k * h, h)
-        ps.append((b.p1_x, b.p1_z))
-        vs.append((b.p1_vx, b.p1_vz))
+        ps.append((b.p1_x, b.p1_z, b.l1))
+        vs.append((b.p1_vx, b.p1_vz, b.l1_rate))
     ps, vs = np.array(ps), np.array(vs)
     fd = (ps[2:] - ps[:-2]) / (2 * h)
     np.testing.assert_allclose(fd, vs[1:-1], atol=1e-5 * np.abs(vs).max() + 1e-12)
