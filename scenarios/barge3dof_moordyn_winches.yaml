@@ -31,8 +31,8 @@ description: >
   M = -13.04 sin(w t) N m at model scale (1.62 MN, 5.80 MN, 321 MN m full scale).  The
   barge is longer than the 76.5 m wave, so the pressure largely cancels along it.
 
-  Expectations: the measured tracking (0.013 / 0.022 / 0.043 / 0.030 N RMS, 0.029 /
-  0.043 / 0.080 / 0.056 N max over 2-20 s) with margin; the allocation reproduces the
+  Expectations: the measured tracking (0.013 / 0.022 / 0.044 / 0.030 N RMS, 0.030 /
+  0.044 / 0.082 / 0.057 N max over 2-20 s) with margin; the allocation reproduces the
   mooring resultant (residual ~1e-14) and is never infeasible; every line stays taut.
   tests/barge/test_barge_moordyn_winches.py compares the barge motion with the same
   loop with ideal winches (tension = reference).
