@@ -5,13 +5,14 @@ description: >
   four lines in the vertical plane, two from the bow and two from the stern, each pair
   crossing fore and aft to winches on the basin floor 3 m below (earth points
   x = +-1 m and +-4 m).  The mooring is a linear-spring stand-in for the mooring
-  simulator (its 3-DOF interface is not there yet): desired resultant
+  simulator (barge3dof_moordyn_winches.yaml has MoorDyn lines and motor-winches): desired resultant
   X_d = -6.5 x [N] (surge period ~12 s model, ~100 s full), Z_d = -5 z - 40 [N]
   (40 N net pretension down), M_d = -2 theta [N m].  line_allocation turns it into
   four tensions within 10..60 N (lines 1 and 2 reach the 10 N minimum in the wave troughs); the winches are ideal (tension = reference).
-  Regular waves, 2 m / 7 s full scale = 0.0286 m / 0.837 s at 1:70; the excitation
-  amplitudes (X 10 N, Z 40 N, M 3 N m at model scale) are an assumed stand-in, not
-  panel-code values.  100 Hz: cosim analyze frequency barge_3dof --scale 70
+  Regular waves, 2 m / 7 s full scale = 0.0286 m / 0.837 s at 1:70; MODELS.md gives no
+  excitation forces, so they are an assumption: the Froude-Krylov estimate of a 91 x 27
+  x 3 m box (cosim.models.barge.froude_krylov_box, as barge3dof_moordyn_winches.yaml):
+  X = 4.60 sin(w t) N, Z = -16.47 cos(w t) N, M = -13.04 sin(w t) N m at model scale.  100 Hz: cosim analyze frequency barge_3dof --scale 70
   recommends 35 Hz.
 start: 0.0
 stop: 20.0
@@ -19,9 +20,9 @@ base_step: 0.01
 algorithm: gauss-seidel
 order: [wx, wz, wm, barge, kx, kz, km, alloc]
 components:
-  wx: {type: sine, parameters: {amplitude: 10.0, period: 0.8367}}
-  wz: {type: sine, parameters: {amplitude: 40.0, period: 0.8367, phase: 1.5708}}
-  wm: {type: sine, parameters: {amplitude: 3.0, period: 0.8367, phase: 0.7854}}
+  wx: {type: sine, parameters: {amplitude: 4.60, period: 0.8367}}
+  wz: {type: sine, parameters: {amplitude: 16.47, period: 0.8367, phase: -1.5708}}
+  wm: {type: sine, parameters: {amplitude: 13.04, period: 0.8367, phase: 3.1416}}
   barge:
     type: barge_3dof
     parameters: {scale: 70.0, z0: -0.008,
