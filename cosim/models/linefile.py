@@ -46,6 +46,12 @@ class LineFile:
     text: str = ""
 
 
+def header(line: str) -> str | None:
+    """The section name of a dashed header line (upper case), else None."""
+    m = _HEADER.match(line)
+    return m.group(1).upper() if m and re.search(r"[A-Za-z]", m.group(1)) else None
+
+
 def _number(tok: str) -> bool:
     try:
         for part in tok.split("|"):
@@ -77,9 +83,9 @@ def read(path, key: str = "file") -> LineFile:
     lines_at: dict[int, list[int]] = {}
     n_lines = 0
     for no, line in enumerate(text.splitlines(), 1):
-        m = _HEADER.match(line)
-        if m and re.search(r"[A-Za-z]", m.group(1)):
-            section = m.group(1).upper()
+        name = header(line)
+        if name:
+            section = name
             header_rows, names = 0, []
             continue
         if section not in _TABLES:

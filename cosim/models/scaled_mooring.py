@@ -32,10 +32,10 @@ scale^3, moments * rho_ratio * scale^4), in every mode:
 * ``fx``, ``fy``, ``fz`` [N]: the lines' resultant pull on the vessel along +x, +y, +z
   (up); ``f_ref`` [N] = -fz, *down* positive (tension positive, like
   ``lookup_mooring.f_ref``, which it can replace);
-* ``mx``, ``my``, ``mz`` [N m]: their moment about the body reference point where it is
-  now (ref + scale d), sum of r_i x F_i, r_i = R a_i; ``my`` is ``barge_3dof``'s pitch
-  moment M (bow down positive).  In ``dofs: 1`` the reference point moves with the
-  fairleads too;
+* ``mx``, ``my``, ``mz`` [N m] (body modes; 0 with ``dofs: 1``, which moves points, not
+  a body): their moment about the body reference point where it is now (ref + scale d),
+  sum of r_i x F_i, r_i = R a_i; ``my`` is ``barge_3dof``'s pitch moment M (bow down
+  positive);
 * ``T1`` .. ``T8`` [N]: the line tension at each coupled point of the file, in point-ID
   order (0 for absent or broken lines).
 
@@ -55,6 +55,7 @@ the one at t + dt.  ``scale = 1`` runs at full scale.
 from __future__ import annotations
 
 import math
+import operator
 
 from ..component import ComponentError, Integer, NativeComponent, Real, String
 from ..errors import UserError
@@ -108,7 +109,7 @@ def scaled_mooring_variables(kind: str):
     ] + [Real(f"f{a}", "output", 0.0, "N", f"resultant pull of the lines along +{a} "
               "(model scale; z up)") for a in "xyz"] + [
         Real(f"m{a}", "output", 0.0, "N.m", f"their moment about {a} at the body reference "
-             "point (model scale; my: pitch, bow down positive)") for a in "xyz"
+             "point (model scale; my: pitch, bow down positive; dofs 3, 6)") for a in "xyz"
     ] + [
         Real("lines_broken", "output", 0.0, "1", "number of broken lines"),
     ] + [Real(f"T{i + 1}", "output", 0.0, "N", f"tension of the line at fairlead {i + 1} "
@@ -129,7 +130,9 @@ class ScaledMooring(NativeComponent):
         self._km = 1.0 / froude.factor("N.m")
         if self.dofs not in DOFS:
             raise ValueError(f"dofs must be 1, 3 or 6, got {self.dofs}")
-        self._unused = [k for k in _MOTION if k not in DOFS[self.dofs]]
+        unused = [k for k in _MOTION if k not in DOFS[self.dofs]]
+        self._unused = unused
+        self._unused_get = operator.attrgetter(*unused) if len(unused) > 1 else None
         self._lines = self._pose = None
         if not self.file:   # set later (an exported FMU's start value): initialize() checks
             return
@@ -138,6 +141,12 @@ class ScaledMooring(NativeComponent):
         ref = (self.ref_x, self.ref_y, self.ref_z)
         self._ref = ref
         self._arms = [tuple(c - r for c, r in zip(p, ref)) for p in self._lines.fairleads]
+        n = len(self._arms)
+        self._tnames = _T[:n]
+        for name in _T[n:]:
+            setattr(self, name, 0.0)
+        self._rigid = self.dofs == 1          # translation only: the arms stay a_i
+        self._r = [list(c) for c in zip(*self._arms)]   # arms now: x, y, z lists
         self._broken: set[int] = set()
         self._check_break()
         self._open()
@@ -160,52 +169,48 @@ class ScaledMooring(NativeComponent):
 
     def _positions(self):
         """Fairlead positions (flat, full scale) for the pose read now; sets
-        ``self._origin``, where the body reference point is."""
+        ``self._origin`` (where the body reference point is) and ``self._r`` (the arms
+        from it, x, y and z lists)."""
         lam = self._lam
-        for k in self._unused:
-            if getattr(self, k):
-                raise ComponentError(f"input {k} = {getattr(self, k)} needs dofs: "
-                                     f"{3 if k == 'pitch' else 6} (dofs is {self.dofs})",
-                                     self.name, self.time)
+        if self._unused_get is None or any(self._unused_get(self)):
+            for k in self._unused:
+                if getattr(self, k):
+                    raise ComponentError(f"input {k} = {getattr(self, k)} needs dofs: "
+                                         f"{3 if k == 'pitch' else 6} (dofs is {self.dofs})",
+                                         self.name, self.time)
         dx, dy, dz = self.surge * lam, self.sway * lam, self.heave * lam
         rx, ry, rz = self._ref
         ox, oy, oz = self._origin = (rx + dx, ry + dy, rz + dz)
-        if self.dofs == 1:
-            d = (dx, 0.0, dz) * len(self._lines.fairleads)
-            return [b + e for b, e in zip(self._base, d)]
+        if self._rigid:
+            return list(map(operator.add, self._base, (dx, 0.0, dz) * len(self._arms)))
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = \
             rotation(self.roll, self.pitch, self.yaw)
+        x = [r00 * a + r01 * b + r02 * c for a, b, c in self._arms]
+        y = [r10 * a + r11 * b + r12 * c for a, b, c in self._arms]
+        z = [r20 * a + r21 * b + r22 * c for a, b, c in self._arms]
+        self._r = [x, y, z]
         out = []
-        for ax, ay, az in self._arms:
-            out += (ox + r00 * ax + r01 * ay + r02 * az, oy + r10 * ax + r11 * ay + r12 * az,
-                    oz + r20 * ax + r21 * ay + r22 * az)
+        for a, b, c in zip(x, y, z):
+            out += (ox + a, oy + b, oz + c)
         return out
 
     def _publish(self, forces):
+        """Model-scale resultant, moment sum r_i x F_i about the body reference point
+        and tensions from the full-scale fairlead forces (flat) at the pose now."""
         if self._broken:
             forces = list(forces)
             for i in self._broken:
                 forces[3 * i:3 * i + 3] = (0.0, 0.0, 0.0)
-        k = self._kf
-        self.fx = k * sum(forces[0::3])
-        self.fy = k * sum(forces[1::3])
-        self.fz = k * sum(forces[2::3])
+        fx, fy, fz = forces[0::3], forces[1::3], forces[2::3]
+        k, km, mul = self._kf, self._km, operator.mul
+        self.__dict__.update(zip(self._tnames, map(k.__mul__, map(math.hypot, fx, fy, fz))))
+        if not self._rigid:   # a body: its moments (dofs 1 has none, they stay 0)
+            rx, ry, rz = self._r
+            self.mx = km * (sum(map(mul, ry, fz)) - sum(map(mul, rz, fy)))
+            self.my = km * (sum(map(mul, rz, fx)) - sum(map(mul, rx, fz)))
+            self.mz = km * (sum(map(mul, rx, fy)) - sum(map(mul, ry, fx)))
+        self.fx, self.fy, self.fz = k * sum(fx), k * sum(fy), k * sum(fz)
         self.f_ref = -self.fz
-        ox, oy, oz = self._origin
-        pose = self._pose
-        mx = my = mz = 0.0
-        n = len(forces) // 3
-        for i in range(n):
-            fx, fy, fz = forces[3 * i:3 * i + 3]
-            x, y, z = pose[3 * i] - ox, pose[3 * i + 1] - oy, pose[3 * i + 2] - oz
-            mx += y * fz - z * fy
-            my += z * fx - x * fz
-            mz += x * fy - y * fx
-            setattr(self, _T[i], k * math.hypot(fx, fy, fz))
-        km = self._km
-        self.mx, self.my, self.mz = km * mx, km * my, km * mz
-        for i in range(n, N_TENSIONS):
-            setattr(self, _T[i], 0.0)
 
     def initialize(self):
         if self._lines is None:   # bad input, found only now: a located UserError
@@ -217,18 +222,24 @@ class ScaledMooring(NativeComponent):
             self._publish(self._start(pose))
 
     def step(self, t, dt):
-        try:
-            i = self._check_break()
-        except ValueError as e:
-            raise ComponentError(str(e), self.name, t) from None
-        if i >= 0:
-            self._break(i)
-            self._broken.add(i)
-            self.lines_broken = float(len(self._broken))
+        if self.break_line:
+            try:
+                i = self._check_break()
+            except ValueError as e:
+                raise ComponentError(str(e), self.name, t) from None
+            if i >= 0:
+                self._break(i)
+                self._broken.add(i)
+                self.lines_broken = float(len(self._broken))
+        o = self._origin
         new = self._positions()
         dt_full = dt * self._tfac
         inv = 1.0 / dt_full
-        vel = [(b - a) * inv for a, b in zip(self._pose, new)]
+        if self._rigid:     # every fairlead moves as the reference point
+            n = self._origin
+            vel = [(n[0] - o[0]) * inv, 0.0, (n[2] - o[2]) * inv] * len(self._arms)
+        else:
+            vel = [(b - a) * inv for a, b in zip(self._pose, new)]
         forces = self._advance(self._pose, vel, t * self._tfac, dt_full)
         self._pose = new
         self._publish(forces)

@@ -151,11 +151,20 @@ def test_froude_interface_3dof_reproduces_the_full_scale_run():
     full.free()
 
 
-def test_dofs3_at_zero_pitch_is_the_heave_mode_bit_for_bit():
-    a = make("catenary_mooring", BARGE, dofs=1, surge=0.05, heave=-0.01)
-    b = make("catenary_mooring", BARGE, dofs=3, surge=0.05, heave=-0.01)
-    assert [getattr(a, k) for k in FORCES + ("T1", "T3", "f_ref")] == \
-        [getattr(b, k) for k in FORCES + ("T1", "T3", "f_ref")]
+def test_dofs3_and_6_at_zero_rotation_are_the_heave_mode():
+    """The body modes at zero angles put the fairleads where the heave mode does (the
+    same forces and tensions to 1e-12, the same moments in both body modes); the heave
+    mode moves points, not a body: no moments."""
+    keys = ("fx", "fy", "fz", "T1", "T3", "f_ref")
+    outs = {dofs: make("catenary_mooring", BARGE, dofs=dofs, surge=0.05, heave=-0.01)
+            for dofs in (1, 3, 6)}
+    for dofs in (3, 6):
+        assert [getattr(outs[dofs], k) for k in keys] == \
+            pytest.approx([getattr(outs[1], k) for k in keys], rel=1e-12, abs=1e-12)
+    assert [outs[3].mx, outs[3].my, outs[3].mz] == \
+        pytest.approx([outs[6].mx, outs[6].my, outs[6].mz], rel=1e-12, abs=1e-12)
+    assert abs(outs[3].my) > 0.01 and abs(outs[1].fx) > 0.01   # surged: pitch moment, fx
+    assert outs[1].mx == outs[1].my == outs[1].mz == 0.0
 
 
 def test_bad_dofs_and_rotation_outside_the_mode():

@@ -109,3 +109,27 @@ def test_no_line_file_is_bad_input_at_initialization(tmp_path, typ):
     with pytest.raises(UserError) as e:
         run_scenario(path, tmp_path / "out", plot=False)
     assert e.value.where == "m.file" and "line file is required" in e.value.message
+
+
+def test_private_copy_silences_the_progress_line_and_keeps_line_numbers(tmp_path):
+    """The private copy gets disableOutTime as the OPTIONS section's last row (a new
+    section if there is none); a MoorDyn message about a line after it is mapped back
+    to the user's line number."""
+    from cosim.models import linefile
+    from cosim.models.moordyn_mooring import QUIET_OPTION, quiet_copy
+
+    text = LINE.read_text()
+    lines = text.splitlines()
+    new, at, n = quiet_copy(text)
+    out = new.splitlines()
+    assert n == 1 and out[at - 1] == QUIET_OPTION
+    assert out[:at - 1] == lines[:at - 1] and out[at:] == lines[at - 1:]
+    heads = [linefile.header(line) for line in out[:at - 1] if linefile.header(line)]
+    assert heads[-1] == "OPTIONS"
+    no_opts, at2, n2 = quiet_copy("--- LINES ---\na\n--- need this line ---\n")
+    assert n2 == 2 and no_opts.splitlines()[at2] == QUIET_OPTION
+    c = registry.create("moordyn_mooring", "m", {"file": str(LINE)})
+    with open(c._log, "a") as f:
+        f.write(f"ERR x.cpp:1 f(): Error in {c._input} at line {at + 3}: bad\n")
+    assert c._said() == f"f(): Error in {LINE} at line {at + 2}: bad"
+    c.free()
