@@ -141,7 +141,7 @@ class ScaledMooring(NativeComponent):
         ref = (self.ref_x, self.ref_y, self.ref_z)
         self._ref = ref
         self._arms = [tuple(c - r for c, r in zip(p, ref)) for p in self._lines.fairleads]
-        n = len(self._arms)
+        n = self._n = len(self._arms)
         self._tnames = _T[:n]
         for name in _T[n:]:
             setattr(self, name, 0.0)
@@ -167,22 +167,26 @@ class ScaledMooring(NativeComponent):
     def _open(self):
         """Load the line file into the line code (errors: ValueError naming the file)."""
 
+    def _refuse_unused(self):
+        for k in self._unused:
+            if getattr(self, k):
+                raise ComponentError(f"input {k} = {getattr(self, k)} needs dofs: "
+                                     f"{3 if k == 'pitch' else 6} (dofs is {self.dofs})",
+                                     self.name, self.time)
+
     def _positions(self):
         """Fairlead positions (flat, full scale) for the pose read now; sets
-        ``self._origin`` (where the body reference point is) and ``self._r`` (the arms
-        from it, x, y and z lists)."""
-        lam = self._lam
-        if self._unused_get is None or any(self._unused_get(self)):
-            for k in self._unused:
-                if getattr(self, k):
-                    raise ComponentError(f"input {k} = {getattr(self, k)} needs dofs: "
-                                         f"{3 if k == 'pitch' else 6} (dofs is {self.dofs})",
-                                         self.name, self.time)
+        ``self._shift`` (dofs 1: the translation x, z) or ``self._origin`` (where the
+        body reference point is) and ``self._r`` (the arms from it, x, y, z lists)."""
+        lam, get = self._lam, self._unused_get
+        if get is None or any(get(self)):
+            self._refuse_unused()
+        if self._rigid:
+            dx, dz = self._shift = (self.surge * lam, self.heave * lam)
+            return list(map(operator.add, self._base, (dx, 0.0, dz) * self._n))
         dx, dy, dz = self.surge * lam, self.sway * lam, self.heave * lam
         rx, ry, rz = self._ref
         ox, oy, oz = self._origin = (rx + dx, ry + dy, rz + dz)
-        if self._rigid:
-            return list(map(operator.add, self._base, (dx, 0.0, dz) * len(self._arms)))
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = \
             rotation(self.roll, self.pitch, self.yaw)
         x = [r00 * a + r01 * b + r02 * c for a, b, c in self._arms]
@@ -231,14 +235,15 @@ class ScaledMooring(NativeComponent):
                 self._break(i)
                 self._broken.add(i)
                 self.lines_broken = float(len(self._broken))
-        o = self._origin
-        new = self._positions()
         dt_full = dt * self._tfac
         inv = 1.0 / dt_full
-        if self._rigid:     # every fairlead moves as the reference point
-            n = self._origin
-            vel = [(n[0] - o[0]) * inv, 0.0, (n[2] - o[2]) * inv] * len(self._arms)
+        if self._rigid:     # every fairlead moves as the translation
+            x0, z0 = self._shift
+            new = self._positions()
+            x1, z1 = self._shift
+            vel = [(x1 - x0) * inv, 0.0, (z1 - z0) * inv] * self._n
         else:
+            new = self._positions()
             vel = [(b - a) * inv for a, b in zip(self._pose, new)]
         forces = self._advance(self._pose, vel, t * self._tfac, dt_full)
         self._pose = new
