@@ -214,11 +214,26 @@ def cmd_list(args) -> int:
 
 
 def cmd_export_ssp(args) -> int:
-    from .ssp_export import export_ssp
+    from .ssp_export import companion_scenario, export_ssp
     for note in export_ssp(args.scenario, args.output):
         print(f"note: {note}", file=sys.stderr)
     print(args.output)
+    if args.companion:
+        print(companion_scenario(args.scenario, args.output, args.companion))
     return 0
+
+
+def cmd_check(args) -> int:
+    from .ssp_schema import check_file
+    bad = 0
+    for f in args.files:
+        problems = check_file(f)
+        for where, message in problems:
+            print(f"{where}: {message}")
+        print(f"{f}: " + (f"{len(problems)} schema violation(s)" if problems else
+                          "valid (SSP 1.0 schema)"), file=sys.stderr)
+        bad += bool(problems)
+    return 1 if bad else 0
 
 
 def _cpus(text: str) -> list[int]:
@@ -282,11 +297,20 @@ def parser() -> argparse.ArgumentParser:
     ls.add_argument("-v", "--verbose", action="store_true", help="show variables")
     ls.set_defaults(func=cmd_list)
 
+    ck = sub.add_parser("check", help="check SSP files (.ssp, .ssd, .ssv, ...) against the "
+                        "SSP 1.0 XML schemas: violations as file:line, exit 1 if any")
+    ck.add_argument("files", nargs="+")
+    ck.set_defaults(func=cmd_check)
+
     ex = sub.add_parser("export", help="write a scenario's system in another format")
     exs = ex.add_subparsers(dest="format", required=True)
-    ssp = exs.add_parser("ssp", help="the scenario's FMU system as an SSP archive (.ssp)")
+    ssp = exs.add_parser("ssp", help="the scenario's system as an SSP archive (.ssp); "
+                         "native components become FMUs")
     ssp.add_argument("scenario")
     ssp.add_argument("-o", "--output", required=True, help="archive to write (.ssp)")
+    ssp.add_argument("--scenario", dest="companion", metavar="YAML",
+                     help="also write a scenario running the archive with everything SSP "
+                          "does not carry (events, expect, record, plot, safety, real time)")
     ssp.set_defaults(func=cmd_export_ssp)
 
     for mod in PLUGINS:

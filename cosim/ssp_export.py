@@ -1,18 +1,24 @@
-"""A scenario's FMU system written as an SSP 1.0 archive (``cosim export ssp``).
+"""A scenario's system written as an SSP 1.0 archive (``cosim export ssp``).
 
-The archive holds ``SystemStructure.ssd`` and the FMUs under ``resources/``: one
-``ssd:Component`` per scenario component with its parameters as an inline
-``ssv:ParameterSet``, one ``ssd:Connection`` per connection (gain/offset as an
-``ssc:LinearTransformation``), start/stop as ``ssd:DefaultExperiment``, base_step as
-the OSP annotation libcosim reads, and cosim's algorithm and order (when not Jacobi)
-as an ``org.cosim`` annotation that :mod:`cosim.ssp` reads back. Native components
-have no FMU: they are an error naming them (``cosim fmu export`` makes one).
-Events, expectations, plots and safety limits stay in the YAML: they are listed
-in the returned notes.
+The archive holds ``SystemStructure.ssd`` and one FMU per component type under
+``resources/``: a scenario FMU as it is, a native component exported by
+:func:`cosim.fmi.export.export_fmu` (the same class, with its compiled kernels, in a
+pythonfmu FMU; built once per type, parameters are start values). One
+``ssd:Component`` per component with its parameters as an inline
+``ssv:ParameterSet`` (typed as the FMU variable), one ``ssd:Connection`` per
+connection (gain/offset as an ``ssc:LinearTransformation``), start/stop as
+``ssd:DefaultExperiment``, base_step as the OSP annotation libcosim reads, and
+cosim's algorithm and order (when not Jacobi) as an ``org.cosim`` annotation that
+:mod:`cosim.ssp` reads back. What SSP has no form for (events, expectations,
+recording, plots, safety, real time) is listed in the returned notes, each at its
+line, and :func:`companion_scenario` keeps it in a scenario that runs the archive.
 """
 
 from __future__ import annotations
 
+import os
+import re
+import tempfile
 import zipfile
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
@@ -25,42 +31,100 @@ SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
 OSP = "http://opensimulationplatform.com/SSP/OSPAnnotations"
 COSIM = "https://github.com/cosim/cosim/ssp"        # namespace of cosim's own annotation
 
+# top-level scenario keys the archive carries; every other key stays in the YAML
+CARRIED = ("name", "description", "start", "stop", "base_step", "algorithm", "order",
+           "extrapolation", "components", "connections", "system")
+_SSV_TYPE = {"Float64": "Real", "Float32": "Real", "Int32": "Integer", "Int64": "Integer",
+             "Int8": "Integer", "Int16": "Integer", "UInt8": "Integer", "UInt16": "Integer",
+             "UInt32": "Integer", "UInt64": "Integer", "Enumeration": "Integer"}
 
-def _value(v) -> str:
-    if isinstance(v, bool):
+
+def _value(v, kind: str | None = None) -> str:
+    """``<ssv:Real|Integer|Boolean|String value=.../>`` of ``v``, as FMU type ``kind``
+    (Real, Integer, Boolean, String) when known, else by the Python type."""
+    if kind is None:
+        kind = {bool: "Boolean", int: "Integer", float: "Real", str: "String"}.get(type(v))
+    if kind == "Boolean" and isinstance(v, bool):
         return f'<ssv:Boolean value="{"true" if v else "false"}"/>'
-    if isinstance(v, int):
+    if kind == "Integer" and isinstance(v, int) and not isinstance(v, bool):
         return f'<ssv:Integer value="{v}"/>'
-    if isinstance(v, float):
-        return f'<ssv:Real value="{v!r}"/>'
-    if isinstance(v, str):
+    if kind == "Real" and isinstance(v, (int, float)) and not isinstance(v, bool):
+        return f'<ssv:Real value="{float(v)!r}"/>'.replace('"inf"', '"INF"').replace(
+            '"-inf"', '"-INF"').replace('"nan"', '"NaN"')
+    if kind == "String" and isinstance(v, str):
         return f"<ssv:String value={quoteattr(v)}/>"
-    raise TypeError(type(v).__name__)
+    raise TypeError(f"a {type(v).__name__} value" + (f" for a {kind} variable" if kind else ""))
 
 
-def _connectors(fmu: Path, names: list[str]) -> list[str]:
-    """``ssd:Connectors`` of the connected variables ``names`` (libcosim wants them)."""
+def _fmu_variables(fmu: Path) -> dict:
     from fmpy import read_model_description
+    return {v.name: v for v in read_model_description(str(fmu), validate=False).modelVariables}
+
+
+def _connectors(variables: dict, names: list[str]) -> list[str]:
+    """``ssd:Connectors`` of the connected variables ``names`` (libcosim wants them)."""
     if not names:
         return []
-    md = {v.name: v for v in read_model_description(str(fmu), validate=False).modelVariables}
     out = ["        <ssd:Connectors>"]
     for n in sorted(names):
-        v = md.get(n)
+        v = variables.get(n)
         if v is None:
             continue                    # the build reports the unknown variable
         kind = v.causality if v.causality in ("input", "output", "parameter",
                                               "calculatedParameter") else "output"
-        vtype = {"Float64": "Real", "Float32": "Real", "Int32": "Integer", "Int64": "Integer"}.get(
-            v.type, v.type)
         out.append(f"          <ssd:Connector name={quoteattr(n)} kind=\"{kind}\">"
-                   f"<ssc:{vtype}/></ssd:Connector>")
+                   f"<ssc:{_SSV_TYPE.get(v.type, v.type)}/></ssd:Connector>")
     return out + ["        </ssd:Connectors>"]
+
+
+class _Fmus:
+    """The archive's FMUs: member name -> file, one member per FMU file or native type
+    (a native type is exported once, into ``tmp``)."""
+
+    def __init__(self, tmp: Path):
+        self.tmp = tmp
+        self.files: dict[str, Path] = {}
+        self.members: dict[str, str] = {}       # FMU path or "type:NAME" -> member
+        self.variables: dict[str, dict] = {}    # member -> FMU variables by name
+
+    def _add(self, key: str, stem: str, make) -> str:
+        member = self.members.get(key)
+        if member is None:
+            stem = re.sub(r"[^\w.-]", "_", stem)
+            member, n = f"resources/{stem}.fmu", 1
+            while member in self.files:
+                n += 1
+                member = f"resources/{stem}_{n}.fmu"
+            fmu = make(self.tmp / Path(member).name)
+            self.files[member], self.members[key] = fmu, member
+            self.variables[member] = _fmu_variables(fmu)
+        return member
+
+    def file(self, fmu: Path) -> str:
+        return self._add(str(fmu.resolve()), fmu.stem, lambda _: fmu)
+
+    def native(self, type_name: str, where: str) -> str:
+        from .fmi.export import export_fmu
+
+        def make(path: Path) -> Path:
+            try:
+                return export_fmu(type_name, path)
+            except UserError as e:
+                raise UserError(f"cannot export type '{type_name}' as an FMU: {e.message}",
+                                where) from None
+        return self._add("type:" + type_name, type_name, make)
+
+
+def _notes(src) -> list[str]:
+    """A located note for each top-level scenario key the archive does not carry."""
+    keys = [k[0] for k in src.lines if len(k) == 1 and k[0] not in CARRIED]
+    return [f"{src.where(k)}: has no SSP form; it stays in the scenario YAML "
+            "(cosim export ssp --scenario writes one that runs the archive)" for k in keys]
 
 
 def export_ssp(scenario_path: str | Path, output: str | Path) -> list[str]:
     """Write the SSP archive ``output`` of scenario ``scenario_path``; returns notes on
-    what the archive does not carry."""
+    what the archive does not carry (each ``file:line: key: ...``)."""
     from .scenario.builder import connection_ends
     from .scenario.loader import load
     sc, src = load(scenario_path)
@@ -68,87 +132,115 @@ def export_ssp(scenario_path: str | Path, output: str | Path) -> list[str]:
     if output.suffix.lower() != ".ssp":
         raise UserError(f"output must end in .ssp, got '{output}'", "-o")
     base = src.path.parent
-    native = [n for n, c in sc.components.items() if c.fmu is None]
-    if native:
-        raise UserError(f"component(s) {', '.join(native)} are not FMUs; an SSP system holds "
-                        "FMUs only (make one with: cosim fmu export TYPE -o X.fmu)",
-                        src.where("components", native[0]))
+    desc = f" description={quoteattr(sc.description.strip())}" if sc.description.strip() else ""
     lines = ['<?xml version="1.0" encoding="UTF-8"?>',
-             f'<ssd:SystemStructureDescription version="1.0" name={quoteattr(sc.name or src.path.stem)}',
+             f'<ssd:SystemStructureDescription version="1.0" '
+             f'name={quoteattr(sc.name or src.path.stem)}{desc}',
              f'    xmlns:ssd="{SSD}" xmlns:ssc="{SSC}" xmlns:ssv="{SSV}"',
              f'    xmlns:osp="{OSP}" xmlns:cosim="{COSIM}">',
              '  <ssd:System name="system">', "    <ssd:Elements>"]
-    files: dict[str, Path] = {}
     connected: set[str] = set()
     for item in sc.connections:
         try:
             connected.update(connection_ends(item)[:2])
         except UserError:
             pass                        # located in the connections loop below
-    for name, c in sc.components.items():
-        fmu = Path(c.fmu) if Path(c.fmu).is_absolute() else base / c.fmu
-        if not fmu.is_file():
-            raise UserError(f"FMU {fmu} does not exist", src.where("components", name, "fmu"))
-        if c.step is not None or c.sampled or c.remote or c.proxy:
-            raise UserError("step, sampled, remote and proxy have no SSP form",
-                            src.where("components", name))
-        member = f"resources/{name}.fmu"
-        files[member] = fmu
-        lines.append(f'      <ssd:Component name={quoteattr(name)} source="{member}" '
-                     'type="application/x-fmu-sharedlibrary">')
-        lines += _connectors(fmu, [e.split(".", 1)[1] for e in connected
-                                   if e.split(".", 1)[0] == name])
-        if c.parameters:
-            lines += ["        <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>",
-                      f'          <ssv:ParameterSet version="1.0" name={quoteattr(name)}>',
-                      "            <ssv:Parameters>"]
-            for key, v in c.parameters.items():
-                try:
-                    lines.append(f"              <ssv:Parameter name={quoteattr(key)}>"
-                                 f"{_value(v)}</ssv:Parameter>")
-                except TypeError:
-                    raise UserError(f"a {type(v).__name__} value has no SSP form",
-                                    src.where("components", name, "parameters", key)) from None
-            lines += ["            </ssv:Parameters>", "          </ssv:ParameterSet>",
-                      "        </ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>"]
-        lines.append("      </ssd:Component>")
-    lines += ["    </ssd:Elements>", "    <ssd:Connections>"]
-    for i, item in enumerate(sc.connections):
-        try:
-            a, b, gain, offset = connection_ends(item)
-        except UserError as e:
-            raise UserError(e.message, src.where("connections", i)) from None
-        (sa, va), (sb, vb) = a.split(".", 1), b.split(".", 1)
-        lines.append(f"      <ssd:Connection startElement={quoteattr(sa)} startConnector="
-                     f"{quoteattr(va)} endElement={quoteattr(sb)} endConnector={quoteattr(vb)}>")
-        if (gain, offset) != (1.0, 0.0):
-            lines.append(f'        <ssc:LinearTransformation factor="{gain!r}" offset="{offset!r}"/>')
-        lines.append("      </ssd:Connection>")
-    lines += ["    </ssd:Connections>", "  </ssd:System>",
-              f'  <ssd:DefaultExperiment startTime="{sc.start!r}" stopTime="{sc.stop!r}">',
-              "    <ssd:Annotations>",
-              '      <ssc:Annotation type="com.opensimulationplatform">',
-              f'        <osp:Algorithm><osp:FixedStepAlgorithm baseStepSize="{sc.base_step!r}"/>'
-              "</osp:Algorithm>",
-              "      </ssc:Annotation>"]
-    if sc.algorithm != "jacobi" or sc.order or sc.extrapolation != "none":
-        order = f" order={quoteattr(' '.join(sc.order))}" if sc.order else ""
-        lines += ['      <ssc:Annotation type="org.cosim">',
-                  f'        <cosim:Master algorithm="{sc.algorithm}" '
-                  f'extrapolation="{sc.extrapolation}"{order}/>',
+    with tempfile.TemporaryDirectory(prefix="cosim_ssp_export_") as tmp:
+        fmus = _Fmus(Path(tmp))
+        for name, c in sc.components.items():
+            if c.step is not None or c.sampled or c.remote or c.proxy:
+                raise UserError("step, sampled, remote and proxy have no SSP form",
+                                src.where("components", name))
+            if c.fmu is None:
+                member = fmus.native(c.type, src.where("components", name, "type"))
+            else:
+                fmu = Path(c.fmu) if Path(c.fmu).is_absolute() else base / c.fmu
+                if not fmu.is_file():
+                    raise UserError(f"FMU {fmu} does not exist",
+                                    src.where("components", name, "fmu"))
+                member = fmus.file(fmu)
+            variables = fmus.variables[member]
+            lines.append(f'      <ssd:Component name={quoteattr(name)} source="{member}" '
+                         'type="application/x-fmu-sharedlibrary">')
+            lines += _connectors(variables, [e.split(".", 1)[1] for e in connected
+                                             if e.split(".", 1)[0] == name])
+            if c.parameters:
+                lines += ["        <ssd:ParameterBindings><ssd:ParameterBinding>"
+                          "<ssd:ParameterValues>",
+                          f'          <ssv:ParameterSet version="1.0" name={quoteattr(name)}>',
+                          "            <ssv:Parameters>"]
+                for key, v in c.parameters.items():
+                    var = variables.get(key)
+                    kind = _SSV_TYPE.get(var.type, var.type) if var is not None else None
+                    try:
+                        lines.append(f"              <ssv:Parameter name={quoteattr(key)}>"
+                                     f"{_value(v, kind)}</ssv:Parameter>")
+                    except TypeError as e:
+                        raise UserError(f"{e} has no SSP form", src.where(
+                            "components", name, "parameters", key)) from None
+                lines += ["            </ssv:Parameters>", "          </ssv:ParameterSet>",
+                          "        </ssd:ParameterValues></ssd:ParameterBinding>"
+                          "</ssd:ParameterBindings>"]
+            lines.append("      </ssd:Component>")
+        lines += ["    </ssd:Elements>", "    <ssd:Connections>"]
+        for i, item in enumerate(sc.connections):
+            try:
+                a, b, gain, offset = connection_ends(item)
+            except UserError as e:
+                raise UserError(e.message, src.where("connections", i)) from None
+            (sa, va), (sb, vb) = a.split(".", 1), b.split(".", 1)
+            lines.append(f"      <ssd:Connection startElement={quoteattr(sa)} startConnector="
+                         f"{quoteattr(va)} endElement={quoteattr(sb)} "
+                         f"endConnector={quoteattr(vb)}>")
+            if (gain, offset) != (1.0, 0.0):
+                lines.append(f'        <ssc:LinearTransformation factor="{gain!r}" '
+                             f'offset="{offset!r}"/>')
+            lines.append("      </ssd:Connection>")
+        lines += ["    </ssd:Connections>", "  </ssd:System>",
+                  f'  <ssd:DefaultExperiment startTime="{sc.start!r}" stopTime="{sc.stop!r}">',
+                  "    <ssd:Annotations>",
+                  '      <ssc:Annotation type="com.opensimulationplatform">',
+                  f'        <osp:Algorithm><osp:FixedStepAlgorithm '
+                  f'baseStepSize="{sc.base_step!r}"/></osp:Algorithm>',
                   "      </ssc:Annotation>"]
-    lines += ["    </ssd:Annotations>", "  </ssd:DefaultExperiment>",
-              "</ssd:SystemStructureDescription>", ""]
-    output.parent.mkdir(parents=True, exist_ok=True)
-    with zipfile.ZipFile(output, "w", zipfile.ZIP_DEFLATED) as z:
-        z.writestr("SystemStructure.ssd", "\n".join(lines))
-        for member, fmu in files.items():
-            z.write(fmu, member)
-    notes = [f"{key} stay in the scenario YAML (SSP has no form for them)"
-             for key, present in (("events", sc.events), ("expectations", sc.expect),
-                                  ("plots", sc.plot), ("safety limits", sc.safety.limits))
-             if present]
+        if sc.algorithm != "jacobi" or sc.order or sc.extrapolation != "none":
+            order = f" order={quoteattr(' '.join(sc.order))}" if sc.order else ""
+            lines += ['      <ssc:Annotation type="org.cosim">',
+                      f'        <cosim:Master algorithm="{sc.algorithm}" '
+                      f'extrapolation="{sc.extrapolation}"{order}/>',
+                      "      </ssc:Annotation>"]
+        lines += ["    </ssd:Annotations>", "  </ssd:DefaultExperiment>",
+                  "</ssd:SystemStructureDescription>", ""]
+        output.parent.mkdir(parents=True, exist_ok=True)
+        part = output.with_name(output.name + ".part")
+        with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
+            z.writestr("SystemStructure.ssd", "\n".join(lines))
+            for member, fmu in fmus.files.items():
+                z.write(fmu, member)
+        os.replace(part, output)
+    notes = _notes(src)
     if sc.algorithm != "jacobi":
-        notes.append(f"other tools run the system with their own algorithm; cosim reads "
-                     f"'{sc.algorithm}' back from the org.cosim annotation")
+        notes.append(f"{src.where('algorithm')}: other tools run the system with their own "
+                     f"algorithm; cosim reads '{sc.algorithm}' back from the org.cosim "
+                     "annotation")
     return notes
+
+
+def companion_scenario(scenario_path: str | Path, archive: str | Path,
+                       output: str | Path) -> Path:
+    """Write scenario ``output``: ``system: ARCHIVE`` (relative to it) plus every
+    top-level key of ``scenario_path`` the archive does not carry (events,
+    expectations, recording, plots, safety, real time ...), so that running it runs
+    the original scenario from the archive."""
+    import yaml
+    from .scenario.loader import load
+    _, src = load(scenario_path)
+    data = yaml.safe_load(src.text)
+    output = Path(output)
+    rel = os.path.relpath(Path(archive).resolve(), output.resolve().parent)
+    out = {"name": data.get("name") or src.path.stem, "system": rel,
+           **{k: v for k, v in data.items() if k not in CARRIED}}
+    output.parent.mkdir(parents=True, exist_ok=True)
+    output.write_text(f"# written by cosim export ssp from {src.path}\n"
+                      + yaml.safe_dump(out, sort_keys=False))
+    return output

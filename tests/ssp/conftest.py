@@ -1,4 +1,25 @@
 import sys
 from pathlib import Path
 
+import pytest
+
 sys.path.insert(0, str(Path(__file__).parent))
+
+ROOT = Path(__file__).resolve().parents[2]
+CASE1 = ROOT / "scenarios" / "case1_lookup.yaml"
+
+
+@pytest.fixture(scope="session")
+def case1_export(tmp_path_factory):
+    """The main job, scenarios/case1_lookup.yaml (seven native components), exported by
+    the CLI: (archive, companion scenario, the notes printed)."""
+    import contextlib
+    import io
+    from cosim.cli import main
+    d = tmp_path_factory.mktemp("case1_ssp")
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        rc = main(["export", "ssp", str(CASE1), "-o", str(d / "case1.ssp"),
+                   "--scenario", str(d / "case1_back.yaml")])
+    assert rc == 0, err.getvalue()
+    return d / "case1.ssp", d / "case1_back.yaml", err.getvalue()

@@ -189,10 +189,11 @@ def test_export_ssp_round_trip_gives_the_same_recording(tmp_path, capsys):
     orig.write_text(yaml.safe_dump(RIG, sort_keys=False))
     archive = tmp_path / "rig.ssp"
     assert main(["export", "ssp", str(orig), "-o", str(archive)]) == 0
-    assert "note: events stay in the scenario YAML" in capsys.readouterr().err
+    assert f"note: {orig}:{_line_of(orig, 'events:')}: events: has no SSP form" \
+        in capsys.readouterr().err
     with zipfile.ZipFile(archive) as z:
-        assert sorted(z.namelist()) == ["SystemStructure.ssd", "resources/vessel.fmu",
-                                        "resources/winch.fmu"]
+        assert sorted(z.namelist()) == ["SystemStructure.ssd", "resources/heave_vessel.fmu",
+                                        "resources/motor_winch.fmu"]
     back = tmp_path / "back.yaml"
     back.write_text(yaml.safe_dump({"name": "back", "system": str(archive),
                                     "events": RIG["events"], "record": RIG["record"]}))
@@ -222,14 +223,3 @@ def test_libcosim_runs_an_exported_archive_as_cosim_runs_it_with_jacobi(tmp_path
     got = _run(f, tmp_path / "cosim")[["vessel.T", "vessel.x"]].to_numpy()[1:]
     assert np.ptp(ref[:, 0]) > 0.01
     np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-12)
-
-
-def test_export_ssp_names_a_native_component(tmp_path, capsys):
-    import yaml
-    sc = {**RIG, "components": {**RIG["components"], "g": {"type": "gain"}}}
-    f = tmp_path / "mixed.yaml"
-    f.write_text(yaml.safe_dump(sc, sort_keys=False))
-    assert main(["export", "ssp", str(f), "-o", str(tmp_path / "x.ssp")]) == 2
-    assert capsys.readouterr().err.startswith(
-        f"error: {f}:{_line_of(f, '  g:')}: components.g: component(s) g are not FMUs")
-    assert not (tmp_path / "x.ssp").exists()

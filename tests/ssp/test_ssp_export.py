@@ -1,0 +1,135 @@
+"""``cosim export ssp`` of scenarios with native components: each native type becomes
+one pythonfmu FMU (``cosim fmu export``: the same class and compiled kernels) in the
+archive, so the shipped main job round-trips bit for bit; libcosim runs the archive."""
+
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from cosim.cli import main
+from cosim.errors import UserError
+from cosim.observers import read_recording
+from cosim.scenario import run_scenario
+from cosim.ssp_export import export_ssp
+from conftest import CASE1
+from libcosim_runs import run_libcosim
+
+pytest.importorskip("pythonfmu")
+
+
+def _run(path, out):
+    s = run_scenario(path, out, plot=False)
+    assert s["status"] == "completed", s["error"]
+    return s, read_recording(out)
+
+
+def _line_of(path: Path, text: str) -> int:
+    return next(i + 1 for i, line in enumerate(path.read_text().splitlines()) if text in line)
+
+
+@pytest.mark.slow
+def test_case1_lookup_round_trips_through_ssp_bit_for_bit(case1_export, tmp_path):
+    """The main job (20 s, Gauss-Seidel with an order, noise with a seed, safety limits,
+    expectations) exported and run back from the companion scenario: same recording
+    bits, same expectation values."""
+    archive, back, _ = case1_export
+    with zipfile.ZipFile(archive) as z:
+        assert sorted(z.namelist()) == ["SystemStructure.ssd"] + sorted(
+            f"resources/{t}.fmu" for t in ("wave_sine", "lookup_mooring", "motor_winch",
+                                           "heave_vessel", "force_ring", "force_observer",
+                                           "force_controller"))
+    companion = yaml.safe_load(back.read_text())
+    assert companion["system"] == archive.name
+    assert {"components", "connections", "stop"}.isdisjoint(companion)
+    assert {"safety", "record", "expect", "plot"} <= set(companion)
+    sa, a = _run(CASE1, tmp_path / "native")
+    sb, b = _run(back, tmp_path / "ssp")
+    assert list(a.columns) == list(b.columns) and len(a) == 20001
+    assert (a.to_numpy() == b.to_numpy()).all()
+    assert [o["value"] for o in sa["expectations"]] == [o["value"] for o in sb["expectations"]]
+    assert sb["exit_code"] == 0 and len(sb["expectations"]) == 3
+    assert a["vessel.T"].std() > 0.5                                  # it does something
+
+
+def test_what_ssp_cannot_carry_is_a_located_note(case1_export):
+    _, _, notes = case1_export
+    for key in ("safety", "record", "expect", "plot"):
+        line = _line_of(CASE1, f"{key}:")
+        assert f"note: {CASE1}:{line}: {key}: has no SSP form; it stays in the scenario YAML" \
+            in notes
+    assert f"note: {CASE1}:{_line_of(CASE1, 'algorithm:')}: algorithm: other tools" in notes
+
+
+def test_one_fmu_per_native_type_with_parameters_per_instance(tmp_path):
+    """Two gains share one exported FMU; each instance gets its own k (y = k u exactly,
+    the oracle), and the run back equals the native run."""
+    sc = {"name": "gains", "stop": 0.1, "base_step": 0.01, "algorithm": "jacobi",
+          "components": {"ref": {"type": "zoh_sine", "parameters": {
+                             "amplitude": 2.0, "period": 0.08, "sample_time": 0.01}},
+                         "g1": {"type": "gain", "parameters": {"k": 3.0}},
+                         "g2": {"type": "gain", "parameters": {"k": -0.5}}},
+          "connections": ["ref.y -> g1.u", "g1.y -> g2.u"],
+          "record": {"format": "csv"}}
+    f = tmp_path / "gains.yaml"
+    f.write_text(yaml.safe_dump(sc, sort_keys=False))
+    export_ssp(f, tmp_path / "gains.ssp")
+    with zipfile.ZipFile(tmp_path / "gains.ssp") as z:
+        assert sorted(z.namelist()) == ["SystemStructure.ssd", "resources/gain.fmu",
+                                        "resources/zoh_sine.fmu"]
+    _, native = _run(f, tmp_path / "native")
+    _, back = _run(tmp_path / "gains.ssp", tmp_path / "ssp")
+    assert (native.to_numpy() == back.to_numpy()).all()
+    ref, g1, g2 = (back[c].to_numpy() for c in ("ref.y", "g1.y", "g2.y"))
+    assert np.ptp(ref) > 1.0
+    np.testing.assert_array_equal(g1[1:], 3.0 * ref[:-1])     # Jacobi: one step behind
+    np.testing.assert_array_equal(g2[1:], -0.5 * g1[:-1])
+
+
+def test_libcosim_runs_the_exported_main_job_as_cosim_runs_it_with_jacobi(tmp_path):
+    """libcosim (fixed step = Jacobi) runs the exported case 1 rig, pythonfmu FMUs in
+    its own threads, to rtol 1e-9 of cosim's Jacobi run of the same scenario (2 s)."""
+    from fmpy import read_model_description
+    sc = yaml.safe_load(CASE1.read_text())
+    for key in ("plot", "expect", "safety", "order"):
+        del sc[key]
+    sc.update(algorithm="jacobi", stop=2.0)
+    f = tmp_path / "case1_jacobi.yaml"
+    f.write_text(yaml.safe_dump(sc, sort_keys=False))
+    export_ssp(f, tmp_path / "case1.ssp")
+    with zipfile.ZipFile(tmp_path / "case1.ssp") as z:
+        z.extractall(tmp_path / "unpacked")
+    watch = [("vessel", "heave_vessel", "T"), ("winch", "motor_winch", "speed"),
+             ("ctrl", "force_controller", "u"), ("ring", "force_ring", "f_meas"),
+             ("observer", "force_observer", "f_hat"), ("mooring", "lookup_mooring", "f_ref")]
+    vrs = [(c, {v.name: v.valueReference for v in read_model_description(
+        str(tmp_path / "unpacked" / "resources" / f"{t}.fmu")).modelVariables}[n])
+        for c, t, n in watch]
+    ref = run_libcosim("ssp", tmp_path / "unpacked", vrs, steps=2000)
+    _, rec = _run(f, tmp_path / "cosim")
+    got = rec[[f"{c}.{n}" for c, _, n in watch]].to_numpy()[1:]
+    assert (np.ptp(ref, axis=0) > [1.0, 100.0, 1.0, 1.0, 1.0, 1.0]).all()
+    np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-9)
+
+
+def test_a_type_that_cannot_become_an_fmu_is_located(tmp_path, capsys):
+    sc = {"stop": 0.1, "base_step": 0.01, "components": {"g": {"type": "no_such_type"}}}
+    f = tmp_path / "bad.yaml"
+    f.write_text(yaml.safe_dump(sc, sort_keys=False))
+    assert main(["export", "ssp", str(f), "-o", str(tmp_path / "x.ssp")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {f}:{_line_of(f, 'type: no_such_type')}: "
+                          "components.g.type: cannot export type 'no_such_type' as an FMU")
+    assert not (tmp_path / "x.ssp").exists()
+
+
+def test_a_component_with_its_own_step_is_refused(tmp_path):
+    sc = {"stop": 0.1, "base_step": 0.01,
+          "components": {"g": {"type": "gain", "step": 0.02}}}
+    f = tmp_path / "step.yaml"
+    f.write_text(yaml.safe_dump(sc, sort_keys=False))
+    with pytest.raises(UserError) as e:
+        export_ssp(f, tmp_path / "x.ssp")
+    assert "no SSP form" in e.value.message and e.value.where.endswith("components.g")
