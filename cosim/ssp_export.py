@@ -39,21 +39,22 @@ _SSV_TYPE = {"Float64": "Real", "Float32": "Real", "Int32": "Integer", "Int64": 
              "UInt32": "Integer", "UInt64": "Integer", "Enumeration": "Integer"}
 
 
-def _value(v, kind: str | None = None) -> str:
-    """``<ssv:Real|Integer|Boolean|String value=.../>`` of ``v``, as FMU type ``kind``
-    (Real, Integer, Boolean, String) when known, else by the Python type."""
+def _value(v, kind: str | None, name: str) -> str:
+    """``<ssv:Real|Integer|Boolean|String value=.../>`` of parameter ``name`` = ``v``,
+    converted to FMU type ``kind`` (Real, Integer, Boolean, String) as a native
+    component converts a parameter; by its Python type when ``kind`` is None."""
+    from types import SimpleNamespace
+    from .component import VarType, _coerce
     if kind is None:
         kind = {bool: "Boolean", int: "Integer", float: "Real", str: "String"}.get(type(v))
-    if kind == "Boolean" and isinstance(v, bool):
-        return f'<ssv:Boolean value="{"true" if v else "false"}"/>'
-    if kind == "Integer" and isinstance(v, int) and not isinstance(v, bool):
-        return f'<ssv:Integer value="{v}"/>'
-    if kind == "Real" and isinstance(v, (int, float)) and not isinstance(v, bool):
-        return f'<ssv:Real value="{float(v)!r}"/>'.replace('"inf"', '"INF"').replace(
-            '"-inf"', '"-INF"').replace('"nan"', '"NaN"')
-    if kind == "String" and isinstance(v, str):
-        return f"<ssv:String value={quoteattr(v)}/>"
-    raise TypeError(f"a {type(v).__name__} value" + (f" for a {kind} variable" if kind else ""))
+    vtype = {"Real": VarType.REAL, "Integer": VarType.INTEGER, "Boolean": VarType.BOOLEAN,
+             "String": VarType.STRING}.get(kind)
+    if vtype is None or not isinstance(v, (bool, int, float, str)):
+        raise TypeError(f"a {type(v).__name__} value" + (f" for a {kind} variable" if kind else ""))
+    v = _coerce(SimpleNamespace(type=vtype, name=name), v)    # ValueError: not convertible
+    text = {VarType.REAL: repr, VarType.INTEGER: str, VarType.STRING: str,
+            VarType.BOOLEAN: lambda b: "true" if b else "false"}[vtype](v)
+    return f"<ssv:{kind} value={quoteattr(text)}/>"     # a Real is finite: the scenario checked
 
 
 def _fmu_variables(fmu: Path) -> dict:
@@ -174,9 +175,10 @@ def export_ssp(scenario_path: str | Path, output: str | Path) -> list[str]:
                     kind = _SSV_TYPE.get(var.type, var.type) if var is not None else None
                     try:
                         lines.append(f"              <ssv:Parameter name={quoteattr(key)}>"
-                                     f"{_value(v, kind)}</ssv:Parameter>")
-                    except TypeError as e:
-                        raise UserError(f"{e} has no SSP form", src.where(
+                                     f"{_value(v, kind, key)}</ssv:Parameter>")
+                    except (TypeError, ValueError) as e:
+                        why = f"{e} has no SSP form" if isinstance(e, TypeError) else str(e)
+                        raise UserError(why, src.where(
                             "components", name, "parameters", key)) from None
                 lines += ["            </ssv:Parameters>", "          </ssv:ParameterSet>",
                           "        </ssd:ParameterValues></ssd:ParameterBinding>"

@@ -1,0 +1,157 @@
+"""FMPy's SSP tooling (``fmpy.ssp.ssd.read_ssd``, which validates against the SSP 1.0
+schema, and the runner ``fmpy.ssp.simulation.simulate_ssp``) as a second peer tool on
+cosim's exported archives and the hand-written test system.
+
+What FMPy 0.3 does not support, so it is not compared: its runner ignores the SSD's
+parameter bindings (it takes one ``parameter_set`` argument: here built from FMPy's
+own reading of the bindings) and String parameters, never applies linear
+transformations (its reader looks for them in the ``ssd:`` namespace, where SSP 1.0
+has none, so it reads none), starts every connector at 0 instead of the initial
+outputs, steps Jacobi-style with its time summed in floating point, and reads only
+``.ssp`` archives."""
+
+import shutil
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from cosim.observers import read_recording
+from cosim.scenario import run_scenario
+from cosim.ssp import scenario_data
+from cosim.ssp_export import export_ssp
+
+fmpy_ssd = pytest.importorskip("fmpy.ssp.ssd")
+from fmpy.ssp.simulation import simulate_ssp  # noqa: E402
+
+DATA = Path(__file__).parent / "data"
+LAG = Path(__file__).resolve().parents[2] / "fmus" / "build" / "lag.fmu"
+_TYPES = {"Real": float, "Integer": int, "String": str,
+          "Boolean": lambda s: {"true": True, "false": False}[s]}
+
+
+def _fmpy_reading(archive: Path) -> tuple[dict, list]:
+    """FMPy's reading: {component: (source, {parameter: value})}, [(from, to)]."""
+    ssd = fmpy_ssd.read_ssd(str(archive))          # validates against the SSD schema
+    comps = {}
+    for c in ssd.system.elements:
+        params = {p.name: _TYPES[p.type](p.value) for b in c.parameterBindings
+                  for s in b.parameterValues for p in s.parameters}
+        comps[c.name] = (c.source, params)
+    cons = [(f"{c.startElement}.{c.startConnector}", f"{c.endElement}.{c.endConnector}")
+            for c in ssd.system.connections]
+    return comps, cons
+
+
+def _cosim_reading(archive: Path) -> tuple[dict, list]:
+    data = scenario_data(archive)
+    root = Path(next(iter(data["components"].values()))["fmu"]).parent
+    while not (root / "SystemStructure.ssd").is_file():
+        root = root.parent
+    comps = {n: (Path(c["fmu"]).relative_to(root).as_posix(), c["parameters"])
+             for n, c in data["components"].items()}
+    return comps, [(c["from"], c["to"]) for c in data["connections"]]
+
+
+def _zip(folder: Path, archive: Path) -> Path:
+    with zipfile.ZipFile(archive, "w") as z:
+        for f in sorted(folder.iterdir()):
+            z.write(f, f.name)
+    return archive
+
+
+def _parameter_set(archive: Path):
+    """FMPy's reading of the archive's bindings as the one parameter set its runner
+    takes (names ``component.variable``; String values left out: unsupported)."""
+    ssd = fmpy_ssd.read_ssd(str(archive))
+    ps = fmpy_ssd.ParameterSet(name="bindings")
+    for c in ssd.system.elements:
+        for b in c.parameterBindings:
+            for s in b.parameterValues:
+                ps.parameters += [fmpy_ssd.Parameter(name=f"{c.name}.{p.name}", type=p.type,
+                                                     value=p.value)
+                                  for p in s.parameters if p.type != "String"]
+    return ps
+
+
+def test_fmpy_reads_the_exported_main_job_as_cosim_does(case1_export):
+    archive, _, _ = case1_export
+    fmpy_comps, fmpy_cons = _fmpy_reading(archive)
+    comps, cons = _cosim_reading(archive)
+    assert fmpy_comps == comps and len(comps) == 7
+    assert fmpy_cons == cons and len(cons) == 13
+    assert comps["winch"] == ("resources/motor_winch.fmu",
+                              {"parameter_set": "datasheet", "l_start": 0.0815})
+
+
+@pytest.mark.skipif(not LAG.exists(), reason="run tools/build_fmus.py first")
+def test_fmpy_reads_the_hand_written_system_as_cosim_does(tmp_path):
+    d = tmp_path / "two_lags"
+    shutil.copytree(DATA, d)
+    shutil.copy(LAG, d / "lag.fmu")
+    archive = _zip(d, tmp_path / "two_lags.ssp")
+    fmpy_comps, fmpy_cons = _fmpy_reading(archive)
+    comps, cons = _cosim_reading(archive)
+    assert fmpy_comps == comps
+    assert comps["second"] == ("lag.fmu", {"k": 3.0, "T": 0.2})       # from second.ssv
+    assert fmpy_cons == cons == [("first.y", "second.u")]
+
+
+def _compare_runs(archive: Path, scenario, stop: float, step: float, outputs: list[str],
+                  out: Path) -> np.ndarray:
+    s = run_scenario(scenario, out, plot=False)
+    assert s["status"] == "completed", s["error"]
+    rec = read_recording(out)
+    n = round(stop / step)
+    ref = simulate_ssp(str(archive), stop_time=stop, step_size=step,
+                       parameter_set=_parameter_set(archive))
+    # FMPy's row i holds the values after the step from t_i; cosim's row i + 1
+    got = rec[outputs].to_numpy()[1:n + 1]
+    want = np.column_stack([ref[o][:n] for o in outputs])
+    assert got.shape == want.shape == (n, len(outputs))
+    return got, want
+
+
+def test_fmpy_runs_an_exported_archive_of_native_components_as_cosim_does(tmp_path):
+    """step -> first-order lag -> gain -> gain (native types as pythonfmu FMUs, Jacobi,
+    every initial output 0, so FMPy's zero start is no difference): the same bits."""
+    sc = {"name": "chain", "stop": 0.5, "base_step": 0.01, "algorithm": "jacobi",
+          "components": {"s": {"type": "step", "parameters": {
+                             "initial": 0.0, "final": 2.0, "step_time": 0.0505}},
+                         "lag": {"type": "first_order_lag", "parameters": {"K": 1.5, "T": 0.1}},
+                         "g": {"type": "gain", "parameters": {"k": -3.0}},
+                         "sink": {"type": "gain"}},    # FMPy records connectors only
+          "connections": ["s.y -> lag.u", "lag.y -> g.u", "g.y -> sink.u"],
+          "record": {"format": "csv"}}
+    f = tmp_path / "chain.yaml"
+    f.write_text(yaml.safe_dump(sc, sort_keys=False))
+    export_ssp(f, tmp_path / "chain.ssp")
+    got, want = _compare_runs(tmp_path / "chain.ssp", f, 0.5, 0.01, ["lag.y", "g.y"],
+                              tmp_path / "cosim")
+    assert want[-1, 0] == pytest.approx(3.0, abs=0.1)              # K * final, settling
+    assert want[-1, 1] == pytest.approx(-9.0, abs=0.3)
+    np.testing.assert_array_equal(got, want)
+
+
+@pytest.mark.skipif(not LAG.exists(), reason="run tools/build_fmus.py first")
+def test_fmpy_runs_the_hand_written_system_as_cosim_does(tmp_path):
+    """The two C lags without what FMPy's runner does not do: the transformation, and
+    the unconnected input connector of ``first`` (FMPy drives every input connector,
+    from a connection or 0)."""
+    d = tmp_path / "two_lags"
+    shutil.copytree(DATA, d)
+    shutil.copy(LAG, d / "lag.fmu")
+    ssd = d / "SystemStructure.ssd"
+    text = ssd.read_text()
+    for old in ('<ssc:LinearTransformation factor="2.0" offset="0.5"/>',
+                '<ssd:Connector name="u" kind="input"><ssc:Real/></ssd:Connector>'):
+        assert old in text
+        text = text.replace(old, "", 1)
+    ssd.write_text(text)
+    archive = _zip(d, tmp_path / "plain_lags.ssp")
+    got, want = _compare_runs(archive, archive, 1.0, 0.001, ["first.y", "second.y"],
+                              tmp_path / "cosim")
+    assert want[-1, 1] == pytest.approx(3.0, abs=0.05)             # k = 3 from second.ssv
+    np.testing.assert_array_equal(got, want)
