@@ -4,7 +4,10 @@ The Modelica Association's System Structure and Parameterization 1.0: FMU
 components, connections (optionally through an ``ssc:LinearTransformation``,
 ``end = factor * start + offset``), parameter sets (``ssv:ParameterSet`` inline or
 in an ``.ssv`` file) as start values, ``ssd:DefaultExperiment`` start/stop time and
-the OSP annotation ``osp:FixedStepAlgorithm baseStepSize`` (s) as the step.
+the OSP annotation ``osp:FixedStepAlgorithm baseStepSize`` (s) as the step, and
+units: ``ssd:Units`` (``SI = factor * value + offset``), connector units converted on
+a connection before its transformation (unless ``suppressUnitConversion``) and
+parameter values in a unit converted to the FMU variable's unit.
 :func:`scenario_data` turns a file into the data of a scenario (FMU paths
 absolute), so ``cosim run SYSTEM.ssd`` is a scenario run with libcosim's fixed-step
 semantics (Jacobi). Any element cosim does not read is an error naming file, line
@@ -144,31 +147,115 @@ def _remove_archives() -> None:
         shutil.rmtree(d, ignore_errors=True)
 
 
-def _parameter_set(el: Element) -> dict[str, tuple[object, str]]:
-    """name -> (value, where) of an ``ssv:ParameterSet``."""
+def _parameter_set(el: Element, units: dict[str, "Unit"]) -> dict[str, tuple]:
+    """name -> (value, where, Unit of the value or None) of an ``ssv:ParameterSet``
+    (a unit is one of the set's own ``ssv:Units``, else of ``units``)."""
     if el.tag != "ssv:ParameterSet":
         raise el.unsupported("expected <ssv:ParameterSet>")
-    values: dict[str, tuple[object, str]] = {}
-    for params in el.only({"ssv:Parameters", "ssc:Annotations"}):
-        if params.tag == "ssc:Annotations":
-            raise params.unsupported()
+    parts = el.only({"ssv:Parameters", "ssv:Units", "ssc:Annotations"})
+    for part in parts:
+        if part.tag == "ssc:Annotations":
+            raise part.unsupported()
+        if part.tag == "ssv:Units":
+            units = {**units, **_units(part)}
+    values: dict[str, tuple] = {}
+    for params in (p for p in parts if p.tag == "ssv:Parameters"):
         for p in params.only({"ssv:Parameter"}):
             kinds = p.only({"ssv:Real", "ssv:Integer", "ssv:Boolean", "ssv:String"})
             if len(kinds) != 1:
                 raise UserError(f"parameter '{p.require('name')}' needs exactly one value",
                                 p.where)
-            values[p.require("name")] = (typed_value(kinds[0]), p.where)
+            values[p.require("name")] = (typed_value(kinds[0], unit_ok=True), p.where,
+                                         _unit_of(kinds[0], units))
     return values
+
+
+@dataclass(frozen=True)
+class Unit:
+    """An SSP unit: ``SI = factor * value + offset``; ``dims`` the exponents of
+    kg, m, s, A, K, mol, cd, rad (``ssc:BaseUnit``)."""
+    name: str
+    dims: tuple
+    factor: float
+    offset: float
+
+    def same(self, other: "Unit") -> bool:
+        """Whether both are one unit (to round-off in the factors)."""
+        gain, offset = self.to(other)
+        return self.dims == other.dims and abs(gain - 1.0) < 1e-12 and abs(offset) < 1e-9
+
+    def to(self, other: "Unit") -> tuple[float, float]:
+        """(gain, offset): ``value_other = gain * value_self + offset``."""
+        return self.factor / other.factor, (self.offset - other.offset) / other.factor
+
+
+_BASES = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+
+
+def _units(el: Element) -> dict[str, Unit]:
+    """The ``ssc:Unit`` definitions of an ``ssd:Units``/``ssv:Units`` element."""
+    out = {}
+    for u in el.only({"ssc:Unit"}):
+        base = u.only({"ssc:BaseUnit"})
+        if len(base) != 1:
+            raise UserError(f"unit '{u.require('name')}' needs one <ssc:BaseUnit>", u.where)
+        b = base[0]
+        try:
+            dims = tuple(int(b.attrib.get(d, "0")) for d in _BASES)
+        except ValueError:
+            raise UserError("a base unit exponent is not a whole number", b.where) from None
+        out[u.require("name")] = Unit(u.attrib["name"], dims, b.number("factor", 1.0),
+                                      b.number("offset", 0.0))
+    return out
+
+
+def _unit_of(t: Element, units: dict[str, Unit]) -> Unit | None:
+    """The defined unit an element's ``unit`` attribute names (None without one)."""
+    name = t.attrib.get("unit")
+    if name is None:
+        return None
+    if name not in units:
+        raise UserError(f"unit '{name}' is not defined in the file's <Units>", t.where)
+    return units[name]
+
+
+def fmu_unit(text: str) -> Unit | None:
+    """An FMU variable's unit string as cosim reads it (cosim.units), None if empty or
+    unreadable."""
+    from . import units
+    if not text:
+        return None
+    try:
+        d, f, o = units.parse(text)
+    except units.UnitError:
+        return None
+    m, kg, s, a, k, rad = d
+    return Unit(text, (kg, m, s, a, k, 0, 0, rad), f, o)
+
+
+def _converted(value, unit: Unit | None, fmu_text: str, what: str, where: str):
+    """``value`` given in SSP ``unit``, in the FMU variable's unit ``fmu_text``."""
+    if unit is None:
+        return value
+    target = fmu_unit(fmu_text)
+    if target is None:
+        raise UserError(f"{what} is given in '{unit.name}' but the FMU variable has no unit "
+                        f"cosim reads ('{fmu_text}'): give it in the FMU's unit", where)
+    if target.dims != unit.dims:
+        raise UserError(f"{what}: unit '{unit.name}' cannot be converted to the FMU "
+                        f"variable's unit '{fmu_text}' (other dimensions)", where)
+    gain, offset = unit.to(target)
+    return value if (gain, offset) == (1.0, 0.0) else gain * value + offset
 
 
 _KINDS = {"Real": float, "Integer": int, "String": str,
           "Boolean": lambda s: {"true": True, "false": False, "1": True, "0": False}[s]}
 
 
-def typed_value(v: Element) -> object:
+def typed_value(v: Element, unit_ok: bool = False) -> object:
     """The ``value`` of a ``<Real|Integer|Boolean|String value=...>`` element (any prefix)."""
     kind = v.tag.rpartition(":")[2]
-    if "unit" in v.attrib:
+    if "unit" in v.attrib and not (unit_ok and kind == "Real"):
         raise v.unsupported("a value with a unit (give it in the FMU's unit)")
     text = v.require("value")
     try:
@@ -177,8 +264,8 @@ def typed_value(v: Element) -> object:
         raise UserError(f"'{text}' is not a valid {kind}", v.where) from None
 
 
-def _bindings(el: Element, base: Path) -> dict[str, tuple[object, str]]:
-    values: dict[str, tuple[object, str]] = {}
+def _bindings(el: Element, base: Path, units: dict[str, Unit]) -> dict[str, tuple]:
+    values: dict[str, tuple] = {}
     for b in el.only({"ssd:ParameterBinding"}):
         for attr in b.attrib:
             if attr not in ("source", "type"):
@@ -195,15 +282,16 @@ def _bindings(el: Element, base: Path) -> dict[str, tuple[object, str]]:
             if not src.is_file():
                 raise UserError(f"parameter set file '{b.attrib['source']}' does not exist",
                                 b.where)
-            values.update(_parameter_set(parse_xml(src)))
+            values.update(_parameter_set(parse_xml(src), {}))
         for pv in inline:
             for ps in pv.children:
-                values.update(_parameter_set(ps))
+                values.update(_parameter_set(ps, units))
     return values
 
 
-def fmu_variables(el: Element, fmu: Path, source: str) -> tuple[Path, set[str]]:
-    """The resolved path of the FMU ``el`` names (as ``source``) and its variable names."""
+def fmu_variables(el: Element, fmu: Path, source: str) -> tuple[Path, dict[str, str]]:
+    """The resolved path of the FMU ``el`` names (as ``source``) and its variables'
+    units by name ("" without one), as cosim's FMU import reads them."""
     from fmpy import read_model_description
     fmu = fmu.resolve()
     if not fmu.is_file():
@@ -212,10 +300,11 @@ def fmu_variables(el: Element, fmu: Path, source: str) -> tuple[Path, set[str]]:
         md = read_model_description(str(fmu), validate=False)
     except Exception as e:  # noqa: BLE001 - fmpy raises many kinds
         raise UserError(f"cannot read FMU '{source}': {e}", el.where) from None
-    return fmu, {v.name for v in md.modelVariables}
+    return fmu, {v.name: v.unit or (v.declaredType.unit if v.declaredType is not None
+                                    else None) or "" for v in md.modelVariables}
 
 
-def _component(el: Element, base: Path) -> tuple[str, dict]:
+def _component(el: Element, base: Path, units: dict[str, Unit]) -> tuple[str, dict]:
     name = el.require("name")
     if el.attrib.get("type", FMU_TYPE) != FMU_TYPE:
         raise el.unsupported(f"component type '{el.attrib['type']}' (only FMUs)")
@@ -223,7 +312,7 @@ def _component(el: Element, base: Path) -> tuple[str, dict]:
         raise el.unsupported(f"implementation '{el.attrib['implementation']}'")
     fmu, variables = fmu_variables(el, base / el.require("source"), el.require("source"))
     params: dict[str, object] = {}
-    connectors: set[str] = set()
+    connectors: dict[str, Unit | None] = {}
     for c in el.only({"ssd:Connectors", "ssd:ParameterBindings"}):
         if c.tag == "ssd:Connectors":
             for con in c.only({"ssd:Connector"}):
@@ -231,18 +320,51 @@ def _component(el: Element, base: Path) -> tuple[str, dict]:
                 if cname not in variables:
                     raise UserError(f"FMU '{el.attrib['source']}' has no variable '{cname}'",
                                     con.where)
+                unit = None
                 for t in con.only({"ssc:Real", "ssc:Integer", "ssc:Boolean", "ssc:String"}):
-                    if "unit" in t.attrib:
-                        raise t.unsupported("a connector unit (unit conversion)")
-                connectors.add(cname)
+                    unit = _unit_of(t, units)
+                    own = fmu_unit(variables[cname])
+                    if unit is not None and variables[cname] and unit.name != variables[cname] \
+                            and not (own is not None and own.same(unit)):
+                        raise UserError(f"connector unit '{unit.name}' is not the unit of FMU "
+                                        f"variable '{cname}' ('{variables[cname]}')", t.where)
+                connectors[cname] = unit
         else:
-            for key, (value, where) in _bindings(c, base).items():
+            for key, (value, where, unit) in _bindings(c, base, units).items():
                 if key not in variables:
                     raise UserError(f"parameter '{key}': FMU '{el.attrib['source']}' has no "
                                     "such variable", where)
-                params[key] = value
+                params[key] = _converted(value, unit, variables[key], f"parameter '{key}'",
+                                         where)
     return name, {"fmu": str(fmu), "parameters": params, "_connectors": connectors,
                   "_variables": variables}
+
+
+def _unit_conversion(con: Element, components: dict) -> tuple[float, float]:
+    """(gain, offset) of the unit conversion a connection needs beyond the one cosim
+    makes itself between FMU variables that both declare units (cosim.units)."""
+    ends = [(components[con.attrib[e]], con.attrib[k]) for e, k in
+            (("startElement", "startConnector"), ("endElement", "endConnector"))]
+    fmu = [spec["_variables"][var] for spec, var in ends]
+    cosim_converts = bool(fmu[0] and fmu[1] and fmu[0] != fmu[1])
+    suppress = con.attrib.get("suppressUnitConversion", "false")
+    if suppress not in ("true", "false", "1", "0"):
+        raise UserError(f"suppressUnitConversion='{suppress}' is not a boolean", con.where)
+    if suppress in ("true", "1"):
+        if cosim_converts:
+            raise con.unsupported(f"suppressUnitConversion between FMU units '{fmu[0]}' and "
+                                  f"'{fmu[1]}' (cosim always converts between them)")
+        return 1.0, 0.0
+    if cosim_converts:
+        return 1.0, 0.0
+    su, eu = (spec["_connectors"].get(var) or fmu_unit(spec["_variables"][var])
+              for spec, var in ends)
+    if su is None or eu is None or su.same(eu):
+        return 1.0, 0.0
+    if su.dims != eu.dims:
+        raise UserError(f"unit '{su.name}' cannot be converted to '{eu.name}' "
+                        "(other dimensions)", con.where)
+    return su.to(eu)
 
 
 def scenario_data(path: str | Path) -> dict:
@@ -258,9 +380,13 @@ def scenario_data(path: str | Path) -> dict:
     start, stop, step = 0.0, None, None
     master = {"algorithm": "jacobi"}
     system = None
-    for el in root.only({"ssd:System", "ssd:DefaultExperiment"}):
+    units: dict[str, Unit] = {}
+    for el in root.only({"ssd:System", "ssd:DefaultExperiment", "ssd:Units"}):
         if el.tag == "ssd:System":
             system = el
+            continue
+        if el.tag == "ssd:Units":
+            units = _units(el)
             continue
         start = el.number("startTime", 0.0)
         stop = el.number("stopTime", -1.0)
@@ -291,7 +417,7 @@ def scenario_data(path: str | Path) -> dict:
     for part in system.only({"ssd:Elements", "ssd:Connections"}):
         if part.tag == "ssd:Elements":
             for c in part.only({"ssd:Component"}):
-                name, spec = _component(c, base)
+                name, spec = _component(c, base, units)
                 if name in components:
                     raise UserError(f"component '{name}' defined twice", c.where)
                 components[name] = spec
@@ -311,6 +437,10 @@ def scenario_data(path: str | Path) -> dict:
             for t in con.only({"ssc:LinearTransformation"}):
                 spec["gain"] = t.number("factor", 1.0)
                 spec["offset"] = t.number("offset", 0.0)
+            a, b = _unit_conversion(con, components)
+            if (a, b) != (1.0, 0.0):      # converted first, then transformed (SSP 1.0)
+                f, o = spec.get("gain", 1.0), spec.get("offset", 0.0)
+                spec["gain"], spec["offset"] = f * a, f * b + o
             connections.append(spec)
     for spec in components.values():
         del spec["_connectors"], spec["_variables"]

@@ -5,8 +5,17 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-ROOT = Path(__file__).resolve().parents[2]
-CASE1 = ROOT / "scenarios" / "case1_lookup.yaml"
+from ssp_testdata import CASE1, DATA, LAG  # noqa: E402
+
+
+@pytest.fixture
+def system(tmp_path):
+    """The hand-written test system (two lags) in a folder of its own, with lag.fmu."""
+    import shutil
+    d = tmp_path / "two_lags"
+    shutil.copytree(DATA, d)
+    shutil.copy(LAG, d / "lag.fmu")
+    return d / "SystemStructure.ssd"
 
 
 @pytest.fixture(scope="session")

@@ -27,15 +27,6 @@ VR = {"k": 0, "T": 1, "u": 2, "y": 3}          # lag.fmu's value references
 pytestmark = pytest.mark.skipif(not LAG.exists(), reason="run tools/build_fmus.py first")
 
 
-@pytest.fixture
-def system(tmp_path):
-    """The test system in a folder of its own, with lag.fmu next to it."""
-    d = tmp_path / "two_lags"
-    shutil.copytree(DATA, d)
-    shutil.copy(LAG, d / "lag.fmu")
-    return d / "SystemStructure.ssd"
-
-
 def _edit(ssd: Path, old: str, new: str) -> Path:
     text = ssd.read_text()
     assert old in text

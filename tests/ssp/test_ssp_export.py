@@ -14,7 +14,7 @@ from cosim.errors import UserError
 from cosim.observers import read_recording
 from cosim.scenario import run_scenario
 from cosim.ssp_export import export_ssp
-from conftest import CASE1
+from ssp_testdata import CASE1
 from libcosim_runs import run_libcosim
 
 pytest.importorskip("pythonfmu")
