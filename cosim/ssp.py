@@ -7,7 +7,9 @@ in an ``.ssv`` file) as start values, ``ssd:DefaultExperiment`` start/stop time 
 the OSP annotation ``osp:FixedStepAlgorithm baseStepSize`` (s) as the step, and
 units: ``ssd:Units`` (``SI = factor * value + offset``), connector units converted on
 a connection before its transformation (unless ``suppressUnitConversion``) and
-parameter values in a unit converted to the FMU variable's unit.
+parameter values in a unit converted to the FMU variable's unit. Nested systems are
+flattened: components ``system__component``, connections through system connectors
+joined.
 :func:`scenario_data` turns a file into the data of a scenario (FMU paths
 absolute), so ``cosim run SYSTEM.ssd`` is a scenario run with libcosim's fixed-step
 semantics (Jacobi). Any element cosim does not read is an error naming file, line
@@ -340,30 +342,148 @@ def _component(el: Element, base: Path, units: dict[str, Unit]) -> tuple[str, di
                   "_variables": variables}
 
 
-def _unit_conversion(con: Element, components: dict) -> tuple[float, float]:
-    """(gain, offset) of the unit conversion a connection needs beyond the one cosim
-    makes itself between FMU variables that both declare units (cosim.units)."""
-    ends = [(components[con.attrib[e]], con.attrib[k]) for e, k in
-            (("startElement", "startConnector"), ("endElement", "endConnector"))]
-    fmu = [spec["_variables"][var] for spec, var in ends]
+SEP = "__"      # a nested system's component: system__component (names are identifiers)
+_TYPES = {"ssc:Real", "ssc:Integer", "ssc:Boolean", "ssc:String"}
+
+
+@dataclass
+class _Hop:
+    """One ``ssd:Connection``: from ``start`` to ``end``, each ("c", flat component,
+    variable) or ("s", system path, system connector)."""
+    start: tuple
+    end: tuple
+    gain: float
+    offset: float
+    suppress: bool
+    el: Element
+
+
+class _Flat:
+    """A system and its nested systems as one flat system: components named
+    ``outer__inner__component``, connections through system connectors joined."""
+
+    def __init__(self, base: Path, units: dict[str, Unit]):
+        self.base, self.units = base, units
+        self.components: dict[str, dict] = {}
+        self.hops: list[_Hop] = []
+        self.nodes: set[tuple] = set()          # system connectors ("s", path, name)
+
+    def read(self, system: Element, path: tuple = ()) -> None:
+        local: dict[str, str] = {}              # element name -> "c" or "s"
+        allowed = {"ssd:Elements", "ssd:Connections"} | ({"ssd:Connectors"} if path else set())
+        for part in system.only(allowed):
+            if part.tag == "ssd:Connectors":
+                for con in part.only({"ssd:Connector"}):
+                    for t in con.only(_TYPES):
+                        if "unit" in t.attrib:
+                            raise t.unsupported("a unit on a system connector")
+                    self.nodes.add(("s", path, con.require("name")))
+            elif part.tag == "ssd:Elements":
+                for c in part.only({"ssd:Component", "ssd:System"}):
+                    name = c.require("name")
+                    if name in local:
+                        raise UserError(f"element '{name}' defined twice", c.where)
+                    if c.tag == "ssd:System":
+                        local[name] = "s"
+                        self.read(c, path + (name,))
+                        continue
+                    local[name] = "c"
+                    flat = SEP.join(path + (name,))
+                    if flat in self.components:
+                        raise UserError(f"component '{flat}' (nested names joined by "
+                                        f"'{SEP}') defined twice", c.where)
+                    self.components[flat] = _component(c, self.base, self.units)[1]
+            else:
+                for con in part.only({"ssd:Connection"}):
+                    self.hops.append(self._hop(con, path, local))
+
+    def _hop(self, con: Element, path: tuple, local: dict) -> _Hop:
+        ends = []
+        for e, k in (("startElement", "startConnector"), ("endElement", "endConnector")):
+            var = con.require(k)
+            if e not in con.attrib:             # the system's own connector
+                if not path:
+                    raise con.unsupported("a connection to the top system's own connectors")
+                end = ("s", path, var)
+            elif local.get(con.attrib[e]) == "s":
+                end = ("s", path + (con.attrib[e],), var)
+            elif local.get(con.attrib[e]) == "c":
+                flat = SEP.join(path + (con.attrib[e],))
+                if var not in self.components[flat]["_variables"]:
+                    raise UserError(f"component '{con.attrib[e]}' has no variable '{var}'",
+                                    con.where)
+                end = ("c", flat, var)
+            else:
+                raise UserError(f"no component '{con.attrib[e]}'", con.where)
+            if end[0] == "s" and end not in self.nodes:
+                raise UserError(f"system '{end[1][-1]}' has no connector '{var}'", con.where)
+            ends.append(end)
+        gain, offset = 1.0, 0.0
+        for t in con.only({"ssc:LinearTransformation"}):
+            gain, offset = t.number("factor", 1.0), t.number("offset", 0.0)
+        suppress = con.attrib.get("suppressUnitConversion", "false")
+        if suppress not in ("true", "false", "1", "0"):
+            raise UserError(f"suppressUnitConversion='{suppress}' is not a boolean", con.where)
+        return _Hop(ends[0], ends[1], gain, offset, suppress in ("true", "1"), con)
+
+    def connections(self) -> list[dict]:
+        """Component-to-component connections, each hop chain through system connectors
+        joined: units converted first, then the chain's transformations in order."""
+        by_start: dict[tuple, list[_Hop]] = {}
+        for h in self.hops:
+            by_start.setdefault(h.start, []).append(h)
+        out: list[dict] = []
+
+        def walk(chain: list[_Hop]) -> None:
+            last = chain[-1]
+            if last.end[0] == "c":
+                out.append(self._connection(chain))
+                return
+            if len(chain) > len(self.hops):
+                raise UserError("connections through system connectors form a loop",
+                                last.el.where)
+            for h in by_start.get(last.end, []):    # none: a system output nobody reads
+                walk(chain + [h])
+
+        for h in self.hops:
+            if h.start[0] == "c":
+                walk([h])
+        return out
+
+    def _connection(self, chain: list[_Hop]) -> dict:
+        (_, sc, sv), (_, ec, ev) = chain[0].start, chain[-1].end
+        gain, offset = _unit_conversion((self.components[sc], sv), (self.components[ec], ev),
+                                        chain)
+        for h in chain:
+            gain, offset = h.gain * gain, h.gain * offset + h.offset
+        spec = {"from": f"{sc}.{sv}", "to": f"{ec}.{ev}"}
+        if (gain, offset) != (1.0, 0.0):
+            spec["gain"], spec["offset"] = gain, offset
+        return spec
+
+
+def _unit_conversion(start: tuple, end: tuple, chain: list[_Hop]) -> tuple[float, float]:
+    """(gain, offset) of the unit conversion from ``start`` to ``end`` (each (spec,
+    variable)) beyond the one cosim makes itself between FMU variables that both declare
+    units (cosim.units)."""
+    fmu = [spec["_variables"][var] for spec, var in (start, end)]
     cosim_converts = bool(fmu[0] and fmu[1] and fmu[0] != fmu[1])
-    suppress = con.attrib.get("suppressUnitConversion", "false")
-    if suppress not in ("true", "false", "1", "0"):
-        raise UserError(f"suppressUnitConversion='{suppress}' is not a boolean", con.where)
-    if suppress in ("true", "1"):
+    suppressed = [h for h in chain if h.suppress]
+    if suppressed:
         if cosim_converts:
-            raise con.unsupported(f"suppressUnitConversion between FMU units '{fmu[0]}' and "
-                                  f"'{fmu[1]}' (cosim always converts between them)")
+            raise suppressed[0].el.unsupported(
+                f"suppressUnitConversion between FMU units '{fmu[0]}' and '{fmu[1]}' "
+                "(cosim always converts between them)")
         return 1.0, 0.0
     if cosim_converts:
         return 1.0, 0.0
     su, eu = (spec["_connectors"].get(var) or fmu_unit(spec["_variables"][var])
-              for spec, var in ends)
+              for spec, var in (start, end))
     if su is None or eu is None or su.same(eu):
         return 1.0, 0.0
     if su.dims != eu.dims:
         raise UserError(f"unit '{su.name}' cannot be converted to '{eu.name}' "
-                        "(other dimensions)", con.where)
+                        "(other dimensions)", chain[0].el.where)
     return su.to(eu)
 
 
@@ -412,36 +532,9 @@ def scenario_data(path: str | Path) -> dict:
         raise UserError("no step size: add <ssc:Annotation type=\"com.opensimulationplatform\">"
                         "<osp:Algorithm><osp:FixedStepAlgorithm baseStepSize=\"0.001\"/>"
                         " to <ssd:DefaultExperiment>", root.where)
-    components: dict[str, dict] = {}
-    connections: list[dict] = []
-    for part in system.only({"ssd:Elements", "ssd:Connections"}):
-        if part.tag == "ssd:Elements":
-            for c in part.only({"ssd:Component"}):
-                name, spec = _component(c, base, units)
-                if name in components:
-                    raise UserError(f"component '{name}' defined twice", c.where)
-                components[name] = spec
-            continue
-        for con in part.only({"ssd:Connection"}):
-            ends = []
-            for e, k in (("startElement", "startConnector"), ("endElement", "endConnector")):
-                if e not in con.attrib:
-                    raise con.unsupported("a connection to the system's own connectors")
-                comp, var = con.attrib[e], con.require(k)
-                if comp not in components:
-                    raise UserError(f"no component '{comp}'", con.where)
-                if var not in components[comp]["_variables"]:
-                    raise UserError(f"component '{comp}' has no variable '{var}'", con.where)
-                ends.append(f"{comp}.{var}")
-            spec = {"from": ends[0], "to": ends[1]}
-            for t in con.only({"ssc:LinearTransformation"}):
-                spec["gain"] = t.number("factor", 1.0)
-                spec["offset"] = t.number("offset", 0.0)
-            a, b = _unit_conversion(con, components)
-            if (a, b) != (1.0, 0.0):      # converted first, then transformed (SSP 1.0)
-                f, o = spec.get("gain", 1.0), spec.get("offset", 0.0)
-                spec["gain"], spec["offset"] = f * a, f * b + o
-            connections.append(spec)
+    flat = _Flat(base, units)
+    flat.read(system)
+    components, connections = flat.components, flat.connections()
     for spec in components.values():
         del spec["_connectors"], spec["_variables"]
     return {"name": root.attrib.get("name") or path.stem, "start": start, "stop": stop,

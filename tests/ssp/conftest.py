@@ -5,17 +5,13 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from ssp_testdata import CASE1, DATA, LAG  # noqa: E402
+from ssp_testdata import CASE1, DATA, with_lag  # noqa: E402
 
 
 @pytest.fixture
 def system(tmp_path):
     """The hand-written test system (two lags) in a folder of its own, with lag.fmu."""
-    import shutil
-    d = tmp_path / "two_lags"
-    shutil.copytree(DATA, d)
-    shutil.copy(LAG, d / "lag.fmu")
-    return d / "SystemStructure.ssd"
+    return with_lag(DATA, tmp_path) / "SystemStructure.ssd"
 
 
 @pytest.fixture(scope="session")

@@ -10,7 +10,6 @@ has none, so it reads none), starts every connector at 0 instead of the initial
 outputs, steps Jacobi-style with its time summed in floating point, and reads only
 ``.ssp`` archives."""
 
-import shutil
 import zipfile
 from pathlib import Path
 
@@ -26,8 +25,7 @@ from cosim.ssp_export import export_ssp
 fmpy_ssd = pytest.importorskip("fmpy.ssp.ssd")
 from fmpy.ssp.simulation import simulate_ssp  # noqa: E402
 
-DATA = Path(__file__).parent / "data"
-LAG = Path(__file__).resolve().parents[2] / "fmus" / "build" / "lag.fmu"
+from ssp_testdata import DATA, LAG, NESTED, with_lag  # noqa: E402
 _TYPES = {"Real": float, "Integer": int, "String": str,
           "Boolean": lambda s: {"true": True, "false": False}[s]}
 
@@ -65,14 +63,19 @@ def _zip(folder: Path, archive: Path) -> Path:
 def _parameter_set(archive: Path):
     """FMPy's reading of the archive's bindings as the one parameter set its runner
     takes (names ``component.variable``; String values left out: unsupported)."""
-    ssd = fmpy_ssd.read_ssd(str(archive))
     ps = fmpy_ssd.ParameterSet(name="bindings")
-    for c in ssd.system.elements:
-        for b in c.parameterBindings:
-            for s in b.parameterValues:
-                ps.parameters += [fmpy_ssd.Parameter(name=f"{c.name}.{p.name}", type=p.type,
-                                                     value=p.value)
-                                  for p in s.parameters if p.type != "String"]
+
+    def add(system, prefix):
+        for c in system.elements:
+            if isinstance(c, fmpy_ssd.System):          # nested: names are paths
+                add(c, f"{prefix}{c.name}.")
+                continue
+            for b in c.parameterBindings:
+                for s in b.parameterValues:
+                    ps.parameters += [fmpy_ssd.Parameter(name=f"{prefix}{c.name}.{p.name}",
+                                                         type=p.type, value=p.value)
+                                      for p in s.parameters if p.type != "String"]
+    add(fmpy_ssd.read_ssd(str(archive)).system, "")
     return ps
 
 
@@ -88,9 +91,7 @@ def test_fmpy_reads_the_exported_main_job_as_cosim_does(case1_export):
 
 @pytest.mark.skipif(not LAG.exists(), reason="run tools/build_fmus.py first")
 def test_fmpy_reads_the_hand_written_system_as_cosim_does(tmp_path):
-    d = tmp_path / "two_lags"
-    shutil.copytree(DATA, d)
-    shutil.copy(LAG, d / "lag.fmu")
+    d = with_lag(DATA, tmp_path)
     archive = _zip(d, tmp_path / "two_lags.ssp")
     fmpy_comps, fmpy_cons = _fmpy_reading(archive)
     comps, cons = _cosim_reading(archive)
@@ -100,7 +101,7 @@ def test_fmpy_reads_the_hand_written_system_as_cosim_does(tmp_path):
 
 
 def _compare_runs(archive: Path, scenario, stop: float, step: float, outputs: list[str],
-                  out: Path) -> np.ndarray:
+                  out: Path, fmpy_names: dict | None = None) -> np.ndarray:
     s = run_scenario(scenario, out, plot=False)
     assert s["status"] == "completed", s["error"]
     rec = read_recording(out)
@@ -109,7 +110,7 @@ def _compare_runs(archive: Path, scenario, stop: float, step: float, outputs: li
                        parameter_set=_parameter_set(archive))
     # FMPy's row i holds the values after the step from t_i; cosim's row i + 1
     got = rec[outputs].to_numpy()[1:n + 1]
-    want = np.column_stack([ref[o][:n] for o in outputs])
+    want = np.column_stack([ref[(fmpy_names or {}).get(o, o)][:n] for o in outputs])
     assert got.shape == want.shape == (n, len(outputs))
     return got, want
 
@@ -140,9 +141,7 @@ def test_fmpy_runs_the_hand_written_system_as_cosim_does(tmp_path):
     """The two C lags without what FMPy's runner does not do: the transformation, and
     the unconnected input connector of ``first`` (FMPy drives every input connector,
     from a connection or 0)."""
-    d = tmp_path / "two_lags"
-    shutil.copytree(DATA, d)
-    shutil.copy(LAG, d / "lag.fmu")
+    d = with_lag(DATA, tmp_path)
     ssd = d / "SystemStructure.ssd"
     text = ssd.read_text()
     for old in ('<ssc:LinearTransformation factor="2.0" offset="0.5"/>',
@@ -154,4 +153,23 @@ def test_fmpy_runs_the_hand_written_system_as_cosim_does(tmp_path):
     got, want = _compare_runs(archive, archive, 1.0, 0.001, ["first.y", "second.y"],
                               tmp_path / "cosim")
     assert want[-1, 1] == pytest.approx(3.0, abs=0.05)             # k = 3 from second.ssv
+    np.testing.assert_array_equal(got, want)
+
+
+@pytest.mark.skipif(not LAG.exists(), reason="run tools/build_fmus.py first")
+def test_fmpy_runs_the_nested_system_as_cosim_does(tmp_path):
+    """FMPy follows connections through the nested system's connectors itself (its
+    names: pair.first.y); cosim flattens it (pair__first.y): the same bits (without
+    the transformation, which FMPy does not apply)."""
+    d = with_lag(NESTED, tmp_path)
+    ssd = d / "SystemStructure.ssd"
+    text = ssd.read_text()
+    old = '<ssc:LinearTransformation factor="2.0" offset="0.5"/>'
+    assert old in text
+    ssd.write_text(text.replace(old, ""))
+    archive = _zip(d, tmp_path / "nested.ssp")
+    outputs = ["drive.y", "pair__first.y", "pair__second.y", "third.y"]
+    got, want = _compare_runs(archive, archive, 1.0, 0.001, outputs, tmp_path / "cosim",
+                              {o: o.replace("__", ".") for o in outputs})
+    assert want[-1, 3] == pytest.approx(3.0, abs=0.1)              # k = 3 of pair.second
     np.testing.assert_array_equal(got, want)

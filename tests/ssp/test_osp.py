@@ -1,8 +1,6 @@
 """OspSystemStructure.xml run from a scenario (``system:``; the format has no stop
 time), against libcosim's ``from_osp_config_file`` on the same file."""
 
-import shutil
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,9 +10,8 @@ from cosim.errors import UserError
 from libcosim_runs import run_libcosim
 from cosim.observers import read_recording
 from cosim.scenario import run_scenario
+from ssp_testdata import LAG, OSP, with_lag
 
-ROOT = Path(__file__).resolve().parents[2]
-LAG = ROOT / "fmus" / "build" / "lag.fmu"
 VR_Y = 3
 
 pytestmark = pytest.mark.skipif(not LAG.exists(), reason="run tools/build_fmus.py first")
@@ -22,10 +19,7 @@ pytestmark = pytest.mark.skipif(not LAG.exists(), reason="run tools/build_fmus.p
 
 @pytest.fixture
 def osp(tmp_path):
-    d = tmp_path / "osp"
-    shutil.copytree(Path(__file__).parent / "osp", d)
-    shutil.copy(LAG, d / "lag.fmu")
-    return d / "OspSystemStructure.xml"
+    return with_lag(OSP, tmp_path) / "OspSystemStructure.xml"
 
 
 def _scenario(osp, tmp_path, **extra):

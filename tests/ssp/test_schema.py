@@ -4,7 +4,6 @@ violation at its file and line, inline parameter sets included."""
 
 import shutil
 import zipfile
-from pathlib import Path
 
 import pytest
 import yaml
@@ -12,13 +11,10 @@ import yaml
 from cosim.cli import main
 from cosim.ssp_export import export_ssp
 from cosim.ssp_schema import check_file
-
-DATA = Path(__file__).parent / "data"
-ROOT = Path(__file__).resolve().parents[2]
+from ssp_testdata import DATA, ROOT, line_of
 
 
-def _line_of(path: Path, text: str) -> int:
-    return next(i + 1 for i, line in enumerate(path.read_text().splitlines()) if text in line)
+
 
 
 def test_the_exported_main_job_is_valid(case1_export):
@@ -96,7 +92,7 @@ def test_a_violation_is_reported_at_its_line(tmp_path, old, new, line_text, mess
     ssd.write_text(text.replace(old, new, 1))
     problems = check_file(ssd)
     assert len(problems) == 1, problems
-    assert problems[0][0] == f"{ssd}:{_line_of(ssd, line_text)}"
+    assert problems[0][0] == f"{ssd}:{line_of(ssd, line_text)}"
     assert message in problems[0][1]
 
 
@@ -110,7 +106,7 @@ def test_an_archive_member_is_located_in_the_archive(tmp_path):
         for f in sorted(d.iterdir()):
             z.write(f, f.name)
     assert check_file(archive) == [
-        (f"{archive}!second.ssv:{_line_of(ssv, '<ssv:Parameter>')}",
+        (f"{archive}!second.ssv:{line_of(ssv, '<ssv:Parameter>')}",
          "Element 'ssv:Parameter': The attribute 'name' is required but missing.")]
 
 
@@ -122,7 +118,7 @@ def test_cli_check_exit_codes(tmp_path, capsys):
                                                                        "</ssd:Sys>"))
     assert main(["check", str(bad)]) == 1
     out = capsys.readouterr()
-    assert out.out.startswith(f"{bad}:{_line_of(bad, '</ssd:Sys>')}: not well-formed XML")
+    assert out.out.startswith(f"{bad}:{line_of(bad, '</ssd:Sys>')}: not well-formed XML")
     other = tmp_path / "other.ssd"
     other.write_text('<?xml version="1.0"?>\n<model xmlns="urn:x"/>\n')
     assert main(["check", str(other)]) == 1

@@ -3,9 +3,7 @@ same SystemStructure.ssd: two shipped C lag FMUs, the second fed through a linea
 transformation (factor 2, offset 0.5), start values and parameters from an inline
 parameter set and from an .ssv file, the step from the OSP annotation."""
 
-import shutil
 import zipfile
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,25 +15,16 @@ from cosim.observers import read_recording
 from cosim.scenario import run_scenario
 from cosim.ssp import scenario_data
 from cosim.ssp_export import export_ssp
+from ssp_testdata import LAG, ROOT, edit, line_of
 
-ROOT = Path(__file__).resolve().parents[2]
-DATA = Path(__file__).parent / "data"
-LAG = ROOT / "fmus" / "build" / "lag.fmu"
 WATCH = [("first", "y"), ("second", "u"), ("second", "y")]
 VR = {"k": 0, "T": 1, "u": 2, "y": 3}          # lag.fmu's value references
 
 pytestmark = pytest.mark.skipif(not LAG.exists(), reason="run tools/build_fmus.py first")
 
 
-def _edit(ssd: Path, old: str, new: str) -> Path:
-    text = ssd.read_text()
-    assert old in text
-    ssd.write_text(text.replace(old, new, 1))
-    return ssd
 
 
-def _line_of(path: Path, text: str) -> int:
-    return next(i + 1 for i, line in enumerate(path.read_text().splitlines()) if text in line)
 
 
 def _run(path, out):
@@ -93,19 +82,19 @@ def test_cli_runs_an_ssd(system, tmp_path, capsys):
 ])
 def test_an_unsupported_or_bad_element_is_named_with_file_and_line(system, old, new,
                                                                      line_text, message):
-    _edit(system, old, new)
+    edit(system, (old, new))
     with pytest.raises(UserError) as e:
         run_scenario(system, None, plot=False)
-    assert e.value.where == f"{system}:{_line_of(system, line_text)}"
+    assert e.value.where == f"{system}:{line_of(system, line_text)}"
     assert message in e.value.message
 
 
 def test_a_bad_parameter_file_is_located_in_it(system):
     ssv = system.parent / "second.ssv"
-    _edit(ssv, '<ssv:Real value="3.0"/>', '<ssv:Real value="three"/>')
+    edit(ssv, ('<ssv:Real value="3.0"/>', '<ssv:Real value="three"/>'))
     with pytest.raises(UserError) as e:
         scenario_data(system)
-    assert e.value.where == f"{ssv}:{_line_of(ssv, 'three')}"
+    assert e.value.where == f"{ssv}:{line_of(ssv, 'three')}"
     assert "'three' is not a valid Real" in e.value.message
 
 
@@ -114,7 +103,7 @@ def test_broken_xml_and_a_missing_step_exit_2_on_the_cli(system, tmp_path, capsy
     system.write_text(text.replace("</ssd:System>", "</ssd:Sys>"))
     assert main(["run", str(system), "-o", str(tmp_path / "x"), "--no-plot"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith(f"error: {system}:{_line_of(system, '</ssd:Sys>')}: not well-formed XML")
+    assert err.startswith(f"error: {system}:{line_of(system, '</ssd:Sys>')}: not well-formed XML")
     start = text.index("    <ssd:Annotations>")
     end = text.index("</ssd:Annotations>") + len("</ssd:Annotations>")
     system.write_text(text[:start] + text[end:])
@@ -157,7 +146,7 @@ def test_a_system_component_name_taken_by_the_yaml_is_located(system, tmp_path):
     with pytest.raises(UserError) as e:
         run_scenario(f, None, plot=False)
     assert "component 'first' is already in the system" in e.value.message
-    assert e.value.where.startswith(f"{f}:{_line_of(f, 'first:')}")
+    assert e.value.where.startswith(f"{f}:{line_of(f, 'first:')}")
 
 
 RIG = {"name": "winch_vessel", "start": 0.0, "stop": 0.5, "base_step": 0.001,
@@ -180,7 +169,7 @@ def test_export_ssp_round_trip_gives_the_same_recording(tmp_path, capsys):
     orig.write_text(yaml.safe_dump(RIG, sort_keys=False))
     archive = tmp_path / "rig.ssp"
     assert main(["export", "ssp", str(orig), "-o", str(archive)]) == 0
-    assert f"note: {orig}:{_line_of(orig, 'events:')}: events: has no SSP form" \
+    assert f"note: {orig}:{line_of(orig, 'events:')}: events: has no SSP form" \
         in capsys.readouterr().err
     with zipfile.ZipFile(archive) as z:
         assert sorted(z.namelist()) == ["SystemStructure.ssd", "resources/heave_vessel.fmu",

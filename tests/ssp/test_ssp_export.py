@@ -3,7 +3,6 @@ one pythonfmu FMU (``cosim fmu export``: the same class and compiled kernels) in
 archive, so the shipped main job round-trips bit for bit; libcosim runs the archive."""
 
 import zipfile
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,7 +13,7 @@ from cosim.errors import UserError
 from cosim.observers import read_recording
 from cosim.scenario import run_scenario
 from cosim.ssp_export import export_ssp
-from ssp_testdata import CASE1
+from ssp_testdata import CASE1, line_of
 from libcosim_runs import run_libcosim
 
 pytest.importorskip("pythonfmu")
@@ -26,8 +25,6 @@ def _run(path, out):
     return s, read_recording(out)
 
 
-def _line_of(path: Path, text: str) -> int:
-    return next(i + 1 for i, line in enumerate(path.read_text().splitlines()) if text in line)
 
 
 @pytest.mark.slow
@@ -57,10 +54,10 @@ def test_case1_lookup_round_trips_through_ssp_bit_for_bit(case1_export, tmp_path
 def test_what_ssp_cannot_carry_is_a_located_note(case1_export):
     _, _, notes = case1_export
     for key in ("safety", "record", "expect", "plot"):
-        line = _line_of(CASE1, f"{key}:")
+        line = line_of(CASE1, f"{key}:")
         assert f"note: {CASE1}:{line}: {key}: has no SSP form; it stays in the scenario YAML" \
             in notes
-    assert f"note: {CASE1}:{_line_of(CASE1, 'algorithm:')}: algorithm: other tools" in notes
+    assert f"note: {CASE1}:{line_of(CASE1, 'algorithm:')}: algorithm: other tools" in notes
 
 
 def test_one_fmu_per_native_type_with_parameters_per_instance(tmp_path):
@@ -120,7 +117,7 @@ def test_a_type_that_cannot_become_an_fmu_is_located(tmp_path, capsys):
     f.write_text(yaml.safe_dump(sc, sort_keys=False))
     assert main(["export", "ssp", str(f), "-o", str(tmp_path / "x.ssp")]) == 2
     err = capsys.readouterr().err
-    assert err.startswith(f"error: {f}:{_line_of(f, 'type: no_such_type')}: "
+    assert err.startswith(f"error: {f}:{line_of(f, 'type: no_such_type')}: "
                           "components.g.type: cannot export type 'no_such_type' as an FMU")
     assert not (tmp_path / "x.ssp").exists()
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ssp_testdata import LAG
+from ssp_testdata import LAG, edit, line_of
 from cosim.errors import UserError
 from cosim.observers import read_recording
 from cosim.scenario import run_scenario
@@ -30,13 +30,6 @@ Y = '<ssd:Connector name="y" kind="output"><ssc:Real/></ssd:Connector>'
 U = '<ssd:Connector name="u" kind="input"><ssc:Real/></ssd:Connector>'
 
 
-def _edit(ssd: Path, *pairs) -> Path:
-    text = ssd.read_text()
-    for old, new in pairs:
-        assert old in text, old
-        text = text.replace(old, new, 1)
-    ssd.write_text(text)
-    return ssd
 
 
 def _with_units(ssd: Path, first_y: str, second_u: str, *more) -> Path:
@@ -48,11 +41,9 @@ def _with_units(ssd: Path, first_y: str, second_u: str, *more) -> Path:
             + text[y_at + len(Y):u_at] + U.replace("<ssc:Real/>", f'<ssc:Real unit="{second_u}"/>')
             + text[u_at + len(U):])
     ssd.write_text(text.replace("  <ssd:DefaultExperiment", UNITS, 1))
-    return _edit(ssd, *more) if more else ssd
+    return edit(ssd, *more) if more else ssd
 
 
-def _line_of(path: Path, text: str) -> int:
-    return next(i + 1 for i, line in enumerate(path.read_text().splitlines()) if text in line)
 
 
 def _run(ssd, out):
@@ -103,7 +94,7 @@ def test_a_parameter_in_a_unit_is_converted_to_the_fmu_unit(system, tmp_path):
     """first's T = 100 ms (a unit of the parameter set's own ssv:Units) is the plain
     system's T = 0.1 s: the same bits."""
     plain = _run(system, tmp_path / "plain")
-    _edit(system, ('<ssv:Parameter name="T"><ssv:Real value="0.1"/>',
+    edit(system, ('<ssv:Parameter name="T"><ssv:Real value="0.1"/>',
                    '<ssv:Parameter name="T"><ssv:Real value="100" unit="ms"/>'),
           ("</ssv:Parameters>\n              </ssv:ParameterSet>",
            '</ssv:Parameters>\n                <ssv:Units><ssc:Unit name="ms"><ssc:BaseUnit s="1" '
@@ -114,7 +105,7 @@ def test_a_parameter_in_a_unit_is_converted_to_the_fmu_unit(system, tmp_path):
     assert (rec.to_numpy() == plain.to_numpy()).all()
 
 
-@pytest.mark.parametrize("first_y, second_u, edit, line_text, message", [
+@pytest.mark.parametrize("first_y, second_u, ssv_edit, line_text, message", [
     ("km/h", "furlong", None, 'unit="furlong"',
      "unit 'furlong' is not defined in the file's <Units>"),
     ("km/h", "K", None, '<ssd:Connection ', "unit 'km/h' cannot be converted to 'K' "
@@ -123,18 +114,18 @@ def test_a_parameter_in_a_unit_is_converted_to_the_fmu_unit(system, tmp_path):
                      '<ssv:Parameter name="k"><ssv:Real value="3.0" unit="s"/>'),
      'unit="s"', "parameter 'k' is given in 's' but the FMU variable has no unit"),
 ])
-def test_bad_units_are_located(system, first_y, second_u, edit, line_text, message):
-    if edit:    # k is in second.ssv: define the unit there
+def test_bad_units_are_located(system, first_y, second_u, ssv_edit, line_text, message):
+    if ssv_edit:    # k is in second.ssv: define the unit there
         ssv = system.parent / "second.ssv"
-        _edit(ssv, edit, ("</ssv:Parameters>", '</ssv:Parameters><ssv:Units><ssc:Unit name="s">'
+        edit(ssv, ssv_edit, ("</ssv:Parameters>", '</ssv:Parameters><ssv:Units><ssc:Unit name="s">'
                           '<ssc:BaseUnit s="1"/></ssc:Unit></ssv:Units>'),
               ('xmlns:ssv=', 'xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '
                              'xmlns:ssv='))
         assert check_file(ssv) == []
-        where = f"{ssv}:{_line_of(ssv, line_text)}"
+        where = f"{ssv}:{line_of(ssv, line_text)}"
     _with_units(system, first_y, second_u)
-    if not edit:
-        where = f"{system}:{_line_of(system, line_text)}"
+    if not ssv_edit:
+        where = f"{system}:{line_of(system, line_text)}"
     with pytest.raises(UserError) as e:
         scenario_data(system)
     assert e.value.where == where and message in e.value.message
@@ -147,4 +138,4 @@ def test_a_connector_unit_other_than_the_fmu_variable_unit_is_located(system):
     with pytest.raises(UserError) as e:
         scenario_data(system)
     assert "connector unit 'K' is not the unit of FMU variable 'T' ('s')" in e.value.message
-    assert e.value.where == f"{system}:{_line_of(system, '<ssc:Real unit=' + chr(34) + 'K')}"
+    assert e.value.where == f"{system}:{line_of(system, '<ssc:Real unit=' + chr(34) + 'K')}"
