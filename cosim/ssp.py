@@ -537,7 +537,8 @@ def scenario_data(path: str | Path) -> dict:
     components, connections = flat.components, flat.connections()
     for spec in components.values():
         del spec["_connectors"], spec["_variables"]
-    return {"name": root.attrib.get("name") or path.stem, "start": start, "stop": stop,
-            "base_step": step, **master, "components": components,
+    described = {k: root.attrib[k] for k in ("description",) if k in root.attrib}
+    return {"name": root.attrib.get("name") or path.stem, **described, "start": start,
+            "stop": stop, "base_step": step, **master, "components": components,
             "connections": connections}
 

@@ -262,8 +262,9 @@ def with_system(data: dict, src: Source) -> dict:
         system = system_data(file)
     except UserError as e:
         raise UserError(e.message, e.where or where) from None
-    merged = {**{k: system[k] for k in ("start", "stop", "base_step", "algorithm",
-                                        "extrapolation", "order") if k in system}, **data}
+    merged = {**{k: system[k] for k in ("description", "start", "stop", "base_step",
+                                        "algorithm", "extrapolation", "order") if k in system},
+              **data}
     own = data.get("components") or {}
     if isinstance(own, dict):
         for name in own:

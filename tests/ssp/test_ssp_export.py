@@ -12,6 +12,7 @@ from cosim.cli import main
 from cosim.errors import UserError
 from cosim.observers import read_recording
 from cosim.scenario import run_scenario
+from cosim.ssp import scenario_data
 from cosim.ssp_export import export_ssp
 from ssp_testdata import CASE1, line_of
 from libcosim_runs import run_libcosim
@@ -38,6 +39,8 @@ def test_case1_lookup_round_trips_through_ssp_bit_for_bit(case1_export, tmp_path
             f"resources/{t}.fmu" for t in ("wave_sine", "lookup_mooring", "motor_winch",
                                            "heave_vessel", "force_ring", "force_observer",
                                            "force_controller"))
+    original = yaml.safe_load(CASE1.read_text())
+    assert scenario_data(archive)["description"] == original["description"].strip()
     companion = yaml.safe_load(back.read_text())
     assert companion["system"] == archive.name
     assert {"components", "connections", "stop"}.isdisjoint(companion)
