@@ -9,7 +9,8 @@ units: ``ssd:Units`` (``SI = factor * value + offset``), connector units convert
 a connection before its transformation (unless ``suppressUnitConversion``) and
 parameter values in a unit converted to the FMU variable's unit. Nested systems are
 flattened: components ``system__component``, connections through system connectors
-joined.
+joined; parameter bindings on systems take hierarchical names (``element.variable``,
+a binding's ``prefix`` prepended), higher levels and later bindings winning.
 :func:`scenario_data` turns a file into the data of a scenario (FMU paths
 absolute), so ``cosim run SYSTEM.ssd`` is a scenario run with libcosim's fixed-step
 semantics (Jacobi). Any element cosim does not read is an error naming file, line
@@ -267,16 +268,19 @@ def typed_value(v: Element, unit_ok: bool = False) -> object:
 
 
 def _bindings(el: Element, base: Path, units: dict[str, Unit]) -> dict[str, tuple]:
+    """name -> (value, where, unit) of an ``ssd:ParameterBindings`` element, later
+    bindings over earlier ones, each binding's ``prefix`` prepended to its names."""
     values: dict[str, tuple] = {}
     for b in el.only({"ssd:ParameterBinding"}):
         for attr in b.attrib:
-            if attr not in ("source", "type"):
+            if attr not in ("source", "type", "prefix"):
                 raise UserError(f"unsupported SSP attribute '{attr}' of <{b.tag}> "
                                 "(cosim does not read it)", b.where)
         if b.attrib.get("type", "application/x-ssp-parameter-set") != \
                 "application/x-ssp-parameter-set":
             raise b.unsupported(f"type '{b.attrib['type']}'")
         inline = b.only({"ssd:ParameterValues"})
+        found: dict[str, tuple] = {}
         if "source" in b.attrib:
             if inline:
                 raise UserError("give either source= or <ssd:ParameterValues>", b.where)
@@ -284,10 +288,12 @@ def _bindings(el: Element, base: Path, units: dict[str, Unit]) -> dict[str, tupl
             if not src.is_file():
                 raise UserError(f"parameter set file '{b.attrib['source']}' does not exist",
                                 b.where)
-            values.update(_parameter_set(parse_xml(src), {}))
+            found.update(_parameter_set(parse_xml(src), {}))
         for pv in inline:
             for ps in pv.children:
-                values.update(_parameter_set(ps, units))
+                found.update(_parameter_set(ps, units))
+        prefix = b.attrib.get("prefix", "")
+        values.update({prefix + name: v for name, v in found.items()})
     return values
 
 
@@ -370,9 +376,13 @@ class _Flat:
 
     def read(self, system: Element, path: tuple = ()) -> None:
         local: dict[str, str] = {}              # element name -> "c" or "s"
-        allowed = {"ssd:Elements", "ssd:Connections"} | ({"ssd:Connectors"} if path else set())
+        allowed = {"ssd:Elements", "ssd:Connections", "ssd:ParameterBindings"} | (
+            {"ssd:Connectors"} if path else set())
+        bound: dict[str, tuple] = {}
         for part in system.only(allowed):
-            if part.tag == "ssd:Connectors":
+            if part.tag == "ssd:ParameterBindings":
+                bound.update(_bindings(part, self.base, self.units))
+            elif part.tag == "ssd:Connectors":
                 for con in part.only({"ssd:Connector"}):
                     for t in con.only(_TYPES):
                         if "unit" in t.attrib:
@@ -396,6 +406,24 @@ class _Flat:
             else:
                 for con in part.only({"ssd:Connection"}):
                     self.hops.append(self._hop(con, path, local))
+        for name, value in bound.items():   # after the inner systems': higher levels win
+            self._bind(path, name, value)
+
+    def _bind(self, path: tuple, name: str, value: tuple) -> None:
+        """Set the system-level parameter ``name`` (hierarchical: ``element.variable``,
+        ``system.element.variable``) of the system at ``path``."""
+        v, where, unit = value
+        parts = name.split(".")
+        for i in range(1, len(parts)):          # the longest element path that exists
+            flat = SEP.join(path + tuple(parts[:i]))
+            var = ".".join(parts[i:])
+            spec = self.components.get(flat)
+            if spec is not None and var in spec["_variables"]:
+                spec["parameters"][var] = _converted(v, unit, spec["_variables"][var],
+                                                     f"parameter '{name}'", where)
+                return
+        raise UserError(f"parameter '{name}': no component variable of that hierarchical "
+                        "name in the system (element.variable)", where)
 
     def _hop(self, con: Element, path: tuple, local: dict) -> _Hop:
         ends = []

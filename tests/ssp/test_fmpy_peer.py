@@ -25,7 +25,7 @@ from cosim.ssp_export import export_ssp
 fmpy_ssd = pytest.importorskip("fmpy.ssp.ssd")
 from fmpy.ssp.simulation import simulate_ssp  # noqa: E402
 
-from ssp_testdata import DATA, LAG, NESTED, with_lag  # noqa: E402
+from ssp_testdata import DATA, LAG, NESTED, edit, with_lag  # noqa: E402
 _TYPES = {"Real": float, "Integer": int, "String": str,
           "Boolean": lambda s: {"true": True, "false": False}[s]}
 
@@ -66,6 +66,11 @@ def _parameter_set(archive: Path):
     ps = fmpy_ssd.ParameterSet(name="bindings")
 
     def add(system, prefix):
+        for b in system.parameterBindings:              # hierarchical names already
+            for s in b.parameterValues:
+                ps.parameters += [fmpy_ssd.Parameter(name=prefix + p.name, type=p.type,
+                                                     value=p.value)
+                                  for p in s.parameters if p.type != "String"]
         for c in system.elements:
             if isinstance(c, fmpy_ssd.System):          # nested: names are paths
                 add(c, f"{prefix}{c.name}.")
@@ -136,19 +141,18 @@ def test_fmpy_runs_an_exported_archive_of_native_components_as_cosim_does(tmp_pa
     np.testing.assert_array_equal(got, want)
 
 
-@pytest.mark.skipif(not LAG.exists(), reason="run tools/build_fmus.py first")
-def test_fmpy_runs_the_hand_written_system_as_cosim_does(tmp_path):
+def _plain_lags(tmp_path) -> Path:
     """The two C lags without what FMPy's runner does not do: the transformation, and
     the unconnected input connector of ``first`` (FMPy drives every input connector,
     from a connection or 0)."""
-    d = with_lag(DATA, tmp_path)
-    ssd = d / "SystemStructure.ssd"
-    text = ssd.read_text()
-    for old in ('<ssc:LinearTransformation factor="2.0" offset="0.5"/>',
-                '<ssd:Connector name="u" kind="input"><ssc:Real/></ssd:Connector>'):
-        assert old in text
-        text = text.replace(old, "", 1)
-    ssd.write_text(text)
+    ssd = with_lag(DATA, tmp_path) / "SystemStructure.ssd"
+    return edit(ssd, ('<ssc:LinearTransformation factor="2.0" offset="0.5"/>', ""),
+                ('<ssd:Connector name="u" kind="input"><ssc:Real/></ssd:Connector>', ""))
+
+
+@pytest.mark.skipif(not LAG.exists(), reason="run tools/build_fmus.py first")
+def test_fmpy_runs_the_hand_written_system_as_cosim_does(tmp_path):
+    d = _plain_lags(tmp_path).parent
     archive = _zip(d, tmp_path / "plain_lags.ssp")
     got, want = _compare_runs(archive, archive, 1.0, 0.001, ["first.y", "second.y"],
                               tmp_path / "cosim")
@@ -172,4 +176,34 @@ def test_fmpy_runs_the_nested_system_as_cosim_does(tmp_path):
     got, want = _compare_runs(archive, archive, 1.0, 0.001, outputs, tmp_path / "cosim",
                               {o: o.replace("__", ".") for o in outputs})
     assert want[-1, 3] == pytest.approx(3.0, abs=0.1)              # k = 3 of pair.second
+    np.testing.assert_array_equal(got, want)
+
+
+@pytest.mark.skipif(not LAG.exists(), reason="run tools/build_fmus.py first")
+def test_fmpy_runs_a_system_level_parameter_set_as_cosim_does(tmp_path):
+    """All parameters in one set bound on the system, by hierarchical name (the form
+    FMPy's runner takes): the same bits, and the same run as bound on the components."""
+    ssd = _plain_lags(tmp_path)
+    plain = _zip(ssd.parent, tmp_path / "components.ssp")
+    text = ssd.read_text()
+    start = text.index("<ssd:ParameterBindings>")
+    end = text.index("</ssd:ParameterBindings>") + len("</ssd:ParameterBindings>")
+    text = text[:start] + text[end:]                        # first's inline set
+    text = text.replace('<ssd:ParameterBindings>\n          <ssd:ParameterBinding '
+                        'source="second.ssv"/>\n        </ssd:ParameterBindings>', "")
+    params = "".join(f'<ssv:Parameter name="{k}"><ssv:Real value="{v}"/></ssv:Parameter>'
+                     for k, v in (("first.u", 1.0), ("first.T", 0.1), ("second.k", 3.0),
+                                  ("second.T", 0.2)))
+    text = text.replace('<ssd:System name="lags">', '<ssd:System name="lags"><ssd:Parameter'
+                        'Bindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet '
+                        f'version="1.0" name="all"><ssv:Parameters>{params}</ssv:Parameters>'
+                        "</ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding>"
+                        "</ssd:ParameterBindings>", 1)
+    assert "ParameterBinding source" not in text and text.count("<ssd:ParameterBindings>") == 1
+    ssd.write_text(text)
+    archive = _zip(ssd.parent, tmp_path / "system_set.ssp")
+    assert _cosim_reading(archive)[0] == _cosim_reading(plain)[0]
+    got, want = _compare_runs(archive, archive, 1.0, 0.001, ["first.y", "second.y"],
+                              tmp_path / "cosim")
+    assert want[-1, 1] == pytest.approx(3.0, abs=0.05)
     np.testing.assert_array_equal(got, want)

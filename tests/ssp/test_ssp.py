@@ -75,8 +75,8 @@ def test_cli_runs_an_ssd(system, tmp_path, capsys):
     ('endConnector="u"', 'endConnector="uu"', 'endConnector="uu"',
      "component 'second' has no variable 'uu'"),
     ('<ssd:ParameterBinding source="second.ssv"/>',
-     '<ssd:ParameterBinding source="second.ssv" prefix="second."/>', 'prefix=',
-     "unsupported SSP attribute 'prefix'"),
+     '<ssd:ParameterBinding source="second.ssv" priority="2"/>', 'priority=',
+     "unsupported SSP attribute 'priority'"),
     ('baseStepSize="0.001"', 'baseStepSize="fast"', 'baseStepSize',
      "baseStepSize='fast' is not a number"),
 ])
