@@ -344,6 +344,8 @@ def _component(el: Element, base: Path, units: dict[str, Unit]) -> tuple[str, di
                                     "such variable", where)
                 params[key] = _converted(value, unit, variables[key], f"parameter '{key}'",
                                          where)
+    from .scenario.builder import _resolve_paths
+    params = _resolve_paths(params, base)       # data files are relative to the .ssd
     return name, {"fmu": str(fmu), "parameters": params, "_connectors": connectors,
                   "_variables": variables}
 

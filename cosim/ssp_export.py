@@ -104,6 +104,13 @@ class _Fmus:
     def file(self, fmu: Path) -> str:
         return self._add(str(fmu.resolve()), fmu.stem, lambda _: fmu)
 
+    def data(self, path: Path, component: str) -> str:
+        """The member of data file ``path`` of ``component`` (resources/data/COMPONENT/NAME)."""
+        safe = re.sub(r"[^\w.-]", "_", component)
+        member = f"resources/data/{safe}/{path.name}"
+        self.files[member] = path
+        return member
+
     def native(self, type_name: str, where: str) -> str:
         from .fmi.export import export_fmu
 
@@ -126,9 +133,10 @@ def _notes(src) -> list[str]:
 def export_ssp(scenario_path: str | Path, output: str | Path) -> list[str]:
     """Write the SSP archive ``output`` of scenario ``scenario_path``; returns notes on
     what the archive does not carry (each ``file:line: key: ...``)."""
-    from .scenario.builder import connection_ends
+    from .scenario.builder import _resolve_paths, connection_ends, file_parameters
     from .scenario.loader import load
     sc, src = load(scenario_path)
+    notes = _notes(src)
     output = Path(output)
     if output.suffix.lower() != ".ssp":
         raise UserError(f"output must end in .ssp, got '{output}'", "-o")
@@ -161,16 +169,26 @@ def export_ssp(scenario_path: str | Path, output: str | Path) -> list[str]:
                                     src.where("components", name, "fmu"))
                 member = fmus.file(fmu)
             variables = fmus.variables[member]
+            params = dict(c.parameters)
+            for key in file_parameters(params):     # the data file travels in the archive
+                path = Path(_resolve_paths({key: params[key]}, base)[key])
+                if not path.is_file():
+                    raise UserError(f"file {path} does not exist",
+                                    src.where("components", name, "parameters", key))
+                params[key] = fmus.data(path, name)
+                notes.append(f"{src.where('components', name, 'parameters', key)}: {path.name} "
+                             f"travels in the archive as {params[key]}; cosim reads it from "
+                             "there, other tools pass the path to the FMU as it is")
             lines.append(f'      <ssd:Component name={quoteattr(name)} source="{member}" '
                          'type="application/x-fmu-sharedlibrary">')
             lines += _connectors(variables, [e.split(".", 1)[1] for e in connected
                                              if e.split(".", 1)[0] == name])
-            if c.parameters:
+            if params:
                 lines += ["        <ssd:ParameterBindings><ssd:ParameterBinding>"
                           "<ssd:ParameterValues>",
                           f'          <ssv:ParameterSet version="1.0" name={quoteattr(name)}>',
                           "            <ssv:Parameters>"]
-                for key, v in c.parameters.items():
+                for key, v in params.items():
                     var = variables.get(key)
                     kind = _SSV_TYPE.get(var.type, var.type) if var is not None else None
                     try:
@@ -220,7 +238,6 @@ def export_ssp(scenario_path: str | Path, output: str | Path) -> list[str]:
             for member, fmu in fmus.files.items():
                 z.write(fmu, member)
         os.replace(part, output)
-    notes = _notes(src)
     if sc.algorithm != "jacobi":
         notes.append(f"{src.where('algorithm')}: other tools run the system with their own "
                      f"algorithm; cosim reads '{sc.algorithm}' back from the org.cosim "

@@ -74,12 +74,16 @@ class {class_name}(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.component = _component_class(self.resources)(self.instance_name, {{}})
+        self._checked = False      # check_parameters() has seen the current parameters
         c = self.component
         for vr, name, kind, causality, variability, initial in _VARIABLES:
             # through the component's batched get/set, so that in initialization mode
             # outputs are recomputed after inputs changed (as for any cosim component)
             vtype = c.description.variables[vr].type
             get, set_ = c._getter(vtype), c._setter(vtype)
+            if causality == "parameter":
+                set_ = (lambda vrs, values, set_=set_: (set_(vrs, values),
+                                                        setattr(self, "_checked", False)))
             self.register_variable(_KIND[kind](
                 name, causality=Fmi2Causality[causality], variability=Fmi2Variability[variability],
                 initial=Fmi2Initial[initial] if initial else None,
@@ -89,11 +93,20 @@ class {class_name}(Fmi2Slave):
     def setup_experiment(self, start_time, stop_time, tolerance):
         self.component.setup_experiment(start_time, stop_time, tolerance)
 
+    def _check(self):
+        """check_parameters() once per set of parameter values: when initialization
+        starts (the start values set before are in: a host may get outputs in
+        initialization mode) and again at its end only if a parameter changed since."""
+        if not self._checked:
+            self.component.check_parameters()
+            self._checked = True
+
     def enter_initialization_mode(self):
+        self._check()
         self.component.enter_initialization_mode()
 
     def exit_initialization_mode(self):
-        self.component.check_parameters()
+        self._check()
         self.component.exit_initialization_mode()
 
     def do_step(self, current_time, step_size):

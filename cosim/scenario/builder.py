@@ -31,12 +31,18 @@ from .schema import ConnectionSpec, RealtimeSpec, Scenario
 _ARROW = re.compile(r"^\s*(\S+)\s*->\s*(\S+)\s*$")
 
 
+def file_parameters(params: dict) -> list[str]:
+    """The keys of ``params`` that name files: ``file`` or ``*_file``, a non-empty string."""
+    return [k for k, v in params.items()
+            if isinstance(v, str) and v and (k == "file" or k.endswith("_file"))]
+
+
 def _resolve_paths(params: dict, base: Path) -> dict:
+    """``params`` with its relative file paths made relative to ``base`` instead."""
     out = dict(params)
-    for k, v in params.items():
-        if isinstance(v, str) and (k == "file" or k.endswith("_file")) and v:
-            p = Path(v)
-            out[k] = str(p if p.is_absolute() else (base / p))
+    for k in file_parameters(params):
+        p = Path(params[k])
+        out[k] = str(p if p.is_absolute() else (base / p))
     return out
 
 

@@ -128,6 +128,22 @@ def test_exported_outputs_follow_inputs_in_initialization_mode(exported):
     fmu.free()
 
 
+def test_a_start_value_set_before_initialization_is_checked_when_it_starts(tmp_path):
+    """A component that reads a parameter in check_parameters (MoorDyn's line file):
+    its exported FMU gives the native outputs in initialization mode (a host such as
+    cosim reads outputs there), the file given only as a start value."""
+    from pathlib import Path
+    line = str(Path(__file__).resolve().parents[2] / "scenarios/mooring/fpso_line.txt")
+    params = {"file": line, "scale": 70.0}
+    fmu = FmuComponent(export_fmu("moordyn_mooring", tmp_path / "m.fmu"), "f", params)
+    native = registry.create("moordyn_mooring", "n", params)
+    for c in (native, fmu):
+        c.setup_experiment(0.0)
+        c.enter_initialization_mode()
+    assert fmu.get("f_ref") == native.get("f_ref") > 0.0
+    fmu.free()
+
+
 _HOST_WITHOUT_COSIM = r'''
 import sys
 sys.meta_path[:] = [f for f in sys.meta_path if "__editable__" not in repr(f)]

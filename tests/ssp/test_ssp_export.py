@@ -54,6 +54,28 @@ def test_case1_lookup_round_trips_through_ssp_bit_for_bit(case1_export, tmp_path
     assert a["vessel.T"].std() > 0.5                                  # it does something
 
 
+@pytest.mark.slow
+def test_a_data_file_travels_in_the_archive(tmp_path, capsys):
+    """case1_moordyn: a live MoorDyn line (its line file) and a lookup table (its CSV),
+    both relative to the scenario; run back from the archive, the first 2 s give the
+    same bits."""
+    case = CASE1.parent / "case1_moordyn.yaml"
+    archive, back = tmp_path / "moordyn.ssp", tmp_path / "back.yaml"
+    assert main(["export", "ssp", str(case), "-o", str(archive), "--scenario", str(back)]) == 0
+    err = capsys.readouterr().err
+    with zipfile.ZipFile(archive) as z:
+        names = z.namelist()
+    for member in ("resources/data/mooring/fpso_line.txt",
+                   "resources/data/table/mooring_table_moordyn_1to70.csv"):
+        assert member in names and f"travels in the archive as {member}" in err
+    a = run_scenario(case, tmp_path / "native", until=2.0, plot=False)
+    b = run_scenario(back, tmp_path / "ssp", until=2.0, plot=False)
+    assert a["status"] == b["status"] == "completed", (a["error"], b["error"])
+    ra, rb = read_recording(tmp_path / "native"), read_recording(tmp_path / "ssp")
+    assert list(ra.columns) == list(rb.columns) and len(ra) == 2001
+    assert (ra.to_numpy() == rb.to_numpy()).all()
+
+
 def test_what_ssp_cannot_carry_is_a_located_note(case1_export):
     _, _, notes = case1_export
     for key in ("safety", "record", "expect", "plot"):
