@@ -3,6 +3,7 @@ one pythonfmu FMU (``cosim fmu export``: the same class and compiled kernels) in
 archive, so the shipped main job round-trips bit for bit; libcosim runs the archive."""
 
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,7 +14,7 @@ from cosim.errors import UserError
 from cosim.observers import read_recording
 from cosim.scenario import run_scenario
 from cosim.ssp import scenario_data
-from cosim.ssp_export import export_ssp
+from cosim.ssp_export import companion_scenario, export_ssp
 from ssp_testdata import CASE1, line_of
 from libcosim_runs import run_libcosim
 
@@ -54,25 +55,52 @@ def test_case1_lookup_round_trips_through_ssp_bit_for_bit(case1_export, tmp_path
     assert a["vessel.T"].std() > 0.5                                  # it does something
 
 
-@pytest.mark.slow
 def test_a_data_file_travels_in_the_archive(tmp_path, capsys):
     """case1_moordyn: a live MoorDyn line (its line file) and a lookup table (its CSV),
-    both relative to the scenario; run back from the archive, the first 2 s give the
-    same bits."""
+    both relative to the scenario, go into the archive (its run back is in
+    test_every_shipped_scenario_round_trips)."""
     case = CASE1.parent / "case1_moordyn.yaml"
-    archive, back = tmp_path / "moordyn.ssp", tmp_path / "back.yaml"
-    assert main(["export", "ssp", str(case), "-o", str(archive), "--scenario", str(back)]) == 0
+    archive = tmp_path / "moordyn.ssp"
+    assert main(["export", "ssp", str(case), "-o", str(archive)]) == 0
     err = capsys.readouterr().err
     with zipfile.ZipFile(archive) as z:
         names = z.namelist()
-    for member in ("resources/data/mooring/fpso_line.txt",
-                   "resources/data/table/mooring_table_moordyn_1to70.csv"):
-        assert member in names and f"travels in the archive as {member}" in err
-    a = run_scenario(case, tmp_path / "native", until=2.0, plot=False)
-    b = run_scenario(back, tmp_path / "ssp", until=2.0, plot=False)
+        line = z.read("resources/data/mooring/fpso_line.txt")
+    assert line == (CASE1.parent / "mooring" / "fpso_line.txt").read_bytes()
+    for member, key in (("resources/data/mooring/fpso_line.txt", "mooring"),
+                        ("resources/data/table/mooring_table_moordyn_1to70.csv", "table")):
+        assert member in names
+        assert (f"{case}:{line_of(case, f'  {key}:') + 2}: components.{key}.parameters.file: "
+                f"{Path(member).name} travels in the archive as {member}") in err
+    assert scenario_data(archive)["components"]["mooring"]["parameters"]["file"].endswith(
+        "/resources/data/mooring/fpso_line.txt")
+
+
+SHIPPED = sorted(p.stem for p in CASE1.parent.glob("*.yaml") if p != CASE1)  # CASE1: above
+REFUSED = {"case1_100hz": "observer", "case2_100hz": "observer", "case1_hil": "rig"}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", SHIPPED)
+def test_every_shipped_scenario_round_trips(name, tmp_path):
+    """Each shipped scenario exported with its companion and run back for its first
+    0.5 s gives the same bits; the three with a sampled component or a device are
+    refused, located at that component."""
+    case = CASE1.parent / f"{name}.yaml"
+    archive = tmp_path / f"{name}.ssp"
+    if name in REFUSED:
+        with pytest.raises(UserError) as e:
+            export_ssp(case, archive)
+        assert e.value.where.endswith(f"components.{REFUSED[name]}")
+        assert "have no SSP form" in e.value.message
+        return
+    export_ssp(case, archive)
+    back = companion_scenario(case, archive, tmp_path / "back.yaml")
+    a = run_scenario(case, tmp_path / "native", until=0.5, plot=False)
+    b = run_scenario(back, tmp_path / "ssp", until=0.5, plot=False)
     assert a["status"] == b["status"] == "completed", (a["error"], b["error"])
     ra, rb = read_recording(tmp_path / "native"), read_recording(tmp_path / "ssp")
-    assert list(ra.columns) == list(rb.columns) and len(ra) == 2001
+    assert list(ra.columns) == list(rb.columns) and len(ra) > 1
     assert (ra.to_numpy() == rb.to_numpy()).all()
 
 
