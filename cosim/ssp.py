@@ -4,7 +4,8 @@ The Modelica Association's System Structure and Parameterization 1.0: FMU
 components, connections (optionally through an ``ssc:LinearTransformation``,
 ``end = factor * start + offset``), parameter sets (``ssv:ParameterSet`` inline or
 in an ``.ssv`` file) as start values, ``ssd:DefaultExperiment`` start/stop time and
-the OSP annotation ``osp:FixedStepAlgorithm baseStepSize`` (s) as the step, and
+the OSP annotation ``osp:FixedStepAlgorithm baseStepSize`` (s) as the step, a
+component's ``osp:StepSizeHint`` as its own step (and cosim's sampling annotation), and
 units: ``ssd:Units`` (``SI = factor * value + offset``), connector units converted on
 a connection before its transformation (unless ``suppressUnitConversion``) and
 parameter values in a unit converted to the FMU variable's unit. Nested systems are
@@ -321,8 +322,11 @@ def _component(el: Element, base: Path, units: dict[str, Unit]) -> tuple[str, di
     fmu, variables = fmu_variables(el, base / el.require("source"), el.require("source"))
     params: dict[str, object] = {}
     connectors: dict[str, Unit | None] = {}
-    for c in el.only({"ssd:Connectors", "ssd:ParameterBindings"}):
-        if c.tag == "ssd:Connectors":
+    timing: dict[str, object] = {}
+    for c in el.only({"ssd:Connectors", "ssd:ParameterBindings", "ssd:Annotations"}):
+        if c.tag == "ssd:Annotations":
+            timing.update(_component_annotations(c))
+        elif c.tag == "ssd:Connectors":
             for con in c.only({"ssd:Connector"}):
                 cname = con.require("name")
                 if cname not in variables:
@@ -346,8 +350,29 @@ def _component(el: Element, base: Path, units: dict[str, Unit]) -> tuple[str, di
                                          where)
     from .scenario.builder import _resolve_paths
     params = _resolve_paths(params, base)       # data files are relative to the .ssd
-    return name, {"fmu": str(fmu), "parameters": params, "_connectors": connectors,
-                  "_variables": variables}
+    return name, {"fmu": str(fmu), "parameters": params, **timing,
+                  "_connectors": connectors, "_variables": variables}
+
+
+def _component_annotations(el: Element) -> dict[str, object]:
+    """``step`` from the OSP ``osp:StepSizeHint value`` (s), ``sampled`` and
+    ``computation_delay`` from cosim's ``cosim:Component`` annotation."""
+    out: dict[str, object] = {}
+    for a in el.only({"ssc:Annotation"}):
+        kind = a.attrib.get("type")
+        if kind == OSP_ANNOTATION:
+            for hint in a.only({"osp:StepSizeHint"}):
+                out["step"] = hint.number("value")
+        elif kind == COSIM_ANNOTATION:
+            for m in a.only({"cosim:Component"}):
+                out["sampled"] = m.attrib.get("sampled", "false") == "true"
+                if "computationDelay" in m.attrib:
+                    d = m.attrib["computationDelay"]
+                    out["computation_delay"] = d if d == "sample" else m.number(
+                        "computationDelay")
+        else:
+            raise a.unsupported(f"annotation type '{kind}'")
+    return out
 
 
 SEP = "__"      # a nested system's component: system__component (names are identifiers)

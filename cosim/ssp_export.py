@@ -9,7 +9,8 @@ pythonfmu FMU; built once per type, parameters are start values). One
 connection (gain/offset as an ``ssc:LinearTransformation``), start/stop as
 ``ssd:DefaultExperiment``, base_step as the OSP annotation libcosim reads, and
 cosim's algorithm and order (when not Jacobi) as an ``org.cosim`` annotation that
-:mod:`cosim.ssp` reads back. What SSP has no form for (events, expectations,
+:mod:`cosim.ssp` reads back; a component's own step as the OSP step size hint, its
+sampling as an ``org.cosim`` component annotation. What SSP has no form for (events, expectations,
 recording, plots, safety, real time) is listed in the returned notes, each at its
 line, and :func:`companion_scenario` keeps it in a scenario that runs the archive.
 """
@@ -123,6 +124,23 @@ class _Fmus:
         return self._add("type:" + type_name, type_name, make)
 
 
+def _component_annotations(c) -> list[str]:
+    """A component's own step as the OSP step size hint (libcosim reads it), sampling
+    as cosim's annotation (:mod:`cosim.ssp` reads both back)."""
+    if c.step is None and not c.sampled:
+        return []
+    out = ["        <ssd:Annotations>"]
+    if c.step is not None:
+        out += ['          <ssc:Annotation type="com.opensimulationplatform">'
+                f'<osp:StepSizeHint value="{c.step!r}"/></ssc:Annotation>']
+    if c.sampled:
+        delay = "" if c.computation_delay is None else \
+            f" computationDelay={quoteattr(str(c.computation_delay))}"
+        out += ['          <ssc:Annotation type="org.cosim">'
+                f'<cosim:Component sampled="true"{delay}/></ssc:Annotation>']
+    return out + ["        </ssd:Annotations>"]
+
+
 def _notes(src) -> list[str]:
     """A located note for each top-level scenario key the archive does not carry."""
     keys = [k[0] for k in src.lines if len(k) == 1 and k[0] not in CARRIED]
@@ -157,9 +175,13 @@ def export_ssp(scenario_path: str | Path, output: str | Path) -> list[str]:
     with tempfile.TemporaryDirectory(prefix="cosim_ssp_export_") as tmp:
         fmus = _Fmus(Path(tmp))
         for name, c in sc.components.items():
-            if c.step is not None or c.sampled or c.remote or c.proxy:
-                raise UserError("step, sampled, remote and proxy have no SSP form",
-                                src.where("components", name))
+            if c.remote or c.proxy:
+                raise UserError("remote and proxy components have no SSP form (a system "
+                                "file holds the models themselves)", src.where("components", name))
+            if c.sampled:
+                notes.append(f"{src.where('components', name, 'sampled')}: other tools see "
+                             "only the step hint; sampling (sample and hold, computation "
+                             "delay) is cosim's, read back from the org.cosim annotation")
             if c.fmu is None:
                 member = fmus.native(c.type, src.where("components", name, "type"))
             else:
@@ -201,6 +223,7 @@ def export_ssp(scenario_path: str | Path, output: str | Path) -> list[str]:
                 lines += ["            </ssv:Parameters>", "          </ssv:ParameterSet>",
                           "        </ssd:ParameterValues></ssd:ParameterBinding>"
                           "</ssd:ParameterBindings>"]
+            lines += _component_annotations(c)
             lines.append("      </ssd:Component>")
         lines += ["    </ssd:Elements>", "    <ssd:Connections>"]
         for i, item in enumerate(sc.connections):

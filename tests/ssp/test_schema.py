@@ -39,8 +39,8 @@ class Switch(NativeComponent):
 
 def test_an_export_with_every_feature_cosim_writes_is_valid(tmp_path, monkeypatch):
     """Real, Integer, Boolean and String parameters (a user type ``module:Class``
-    among the exported ones), a linear transformation, a description and the
-    org.cosim master annotation."""
+    among the exported ones), a linear transformation, a description, the org.cosim
+    master annotation and a component's step hint and sampling annotations."""
     (tmp_path / "ssp_switch.py").write_text(SWITCH)
     monkeypatch.syspath_prepend(str(tmp_path))
     sc = {"name": "all_features", "description": "a <described> & quoted \"system\"",
@@ -53,7 +53,9 @@ def test_an_export_with_every_feature_cosim_writes_is_valid(tmp_path, monkeypatc
                          "sw": {"type": "ssp_switch:Switch", "parameters": {"on": False}},
                          "w": {"fmu": str(ROOT / "fmus/build/motor_winch.fmu"),
                                "parameters": {"parameter_set": "datasheet"}},
-                         "g": {"type": "gain", "parameters": {"k": -1e-300}}},
+                         "g": {"type": "gain", "parameters": {"k": -1e-300}},
+                         "slow": {"type": "gain", "step": 0.05, "sampled": True,
+                                  "computation_delay": "sample"}},
           "connections": [{"from": "ring.f_meas", "to": "g.u", "gain": 2.0, "offset": 0.5},
                           "g.y -> sw.u",
                           "ctrl.u -> w.u"]}
@@ -65,7 +67,8 @@ def test_an_export_with_every_feature_cosim_writes_is_valid(tmp_path, monkeypatc
     for text in ('<ssv:Integer value="3"/>', '<ssv:Boolean value="false"/>',
                  '<ssv:String value="datasheet"/>', '<ssv:Real value="7.0"/>',
                  '<ssv:Real value="1.0"/>',
-                 '<ssv:Real value="-1e-300"/>', 'factor="2.0" offset="0.5"', "<cosim:Master"):
+                 '<ssv:Real value="-1e-300"/>', 'factor="2.0" offset="0.5"', "<cosim:Master",
+                 '<osp:StepSizeHint value="0.05"/>', '<cosim:Component sampled="true"'):
         assert text in ssd
     assert check_file(tmp_path / "all.ssp") == []
 

@@ -77,22 +77,22 @@ def test_a_data_file_travels_in_the_archive(tmp_path, capsys):
 
 
 SHIPPED = sorted(p.stem for p in CASE1.parent.glob("*.yaml") if p != CASE1)  # CASE1: above
-REFUSED = {"case1_100hz": "observer", "case2_100hz": "observer", "case1_hil": "rig"}
+REFUSED = {"case1_hil": "rig"}      # a device behind a bridge
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", SHIPPED)
 def test_every_shipped_scenario_round_trips(name, tmp_path):
     """Each shipped scenario exported with its companion and run back for its first
-    0.5 s gives the same bits; the three with a sampled component or a device are
-    refused, located at that component."""
+    0.5 s gives the same bits (the 100 Hz ones with sampled components too); the
+    one with a device is refused, located at it."""
     case = CASE1.parent / f"{name}.yaml"
     archive = tmp_path / f"{name}.ssp"
     if name in REFUSED:
         with pytest.raises(UserError) as e:
             export_ssp(case, archive)
         assert e.value.where.endswith(f"components.{REFUSED[name]}")
-        assert "have no SSP form" in e.value.message
+        assert "remote and proxy components have no SSP form" in e.value.message
         return
     export_ssp(case, archive)
     back = companion_scenario(case, archive, tmp_path / "back.yaml")
@@ -175,11 +175,26 @@ def test_a_type_that_cannot_become_an_fmu_is_located(tmp_path, capsys):
     assert not (tmp_path / "x.ssp").exists()
 
 
-def test_a_component_with_its_own_step_is_refused(tmp_path):
+def test_a_component_step_and_sampling_are_annotations_read_back(tmp_path):
+    """A component's step as the OSP step size hint, sampling and the computation
+    delay as cosim's annotation; a remote component is refused."""
     sc = {"stop": 0.1, "base_step": 0.01,
-          "components": {"g": {"type": "gain", "step": 0.02}}}
+          "components": {"g": {"type": "gain", "step": 0.02},
+                         "s1": {"type": "gain", "step": 0.05, "sampled": True,
+                                "computation_delay": "sample"},
+                         "s2": {"type": "gain", "step": 0.05, "sampled": True,
+                                "computation_delay": 0.01}}}
     f = tmp_path / "step.yaml"
     f.write_text(yaml.safe_dump(sc, sort_keys=False))
+    export_ssp(f, tmp_path / "x.ssp")
+    comps = scenario_data(tmp_path / "x.ssp")["components"]
+    assert {n: {k: c.get(k) for k in ("step", "sampled", "computation_delay")}
+            for n, c in comps.items()} == {
+        "g": {"step": 0.02, "sampled": None, "computation_delay": None},
+        "s1": {"step": 0.05, "sampled": True, "computation_delay": "sample"},
+        "s2": {"step": 0.05, "sampled": True, "computation_delay": 0.01}}
+    sc["components"]["g"]["remote"] = True
+    f.write_text(yaml.safe_dump(sc, sort_keys=False))
     with pytest.raises(UserError) as e:
-        export_ssp(f, tmp_path / "x.ssp")
-    assert "no SSP form" in e.value.message and e.value.where.endswith("components.g")
+        export_ssp(f, tmp_path / "y.ssp")
+    assert "have no SSP form" in e.value.message and e.value.where.endswith("components.g")
