@@ -29,6 +29,7 @@ from pathlib import Path
 from xml.parsers import expat
 
 from .errors import UserError
+from .ssp_units import Unit, connection_conversion, converted, fmu_unit, unit_of, units_of
 
 NS = {"http://ssp-standard.org/SSP1/SystemStructureDescription": "ssd",
       "http://ssp-standard.org/SSP1/SystemStructureCommon": "ssc",
@@ -151,7 +152,7 @@ def _remove_archives() -> None:
         shutil.rmtree(d, ignore_errors=True)
 
 
-def _parameter_set(el: Element, units: dict[str, "Unit"]) -> dict[str, tuple]:
+def _parameter_set(el: Element, units: dict[str, Unit]) -> dict[str, tuple]:
     """name -> (value, where, Unit of the value or None) of an ``ssv:ParameterSet``
     (a unit is one of the set's own ``ssv:Units``, else of ``units``)."""
     if el.tag != "ssv:ParameterSet":
@@ -161,7 +162,7 @@ def _parameter_set(el: Element, units: dict[str, "Unit"]) -> dict[str, tuple]:
         if part.tag == "ssc:Annotations":
             raise part.unsupported()
         if part.tag == "ssv:Units":
-            units = {**units, **_units(part)}
+            units = {**units, **units_of(part)}
     values: dict[str, tuple] = {}
     for params in (p for p in parts if p.tag == "ssv:Parameters"):
         for p in params.only({"ssv:Parameter"}):
@@ -170,86 +171,8 @@ def _parameter_set(el: Element, units: dict[str, "Unit"]) -> dict[str, tuple]:
                 raise UserError(f"parameter '{p.require('name')}' needs exactly one value",
                                 p.where)
             values[p.require("name")] = (typed_value(kinds[0], unit_ok=True), p.where,
-                                         _unit_of(kinds[0], units))
+                                         unit_of(kinds[0], units))
     return values
-
-
-@dataclass(frozen=True)
-class Unit:
-    """An SSP unit: ``SI = factor * value + offset``; ``dims`` the exponents of
-    kg, m, s, A, K, mol, cd, rad (``ssc:BaseUnit``)."""
-    name: str
-    dims: tuple
-    factor: float
-    offset: float
-
-    def same(self, other: "Unit") -> bool:
-        """Whether both are one unit (to round-off in the factors)."""
-        gain, offset = self.to(other)
-        return self.dims == other.dims and abs(gain - 1.0) < 1e-12 and abs(offset) < 1e-9
-
-    def to(self, other: "Unit") -> tuple[float, float]:
-        """(gain, offset): ``value_other = gain * value_self + offset``."""
-        return self.factor / other.factor, (self.offset - other.offset) / other.factor
-
-
-_BASES = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
-
-
-def _units(el: Element) -> dict[str, Unit]:
-    """The ``ssc:Unit`` definitions of an ``ssd:Units``/``ssv:Units`` element."""
-    out = {}
-    for u in el.only({"ssc:Unit"}):
-        base = u.only({"ssc:BaseUnit"})
-        if len(base) != 1:
-            raise UserError(f"unit '{u.require('name')}' needs one <ssc:BaseUnit>", u.where)
-        b = base[0]
-        try:
-            dims = tuple(int(b.attrib.get(d, "0")) for d in _BASES)
-        except ValueError:
-            raise UserError("a base unit exponent is not a whole number", b.where) from None
-        out[u.require("name")] = Unit(u.attrib["name"], dims, b.number("factor", 1.0),
-                                      b.number("offset", 0.0))
-    return out
-
-
-def _unit_of(t: Element, units: dict[str, Unit]) -> Unit | None:
-    """The defined unit an element's ``unit`` attribute names (None without one)."""
-    name = t.attrib.get("unit")
-    if name is None:
-        return None
-    if name not in units:
-        raise UserError(f"unit '{name}' is not defined in the file's <Units>", t.where)
-    return units[name]
-
-
-def fmu_unit(text: str) -> Unit | None:
-    """An FMU variable's unit string as cosim reads it (cosim.units), None if empty or
-    unreadable."""
-    from . import units
-    if not text:
-        return None
-    try:
-        d, f, o = units.parse(text)
-    except units.UnitError:
-        return None
-    m, kg, s, a, k, rad = d
-    return Unit(text, (kg, m, s, a, k, 0, 0, rad), f, o)
-
-
-def _converted(value, unit: Unit | None, fmu_text: str, what: str, where: str):
-    """``value`` given in SSP ``unit``, in the FMU variable's unit ``fmu_text``."""
-    if unit is None:
-        return value
-    target = fmu_unit(fmu_text)
-    if target is None:
-        raise UserError(f"{what} is given in '{unit.name}' but the FMU variable has no unit "
-                        f"cosim reads ('{fmu_text}'): give it in the FMU's unit", where)
-    if target.dims != unit.dims:
-        raise UserError(f"{what}: unit '{unit.name}' cannot be converted to the FMU "
-                        f"variable's unit '{fmu_text}' (other dimensions)", where)
-    gain, offset = unit.to(target)
-    return value if (gain, offset) == (1.0, 0.0) else gain * value + offset
 
 
 _KINDS = {"Real": float, "Integer": int, "String": str,
@@ -334,7 +257,7 @@ def _component(el: Element, base: Path, units: dict[str, Unit]) -> tuple[str, di
                                     con.where)
                 unit = None
                 for t in con.only({"ssc:Real", "ssc:Integer", "ssc:Boolean", "ssc:String"}):
-                    unit = _unit_of(t, units)
+                    unit = unit_of(t, units)
                     own = fmu_unit(variables[cname])
                     if unit is not None and variables[cname] and unit.name != variables[cname] \
                             and not (own is not None and own.same(unit)):
@@ -346,7 +269,7 @@ def _component(el: Element, base: Path, units: dict[str, Unit]) -> tuple[str, di
                 if key not in variables:
                     raise UserError(f"parameter '{key}': FMU '{el.attrib['source']}' has no "
                                     "such variable", where)
-                params[key] = _converted(value, unit, variables[key], f"parameter '{key}'",
+                params[key] = converted(value, unit, variables[key], f"parameter '{key}'",
                                          where)
     from .scenario.builder import _resolve_paths
     params = _resolve_paths(params, base)       # data files are relative to the .ssd
@@ -446,7 +369,7 @@ class _Flat:
             var = ".".join(parts[i:])
             spec = self.components.get(flat)
             if spec is not None and var in spec["_variables"]:
-                spec["parameters"][var] = _converted(v, unit, spec["_variables"][var],
+                spec["parameters"][var] = converted(v, unit, spec["_variables"][var],
                                                      f"parameter '{name}'", where)
                 return
         raise UserError(f"parameter '{name}': no component variable of that hierarchical "
@@ -507,39 +430,14 @@ class _Flat:
 
     def _connection(self, chain: list[_Hop]) -> dict:
         (_, sc, sv), (_, ec, ev) = chain[0].start, chain[-1].end
-        gain, offset = _unit_conversion((self.components[sc], sv), (self.components[ec], ev),
-                                        chain)
+        gain, offset = connection_conversion((self.components[sc], sv),
+                                             (self.components[ec], ev), chain)
         for h in chain:
             gain, offset = h.gain * gain, h.gain * offset + h.offset
         spec = {"from": f"{sc}.{sv}", "to": f"{ec}.{ev}"}
         if (gain, offset) != (1.0, 0.0):
             spec["gain"], spec["offset"] = gain, offset
         return spec
-
-
-def _unit_conversion(start: tuple, end: tuple, chain: list[_Hop]) -> tuple[float, float]:
-    """(gain, offset) of the unit conversion from ``start`` to ``end`` (each (spec,
-    variable)) beyond the one cosim makes itself between FMU variables that both declare
-    units (cosim.units)."""
-    fmu = [spec["_variables"][var] for spec, var in (start, end)]
-    cosim_converts = bool(fmu[0] and fmu[1] and fmu[0] != fmu[1])
-    suppressed = [h for h in chain if h.suppress]
-    if suppressed:
-        if cosim_converts:
-            raise suppressed[0].el.unsupported(
-                f"suppressUnitConversion between FMU units '{fmu[0]}' and '{fmu[1]}' "
-                "(cosim always converts between them)")
-        return 1.0, 0.0
-    if cosim_converts:
-        return 1.0, 0.0
-    su, eu = (spec["_connectors"].get(var) or fmu_unit(spec["_variables"][var])
-              for spec, var in (start, end))
-    if su is None or eu is None or su.same(eu):
-        return 1.0, 0.0
-    if su.dims != eu.dims:
-        raise UserError(f"unit '{su.name}' cannot be converted to '{eu.name}' "
-                        "(other dimensions)", chain[0].el.where)
-    return su.to(eu)
 
 
 def scenario_data(path: str | Path) -> dict:
@@ -561,7 +459,7 @@ def scenario_data(path: str | Path) -> dict:
             system = el
             continue
         if el.tag == "ssd:Units":
-            units = _units(el)
+            units = units_of(el)
             continue
         start = el.number("startTime", 0.0)
         stop = el.number("stopTime", -1.0)
