@@ -270,9 +270,9 @@ def with_system(data: dict, src: Source) -> dict:
     for key, (message, at) in missing.items():
         if key not in data:
             raise UserError(f"{message}, or give '{key}:' in the scenario", at)
-    merged = {**{k: system[k] for k in ("start", "stop", "base_step", "algorithm",
-                                        "extrapolation", "order", "init_iterations")
-                 if k in system}, **data}
+    merged = {**{k: system[k] for k in ("description", "start", "stop", "base_step",
+                                        "algorithm", "extrapolation", "order",
+                                        "init_iterations") if k in system}, **data}
     own = data.get("components") or {}
     if isinstance(own, dict):
         for name in own:

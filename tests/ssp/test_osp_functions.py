@@ -13,6 +13,7 @@ from cosim.errors import UserError
 from cosim.observers import read_recording
 from cosim.scenario import run_scenario
 from libcosim_runs import run_libcosim
+from ssp_testdata import line_of
 
 ROOT = Path(__file__).resolve().parents[2]
 LAG = ROOT / "fmus" / "build" / "lag.fmu"
@@ -66,10 +67,6 @@ def _system(folder: Path, simulators: str, connections: str, functions: str = ""
 </OspSystemStructure>
 """)
     return path
-
-
-def _line_of(path: Path, text: str) -> int:
-    return next(i + 1 for i, line in enumerate(path.read_text().splitlines()) if text in line)
 
 
 def _cosim(path, out, *extra):
@@ -148,7 +145,7 @@ def test_a_bad_function_is_located(functions_system, old, new, line_text, messag
     with pytest.raises(UserError) as e:
         run_scenario(functions_system, None, plot=False)
     assert message in e.value.message
-    assert e.value.where == f"{functions_system}:{_line_of(functions_system, line_text)}"
+    assert e.value.where == f"{functions_system}:{line_of(functions_system, line_text)}"
 
 
 def test_an_unconnected_function_signal_is_located_at_the_function(functions_system):
@@ -158,7 +155,7 @@ def test_an_unconnected_function_signal_is_located_at_the_function(functions_sys
     with pytest.raises(UserError) as e:
         run_scenario(functions_system, None, plot=False)
     assert e.value.message == "function 'total': no connection to in[1]"
-    assert e.value.where == f"{functions_system}:{_line_of(functions_system, '<Sum')}"
+    assert e.value.where == f"{functions_system}:{line_of(functions_system, '<Sum')}"
 
 
 BOND = """    <VariableGroupConnection>
@@ -206,7 +203,7 @@ def test_a_group_needs_the_model_description_and_its_variables(tmp_path):
     with pytest.raises(UserError) as e:
         run_scenario(path, None, plot=False, stop=0.1)
     assert e.value.message == "FMU 'lag.fmu' has no variable 'w'"
-    line = _line_of(md, 'ref="w"')
+    line = line_of(md, 'ref="w"')
     assert e.value.where == f"{md}:{line}"
     md.unlink()
     with pytest.raises(UserError) as e:
@@ -243,7 +240,7 @@ def test_ecco_runs_fixed_step_with_a_warning_and_a_step_is_rounded_down(tmp_path
     s = run_scenario(path, tmp_path / "out", plot=False)
     assert s["status"] == "completed"
     warned = [r.getMessage() for r in caplog.records if r.name == "cosim.osp"]
-    assert f"{path}:{_line_of(path, '<Algorithm>')}: algorithm ecco (adaptive step) is not " \
+    assert f"{path}:{line_of(path, '<Algorithm>')}: algorithm ecco (adaptive step) is not " \
            "implemented: running fixed-step Jacobi at BaseStepSize 0.001 s" in warned
     assert any("stepSize 0.0025 s is not a multiple of BaseStepSize; it steps every 2 base "
                "steps (0.002 s)" in w for w in warned)

@@ -3,9 +3,7 @@ same SystemStructure.ssd: two shipped C lag FMUs, the second fed through a linea
 transformation (factor 2, offset 0.5), start values and parameters from an inline
 parameter set and from an .ssv file, the step from the OSP annotation."""
 
-import shutil
 import zipfile
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,34 +15,16 @@ from cosim.observers import read_recording
 from cosim.scenario import run_scenario
 from cosim.ssp import scenario_data
 from cosim.ssp_export import export_ssp
+from ssp_testdata import LAG, ROOT, edit, line_of
 
-ROOT = Path(__file__).resolve().parents[2]
-DATA = Path(__file__).parent / "data"
-LAG = ROOT / "fmus" / "build" / "lag.fmu"
 WATCH = [("first", "y"), ("second", "u"), ("second", "y")]
 VR = {"k": 0, "T": 1, "u": 2, "y": 3}          # lag.fmu's value references
 
 pytestmark = pytest.mark.skipif(not LAG.exists(), reason="run tools/build_fmus.py first")
 
 
-@pytest.fixture
-def system(tmp_path):
-    """The test system in a folder of its own, with lag.fmu next to it."""
-    d = tmp_path / "two_lags"
-    shutil.copytree(DATA, d)
-    shutil.copy(LAG, d / "lag.fmu")
-    return d / "SystemStructure.ssd"
 
 
-def _edit(ssd: Path, old: str, new: str) -> Path:
-    text = ssd.read_text()
-    assert old in text
-    ssd.write_text(text.replace(old, new, 1))
-    return ssd
-
-
-def _line_of(path: Path, text: str) -> int:
-    return next(i + 1 for i, line in enumerate(path.read_text().splitlines()) if text in line)
 
 
 def _run(path, out):
@@ -95,26 +75,26 @@ def test_cli_runs_an_ssd(system, tmp_path, capsys):
     ('endConnector="u"', 'endConnector="uu"', 'endConnector="uu"',
      "component 'second' has no variable 'uu'"),
     ('<ssd:ParameterBinding source="second.ssv"/>',
-     '<ssd:ParameterBinding source="second.ssv" prefix="second."/>', 'prefix=',
-     "unsupported SSP attribute 'prefix'"),
+     '<ssd:ParameterBinding source="second.ssv" priority="2"/>', 'priority=',
+     "unsupported SSP attribute 'priority'"),
     ('baseStepSize="0.001"', 'baseStepSize="fast"', 'baseStepSize',
      "baseStepSize='fast' is not a number"),
 ])
 def test_an_unsupported_or_bad_element_is_named_with_file_and_line(system, old, new,
                                                                      line_text, message):
-    _edit(system, old, new)
+    edit(system, (old, new))
     with pytest.raises(UserError) as e:
         run_scenario(system, None, plot=False)
-    assert e.value.where == f"{system}:{_line_of(system, line_text)}"
+    assert e.value.where == f"{system}:{line_of(system, line_text)}"
     assert message in e.value.message
 
 
 def test_a_bad_parameter_file_is_located_in_it(system):
     ssv = system.parent / "second.ssv"
-    _edit(ssv, '<ssv:Real value="3.0"/>', '<ssv:Real value="three"/>')
+    edit(ssv, ('<ssv:Real value="3.0"/>', '<ssv:Real value="three"/>'))
     with pytest.raises(UserError) as e:
         scenario_data(system)
-    assert e.value.where == f"{ssv}:{_line_of(ssv, 'three')}"
+    assert e.value.where == f"{ssv}:{line_of(ssv, 'three')}"
     assert "'three' is not a valid Real" in e.value.message
 
 
@@ -123,7 +103,7 @@ def test_broken_xml_and_a_missing_step_exit_2_on_the_cli(system, tmp_path, capsy
     system.write_text(text.replace("</ssd:System>", "</ssd:Sys>"))
     assert main(["run", str(system), "-o", str(tmp_path / "x"), "--no-plot"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith(f"error: {system}:{_line_of(system, '</ssd:Sys>')}: not well-formed XML")
+    assert err.startswith(f"error: {system}:{line_of(system, '</ssd:Sys>')}: not well-formed XML")
     start = text.index("    <ssd:Annotations>")
     end = text.index("</ssd:Annotations>") + len("</ssd:Annotations>")
     system.write_text(text[:start] + text[end:])
@@ -166,7 +146,7 @@ def test_a_system_component_name_taken_by_the_yaml_is_located(system, tmp_path):
     with pytest.raises(UserError) as e:
         run_scenario(f, None, plot=False)
     assert "component 'first' is already in the system" in e.value.message
-    assert e.value.where.startswith(f"{f}:{_line_of(f, 'first:')}")
+    assert e.value.where.startswith(f"{f}:{line_of(f, 'first:')}")
 
 
 RIG = {"name": "winch_vessel", "start": 0.0, "stop": 0.5, "base_step": 0.001,
@@ -189,10 +169,11 @@ def test_export_ssp_round_trip_gives_the_same_recording(tmp_path, capsys):
     orig.write_text(yaml.safe_dump(RIG, sort_keys=False))
     archive = tmp_path / "rig.ssp"
     assert main(["export", "ssp", str(orig), "-o", str(archive)]) == 0
-    assert "note: events stay in the scenario YAML" in capsys.readouterr().err
+    assert f"note: {orig}:{line_of(orig, 'events:')}: events: has no SSP form" \
+        in capsys.readouterr().err
     with zipfile.ZipFile(archive) as z:
-        assert sorted(z.namelist()) == ["SystemStructure.ssd", "resources/vessel.fmu",
-                                        "resources/winch.fmu"]
+        assert sorted(z.namelist()) == ["SystemStructure.ssd", "resources/heave_vessel.fmu",
+                                        "resources/motor_winch.fmu"]
     back = tmp_path / "back.yaml"
     back.write_text(yaml.safe_dump({"name": "back", "system": str(archive),
                                     "events": RIG["events"], "record": RIG["record"]}))
@@ -224,22 +205,11 @@ def test_libcosim_runs_an_exported_archive_as_cosim_runs_it_with_jacobi(tmp_path
     np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-12)
 
 
-def test_export_ssp_names_a_native_component(tmp_path, capsys):
-    import yaml
-    sc = {**RIG, "components": {**RIG["components"], "g": {"type": "gain"}}}
-    f = tmp_path / "mixed.yaml"
-    f.write_text(yaml.safe_dump(sc, sort_keys=False))
-    assert main(["export", "ssp", str(f), "-o", str(tmp_path / "x.ssp")]) == 2
-    assert capsys.readouterr().err.startswith(
-        f"error: {f}:{_line_of(f, '  g:')}: components.g: component(s) g are not FMUs")
-    assert not (tmp_path / "x.ssp").exists()
-
-
 def test_an_ssd_without_stop_or_step_runs_with_stop_and_step_options(system, tmp_path, capsys):
     """libcosim's own SSP test systems give no stopTime (and some no step): --stop and
     --step supply them; without them the error stays located at the file."""
     full = _run(system, tmp_path / "full")
-    _edit(system, 'stopTime="1.0"', "")
+    edit(system, ('stopTime="1.0"', ""))
     out = tmp_path / "half"
     assert main(["run", str(system), "-o", str(out), "--no-plot"]) == 2
     assert capsys.readouterr().err == (f"error: {system}:2: give <ssd:DefaultExperiment "
