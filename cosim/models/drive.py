@@ -44,6 +44,8 @@ from __future__ import annotations
 
 import math
 
+from . import kernels   # bound at import: an FMU's reloaded copy never mixes cffi instances
+
 RPM = 2.0 * math.pi / 60.0     # rad/s per rpm
 INTEGRATORS = ("exact", "rk4")
 
@@ -165,8 +167,7 @@ def resolve_motor_parameters(comp) -> None:
 def motor_params(comp):
     """The resolved motor/drive parameters of ``comp`` as the kernel's
     ``cosim_motor_params`` struct."""
-    from .kernels import struct
-    return struct("cosim_motor_params", {k: float(getattr(comp, k)) for k in PARAMS_STRUCT})
+    return kernels.struct("cosim_motor_params", {k: float(getattr(comp, k)) for k in PARAMS_STRUCT})
 
 
 #: fields of the C struct cosim_motor_params
