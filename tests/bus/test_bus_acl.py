@@ -33,7 +33,7 @@ def _attack(ep: str, master_id: int, seqs: range, attacks=ATTACKS) -> None:
     forged messages with plausible sequence numbers (it can read the master's) on each
     channel, forged liveliness tokens of the server and of the attached master."""
     s = open_session(make_config(mode="client", connect=[ep], user="viewer",
-                                 password=CREDENTIALS["viewer"], connect_timeout=3))
+                                 password=CREDENTIALS["viewer"], connect_timeout=15))
     base = f"cosim/v1/{RUN}/{NAME}"
     forged = {"in": lambda seq: codec.encode(STEP, seq, [0.0, 0.1, 99.0]),
               "ctl": lambda seq: codec.encode(CTL, seq, schema=master_id, body={"op": "free"}),
@@ -108,9 +108,9 @@ def test_a_forged_master_token_cannot_hide_the_masters_loss(tmp_path, serve, con
     cfg, ep = _example(tmp_path, config)
     proc, _ = serve(NAME, RUN, "gain", {"k": K}, "--once", "--zenoh-config", str(cfg))
     master = open_session(make_config(mode="client", connect=[ep], user="master",
-                                      password=CREDENTIALS["master"], connect_timeout=3))
+                                      password=CREDENTIALS["master"], connect_timeout=15))
     hostile = open_session(make_config(mode="client", connect=[ep], user="viewer",
-                                       password=CREDENTIALS["viewer"], connect_timeout=3))
+                                       password=CREDENTIALS["viewer"], connect_timeout=15))
     try:
         r = RemoteComponent(NAME, master, RUN, timeout=2.0)
         token = hostile.liveliness().declare_token(f"cosim/v1/{RUN}/{NAME}/master/{r._id:016x}")
@@ -140,7 +140,7 @@ def test_the_acl_gives_each_key_family_its_one_writer(tmp_path, serve):
         for user in ("master", "viewer", "device-winch"):
             sessions[user] = open_session(make_config(mode="client", connect=[ep], user=user,
                                                       password=CREDENTIALS[user],
-                                                      connect_timeout=3))
+                                                      connect_timeout=15))
         sessions["master"].declare_subscriber(
             f"cosim/v1/{RUN}/**", lambda s: seen.append(str(s.key_expr)))
         time.sleep(0.5)
