@@ -124,6 +124,8 @@ class Replay:
         d, step, k, dt = self.k.d, self.step, self.k, self.dt
         d.x = self.x0
         d.n_steps = d.n_events = d.n_pieces = d.n_fallback = 0.0
+        if hasattr(d, "n_sliding"):
+            d.n_sliding = 0.0
         clock = time.thread_time
         t0 = clock()
         for args in self.log:
@@ -137,6 +139,8 @@ class Replay:
                  "pieces_per_step": round(d.n_pieces / n, 1),
                  "switches_per_step": round(d.n_events / n, 2),
                  "rk4_fallback_steps": int(d.n_fallback)}
+        if hasattr(d, "n_sliding"):        # revisions before the statistic lack it
+            stats["switches_with_sliding_condition"] = int(d.n_sliding)
         d.x = self.x0
         for args in self.log:
             self.step(self.k, *args, self.dt)

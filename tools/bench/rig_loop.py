@@ -17,7 +17,10 @@ parameter set (``--parameter-set datasheet,identified``; ``scenario`` keeps the
 scenario's), so they are measured side by side in one process.  ``drive_kernel``: the
 kernel statistics of each drive component in the master run - limit switches located
 per step, pieces (exact propagations tried) per step, steps finished by the RK4
-fallback, step tables built at initialization (``prepare_step``) and while stepping
+fallback, located switches at which Filippov's sliding condition held (both
+neighbouring fields pointing into the switching surface; 0: every switch of the
+current-limit cycle is a transversal crossing, so there is no sliding motion to take
+instead), step tables built at initialization (``prepare_step``) and while stepping
 (0: no matrix exponential in any do_step).
 ``master_us_per_step`` / ``direct_us_per_step``: wall time per macro step of the two loops;
 their difference is the master's bookkeeping, the direct loop's rest (beyond the
@@ -85,6 +88,7 @@ def run_master(path, seconds, parameter_set, integrator=None):
         stats[name] = {"switches_per_step": round(d.n_events / n, 2),
                        "pieces_per_step": round(d.n_pieces / n, 1),
                        "rk4_fallback_steps": int(d.n_fallback),
+                       "switches_with_sliding_condition": int(d.n_sliding),
                        "tables_built_at_initialization": int(tables[name]),
                        "tables_built_while_stepping": int(d.n_tables - tables[name])}
     return seconds / res.wall_time, seconds / cpu, res.steps, stats, init_ms

@@ -50,6 +50,12 @@
 
 #define RPM (2.0 * 3.14159265358979323846 / 60.0)
 #define J_LEV 10
+/* a diagnostic called once per switch: kept out of the walk's inlined code */
+#if defined(__GNUC__)
+#define NOINLINE __attribute__((noinline))
+#else
+#define NOINLINE
+#endif
 
 void cosim_drive_setup(cosim_drive *d, const cosim_motor_params *p, double J, double kT,
                        int exact) {
@@ -357,6 +363,33 @@ static double crossing_fraction(const cosim_drive *d, int mode, const double *yl
     return phi <= 1.0 ? phi : 0.5;
 }
 
+/* Filippov's sliding condition at a switch between modes a and b with fields fa, fb at
+ * the switch state: 1 if one is a limited mode with the PI integrator frozen (uk 1..4,
+ * fz 1) and the other the PI mode of the same target-speed mode, and both fields point
+ * into their switching surface s = sg (r x - threshold) = 0 (r: ua_pi for the supply
+ * limit, ua_pi - K_E w for the current limit; sg = +1 for the upper limits, -1 for the
+ * lower; the limited side is s > 0):  sg r.F_L < 0 < sg r.F_PI.  The two fields differ
+ * on the surface only in dxi/dt (by e, i.e. sg r.(F_PI - F_L) = ki |e|), so the
+ * condition needs |r.F_L| < ki |e|; where it holds the exact solution slides (the walk
+ * then switches at every unit up to the RK4 fallback); where it fails the crossing is
+ * transversal and the switches are those of a genuine limit cycle. */
+static NOINLINE int sliding_condition(const cosim_drive *d, int a, int b, const double *fa,
+                                      const double *fb) {
+    const double *c = d->c, *fl = fa, *fu = fb;
+    double a_q, w_coef, gl, gu, sg;
+    int uk;
+    if (a % 5 == 0) { int t = a; a = b; b = t; fl = fb; fu = fa; }
+    uk = a % 5;
+    if (uk == 0 || (a / 5) % 2 != 1 || b != 10 * (a / 10)) return 0;
+    /* the row r of switch_rows: r = (kp a, ki, 0, -kp [- K_E], 0) */
+    a_q = a / 10 == 0 ? c[6] * c[3] * (1.0 - c[2]) * c[5] : 0.0;
+    w_coef = uk <= 2 ? -c[6] : -c[6] - c[11];
+    gl = a_q * fl[0] + c[7] * fl[1] + w_coef * fl[3];
+    gu = a_q * fu[0] + c[7] * fu[1] + w_coef * fu[3];
+    sg = uk % 2 ? 1.0 : -1.0;
+    return sg * gl < 0.0 && sg * gu > 0.0;
+}
+
 /* grid intervals per step of dt */
 static int grid_intervals(const cosim_drive *d, double dt) {
     int n = (int)ceil(dt / d->max_substep - 1e-9);
@@ -483,6 +516,7 @@ void cosim_drive_step(cosim_drive *d, double u_in, double T0, const double *g, d
             mode_rhs(d, m2, d->x, u_in, T0, g, fn);
             for (j = 0; j < 5; j++)
                 d->x[j] += 0.5 * len * ((fn[j] - fo[j]) + (sn[j] - so[j]));
+            d->n_sliding += sliding_condition(d, mode, m2, so, sn);
         }
         mode = m2;
         slot = tables(d, mode);

@@ -29,6 +29,10 @@ typedef struct {
     int exact;                /* 1: exact piecewise-linear step, 0: RK4 substeps */
     double x[5];              /* q, xi, theta, w, i */
     double n_steps, n_events, n_fallback, n_pieces, n_tables;   /* statistics */
+    /* located switches between a limited mode with the integrator frozen and the PI
+     * mode at which Filippov's sliding condition held (both fields point into the
+     * switching surface): see sliding_condition in drive.c */
+    double n_sliding;
     double grid_dt;           /* step size the tables are for (0: none) */
     int grid_n;               /* grid intervals per step */
     int built[30];            /* 1 if the mode's tables are built for grid_dt */
