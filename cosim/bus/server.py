@@ -3,8 +3,9 @@
 The server answers on the keys of :mod:`cosim.bus.keys`: CTL messages
 (lifecycle, see :data:`cosim.bus.protocol.OPS`) get a REPLY or ERROR on
 ``state``; a STEP on ``in`` is answered with OUTPUTS (or ERROR) on ``out``.
-STEPs are served on a thread blocked in Zenoh's channel, CTL in Zenoh's
-callback, one at a time. Every message from the master carries the next
+STEPs and CTL are served in Zenoh's callbacks, one at a time (a STEP thread
+blocked in Zenoh's channel costs one more thread wake-up per exchange; it stays as
+the measured alternative, ``COSIM_SERVE_STEP_THREAD=1``). Every message from the master carries the next
 sequence number; a gap or a
 repeat is answered with an ERROR, never absorbed. One master at a time: a
 ``hello`` attaches it (its liveliness token ``.../master/<id>`` is watched) and
@@ -27,6 +28,9 @@ from ..errors import UserError
 from . import codec, keys
 from .codec import CTL, ERROR, OUTPUTS, REPLY, STEP, WAKE
 from .protocol import description_to_json, wire_schema, wire_variables
+
+#: ``1``: serve STEPs on a thread reading a Zenoh channel instead of in the callback
+STEP_THREAD_ENV = "COSIM_SERVE_STEP_THREAD"
 
 
 DEFAULT_LISTEN = "tcp/127.0.0.1:7447"   # without --listen/--connect/--zenoh-config
@@ -87,16 +91,22 @@ class Server:
                                                   congestion_control=zenoh.CongestionControl.BLOCK)
         self._pub_state = session.declare_publisher(key("state"), express=True,
                                                     congestion_control=zenoh.CongestionControl.BLOCK)
+        threaded = os.environ.get(STEP_THREAD_ENV, "0") == "1"
         self._subs = [
-            session.declare_subscriber(key("in")),   # a Zenoh channel, read by _step_loop
+            # STEPs: in Zenoh's callback (its receiving thread runs the step and puts the
+            # OUTPUTS), or a Zenoh channel read by _step_loop
+            session.declare_subscriber(key("in")) if threaded
+            else session.declare_subscriber(key("in"), self._on_step_sample),
             session.declare_subscriber(key("ctl"), self._on_ctl),
             session.liveliness().declare_subscriber(keys.master_token_key(run, name),
                                                     self._on_master),
         ]
         self._in_key = key("in")
-        self._stepper = threading.Thread(target=self._step_loop, args=(self._subs[0],),
-                                         daemon=True, name="cosim-serve-steps")
-        self._stepper.start()
+        self._stepper = None
+        if threaded:
+            self._stepper = threading.Thread(target=self._step_loop, args=(self._subs[0],),
+                                             daemon=True, name="cosim-serve-steps")
+            self._stepper.start()
         self._token = session.liveliness().declare_token(key("alive"))
 
     # ------------------------------------------------------------------
@@ -145,18 +155,26 @@ class Server:
 
     # ------------------------------------------------------------------
     def _step_loop(self, sub) -> None:
-        """STEPs are served on this thread, blocked in Zenoh (GIL released) in between."""
+        """STEPs served on this thread (``COSIM_SERVE_STEP_THREAD=1``), blocked in Zenoh
+        (GIL released) in between."""
         while not self.stopped.is_set():
             try:
                 data = sub.recv().payload.to_bytes()
             except Exception:  # noqa: BLE001 - the subscriber is gone: the server closes
                 break
-            if data == WAKE:
-                continue
-            try:
-                self._on_step(data)
-            except Exception as e:  # noqa: BLE001 - e.g. an output that is not a number
-                self._reply_failure(self._pub_out, data, e)
+            self._serve_step(data)
+
+    def _on_step_sample(self, sample: zenoh.Sample) -> None:
+        if not self.stopped.is_set():
+            self._serve_step(sample.payload.to_bytes())
+
+    def _serve_step(self, data: bytes) -> None:
+        if data == WAKE:
+            return
+        try:
+            self._on_step(data)
+        except Exception as e:  # noqa: BLE001 - e.g. an output that is not a number
+            self._reply_failure(self._pub_out, data, e)
 
     def _reply_failure(self, pub, data: bytes, e: BaseException) -> None:
         """Answer a message whose handling failed unexpectedly, so the master is not left
@@ -367,7 +385,8 @@ class Server:
 
     def close(self) -> None:
         self.stop()
-        self._stepper.join(2.0)
+        if self._stepper is not None:
+            self._stepper.join(2.0)
         self._token.undeclare()
         for s in self._subs:
             s.undeclare()

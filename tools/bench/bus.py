@@ -9,9 +9,11 @@ All processes run with the same CPU affinity (set here, inherited by every child
     python tools/bench/bus.py --repeat 5 --sim-time 2     # rig runs per path, fastest kept
 
 Printed as JSON, each measured for the old path and the new one side by side in
-this run ("stock": Zenoh's default unicast transport, COSIM_ZENOH_LOWLATENCY=0, and
-the generic master loops; "new": cosim's default low-latency transport and the
-compiled steppers): RTT median/p99 (us) for raw Zenoh pub/sub ping-pong (pong
+this run ("stock": Zenoh's default unicast transport, COSIM_ZENOH_LOWLATENCY=0, the
+generic master loops and the servers' STEP thread; "step_thread": cosim's low-latency
+transport and the compiled steppers, STEPs still served on a thread reading a Zenoh
+channel, COSIM_SERVE_STEP_THREAD=1; "new": the defaults, STEPs served in Zenoh's
+callback, one thread wake-up fewer per exchange): RTT median/p99 (us) for raw Zenoh pub/sub ping-pong (pong
 answers in its callback; ping blocks in Zenoh's channel, as cosim's master does, or
 waits on a Python queue fed by a callback; and query/reply with a declared querier),
 cosim remote step RTT (RemoteComponent.do_step of a served gain), the rig loop at
@@ -193,26 +195,30 @@ def bus_only(algorithm: str, sim_time: float, compiled: bool) -> dict:
     return _run(system, algorithm, sim_time, compiled)
 
 
-PATHS = {"stock": ("0", False), "new": ("1", True)}   # name: (COSIM_ZENOH_LOWLATENCY, compiled)
+#: name: (environment of the master and its spawned servers, compiled steppers)
+PATHS = {"stock": ({"COSIM_ZENOH_LOWLATENCY": "0", "COSIM_SERVE_STEP_THREAD": "1"}, False),
+         "step_thread": ({"COSIM_ZENOH_LOWLATENCY": "1", "COSIM_SERVE_STEP_THREAD": "1"}, True),
+         "new": ({"COSIM_ZENOH_LOWLATENCY": "1", "COSIM_SERVE_STEP_THREAD": "0"}, True)}
 
 
 def side_by_side(measure, repeat: int = 1) -> dict:
-    """``measure(compiled)`` with each path's transport (children inherit the variable),
-    the paths interleaved ``repeat`` times; for runs, the fastest is kept and the
+    """``measure(compiled)`` with each path's environment (children inherit it), the
+    paths interleaved ``repeat`` times; for runs, the fastest is kept and the
     real-time factors of all are listed (the machine may be shared)."""
-    from cosim.bus.session import LOW_LATENCY_ENV
     runs: dict = {name: [] for name in PATHS}
-    saved = os.environ.get(LOW_LATENCY_ENV)
+    names = {k for env, _ in PATHS.values() for k in env}
+    saved = {k: os.environ.get(k) for k in names}
     try:
         for _ in range(repeat):
             for name, (env, compiled) in PATHS.items():
-                os.environ[LOW_LATENCY_ENV] = env
+                os.environ.update(env)
                 runs[name].append(measure(compiled))
     finally:
-        if saved is None:
-            os.environ.pop(LOW_LATENCY_ENV, None)
-        else:
-            os.environ[LOW_LATENCY_ENV] = saved
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
     if repeat == 1:
         return {name: r[0] for name, r in runs.items()}
     return {name: {**min(r, key=lambda x: x["step_us"]),
@@ -241,7 +247,7 @@ def main() -> int:
     remote = [r for r in a.remote.split(",") if r]
     result = {"cpus": sorted(os.sched_getaffinity(0)), "host_cpus": os.cpu_count(),
               "payload_bytes": PAYLOAD, "load_avg_1min": os.getloadavg()[0],
-              "paths": {name: {"COSIM_ZENOH_LOWLATENCY": env, "compiled_stepper": c}
+              "paths": {name: {**env, "compiled_stepper": c}
                         for name, (env, c) in PATHS.items()}}
     result["raw_zenoh_ping_pong"] = side_by_side(lambda c: raw_ping_pong(a.n, a.warmup))
     result["cosim_remote_step"] = side_by_side(lambda c: remote_step(a.n, a.warmup))
