@@ -3,9 +3,10 @@
 The server answers on the keys of :mod:`cosim.bus.keys`: CTL messages
 (lifecycle, see :data:`cosim.bus.protocol.OPS`) get a REPLY or ERROR on
 ``state``; a STEP on ``in`` is answered with OUTPUTS (or ERROR) on ``out``.
-STEPs and CTL are served in Zenoh's callbacks, one at a time (a STEP thread
-blocked in Zenoh's channel costs one more thread wake-up per exchange; it stays as
-the measured alternative, ``COSIM_SERVE_STEP_THREAD=1``). Every message from the master carries the next
+STEPs are served on Zenoh's receiving thread (a direct callback), CTL in a Zenoh
+callback, one at a time (a STEP thread blocked in Zenoh's channel costs one more
+thread wake-up per exchange; it stays as the measured alternative,
+``COSIM_SERVE_STEP_THREAD=1``, and the fallback where Zenoh has no direct callback). Every message from the master carries the next
 sequence number; a gap or a
 repeat is answered with an ERROR, never absorbed. One master at a time: a
 ``hello`` attaches it (its liveliness token ``.../master/<id>`` is watched) and
@@ -29,8 +30,20 @@ from . import codec, keys
 from .codec import CTL, ERROR, OUTPUTS, REPLY, STEP, WAKE
 from .protocol import description_to_json, wire_schema, wire_variables
 
-#: ``1``: serve STEPs on a thread reading a Zenoh channel instead of in the callback
+#: ``1``: serve STEPs on a thread reading a Zenoh channel instead of on Zenoh's own
+#: receiving thread
 STEP_THREAD_ENV = "COSIM_SERVE_STEP_THREAD"
+
+
+def _direct_callback(fn):
+    """``fn`` as a Zenoh callback run on the receiving thread itself, or None where this
+    Zenoh has no such callback (``indirect=False``, marked unstable in eclipse-zenoh 1.x;
+    a plain Python callable is handed to a Zenoh-owned Python thread instead, the same
+    thread hop as a channel)."""
+    try:
+        return zenoh.handlers.Callback(fn, indirect=False)
+    except (AttributeError, TypeError):
+        return None
 
 
 DEFAULT_LISTEN = "tcp/127.0.0.1:7447"   # without --listen/--connect/--zenoh-config
@@ -91,19 +104,20 @@ class Server:
                                                   congestion_control=zenoh.CongestionControl.BLOCK)
         self._pub_state = session.declare_publisher(key("state"), express=True,
                                                     congestion_control=zenoh.CongestionControl.BLOCK)
-        threaded = os.environ.get(STEP_THREAD_ENV, "0") == "1"
+        direct = None if os.environ.get(STEP_THREAD_ENV, "0") == "1" else _direct_callback(
+            self._on_step_sample)
         self._subs = [
-            # STEPs: in Zenoh's callback (its receiving thread runs the step and puts the
-            # OUTPUTS), or a Zenoh channel read by _step_loop
-            session.declare_subscriber(key("in")) if threaded
-            else session.declare_subscriber(key("in"), self._on_step_sample),
+            # STEPs: run by Zenoh's receiving thread itself (which also puts the OUTPUTS),
+            # or read from a Zenoh channel by _step_loop
+            session.declare_subscriber(key("in"), direct) if direct is not None
+            else session.declare_subscriber(key("in")),
             session.declare_subscriber(key("ctl"), self._on_ctl),
             session.liveliness().declare_subscriber(keys.master_token_key(run, name),
                                                     self._on_master),
         ]
         self._in_key = key("in")
         self._stepper = None
-        if threaded:
+        if direct is None:
             self._stepper = threading.Thread(target=self._step_loop, args=(self._subs[0],),
                                              daemon=True, name="cosim-serve-steps")
             self._stepper.start()

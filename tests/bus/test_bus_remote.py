@@ -14,10 +14,10 @@ from cosim.component import ComponentError
 from cosim.bus.server import STEP_THREAD_ENV
 
 
-@pytest.fixture(params=["callback", "thread"])
+@pytest.fixture(params=["direct", "thread"])
 def step_path(request, monkeypatch):
-    """Servers started in the test serve STEPs in Zenoh's callback (the default) or on
-    their STEP thread (``COSIM_SERVE_STEP_THREAD=1``): the same answers either way."""
+    """Servers started in the test serve STEPs on Zenoh's receiving thread (the default)
+    or on their STEP thread (``COSIM_SERVE_STEP_THREAD=1``): the same answers either way."""
     monkeypatch.setenv(STEP_THREAD_ENV, "1" if request.param == "thread" else "0")
     return request.param
 

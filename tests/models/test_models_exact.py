@@ -219,6 +219,32 @@ def test_exact_drive_with_spring_and_injection_matches_the_fine_reference(ps):
     assert d.n_events > 0 or ps == "identified"
 
 
+def _limit_cycle_counts(**over):
+    """(switches, switches meeting Filippov's sliding condition, RK4-fallback steps) of
+    100 steps of 1 ms of the datasheet winch at a held 5 V command and 5 N."""
+    ffi, lib = kernels.load()
+    p = params("datasheet", **over)
+    k = ffi.new("cosim_winch *")
+    lib.cosim_winch_setup(k, motor_params(p), 1)
+    lib.cosim_winch_init(k, 0.0, 5.0, 0.0)
+    lib.cosim_drive_prepare(ffi.addressof(k[0], "d"), 1e-3)
+    for _ in range(100):
+        lib.cosim_winch_step(k, 5.0, 5.0, 1e-3)
+    return k.d.n_events, k.d.n_sliding, k.d.n_fallback
+
+
+def test_sliding_condition_is_counted_only_where_both_fields_point_into_the_surface():
+    """On the current-limit surface the limited (integrator frozen) and PI fields differ
+    only in dxi/dt = e, so Filippov's condition sg r.F_L < 0 < sg r.F_PI needs
+    |r.F_L| < ki |e|: with the datasheet's ki = 10 V/rad the crossings are transversal
+    (a relay limit cycle, no sliding motion), with ki = 1e6 V/rad the drive chatters on
+    the surface (the walk gives up to its RK4 fallback)."""
+    events, sliding, fallback = _limit_cycle_counts()
+    assert events > 5 and sliding == 0 and fallback == 0
+    events, sliding, fallback = _limit_cycle_counts(drive_ki=1e6)
+    assert sliding > 0.5 * events and fallback > 0
+
+
 def test_integrator_parameter_is_checked():
     with pytest.raises(Exception, match="integrator must be one of exact, rk4"):
         started("motor_winch", integrator="euler")

@@ -12,8 +12,8 @@ Printed as JSON, each measured for the old path and the new one side by side in
 this run ("stock": Zenoh's default unicast transport, COSIM_ZENOH_LOWLATENCY=0, the
 generic master loops and the servers' STEP thread; "step_thread": cosim's low-latency
 transport and the compiled steppers, STEPs still served on a thread reading a Zenoh
-channel, COSIM_SERVE_STEP_THREAD=1; "new": the defaults, STEPs served in Zenoh's
-callback, one thread wake-up fewer per exchange): RTT median/p99 (us) for raw Zenoh pub/sub ping-pong (pong
+channel, COSIM_SERVE_STEP_THREAD=1; "new": the defaults, STEPs served on Zenoh's
+receiving thread, one thread wake-up fewer per exchange): RTT median/p99 (us) for raw Zenoh pub/sub ping-pong (pong
 answers in its callback; ping blocks in Zenoh's channel, as cosim's master does, or
 waits on a Python queue fed by a callback; and query/reply with a declared querier),
 cosim remote step RTT (RemoteComponent.do_step of a served gain), the rig loop at
@@ -21,7 +21,11 @@ cosim remote step RTT (RemoteComponent.do_step of a served gain), the rig loop a
 ``--remote`` components served as their own processes (real-time factor, Jacobi and
 Gauss-Seidel), and a bus-only chain of four remote gains (the rig's exchanges with
 next to no physics). ``physics_share`` is the remote components' in-process physics
-time over the remote rig's step time.
+time over the remote rig's step time.  ``per_exchange`` (remote step) and
+``cpu_us_per_step``/``wakeups_per_step`` (rig runs): CPU time of every thread of the
+master and the server processes (/proc schedstat) and their voluntary context
+switches (thread wake-ups), per exchange or step - what the bus costs the machine, which
+other processes' load inflates far less than the wall time.
 """
 
 from __future__ import annotations
@@ -106,6 +110,39 @@ def _loop(once, n: int, warmup: int) -> dict:
     return _stats(samples)
 
 
+def _threads_usage(pids) -> tuple[int, int]:
+    """(CPU ns, voluntary context switches) summed over every thread of ``pids``
+    (Linux /proc; (0, 0) elsewhere): what an exchange costs whatever the load."""
+    cpu = switches = 0
+    for pid in pids:
+        base = f"/proc/{pid}/task"
+        try:
+            tids = os.listdir(base)
+        except OSError:
+            continue
+        for tid in tids:
+            try:
+                with open(f"{base}/{tid}/schedstat") as f:
+                    cpu += int(f.read().split()[0])
+                with open(f"{base}/{tid}/status") as f:
+                    for line in f:
+                        if line.startswith("voluntary_ctxt_switches"):
+                            switches += int(line.split()[1])
+            except (OSError, ValueError, IndexError):
+                pass
+    return cpu, switches
+
+
+def _usage_per(before: tuple, after: tuple, n: int) -> dict:
+    """CPU us and thread wake-ups (voluntary switches) per exchange, by process."""
+    out = {}
+    for name in before:
+        (c0, s0), (c1, s1) = before[name], after[name]
+        out[name] = {"cpu_us": round((c1 - c0) / n / 1e3, 1),
+                     "wakeups": round((s1 - s0) / n, 2)}
+    return out
+
+
 def remote_step(n: int, warmup: int) -> dict:
     from cosim.bus import spawn_remote
     r = spawn_remote("g", f"bench{os.getpid()}", "gain", parameters={"k": 2.0})
@@ -121,7 +158,14 @@ def remote_step(n: int, warmup: int) -> dict:
             write([1.0])
             r.do_step(k[0] * 1e-3, 1e-3)
             read()
-        return _loop(once, n, warmup)
+        pids = {"master": os.getpid(), "server": r.process.pid}
+        for _ in range(warmup):
+            once()
+        before = {name: _threads_usage([pid]) for name, pid in pids.items()}
+        out = _loop(once, n, 0)
+        after = {name: _threads_usage([pid]) for name, pid in pids.items()}
+        out["per_exchange"] = _usage_per(before, after, n)
+        return out
     finally:
         r.free()
 
@@ -139,11 +183,21 @@ def _run(system, algorithm: str, sim_time: float, compiled: bool, physics=None) 
     if physics is not None:   # time each component's do_step (in-process only)
         for name, e in system.entries.items():
             e.component.do_step = _timed(e.component.do_step, physics, name)
+    pids = [os.getpid()] + [e.component.process.pid for e in system.entries.values()
+                            if getattr(e.component, "process", None) is not None]
+    ex.initialize()
+    before = _threads_usage(pids)
     res = ex.run()
+    after = _threads_usage(pids)
+    steps = max(res.steps, 1)
     out = {"algorithm": algorithm, "status": res.status, "steps": res.steps,
            "sim_time_s": res.sim_time, "wall_time_s": round(res.wall_time, 3),
            "real_time_factor": round(res.real_time_factor, 2),
-           "step_us": round(res.wall_time / max(res.steps, 1) * 1e6, 1)}
+           "step_us": round(res.wall_time / steps * 1e6, 1),
+           # CPU of the master and every server process (all threads) per step, and
+           # their thread wake-ups: what the loop costs the machine, whatever the load
+           "cpu_us_per_step": round((after[0] - before[0]) / steps / 1e3, 1),
+           "wakeups_per_step": round((after[1] - before[1]) / steps, 2)}
     if physics is not None:
         out["physics_us_per_step"] = {n: round(v / max(res.steps, 1) * 1e6, 1)
                                       for n, v in physics.items()}

@@ -37,7 +37,10 @@
  * The target-speed switch needs no bound (w0 is affine in q, which relaxes
  * monotonically to the held u_in).  Accuracy against a DOP853 reference at rtol 1e-12:
  * tests/models/test_models_exact.py.  More than COSIM_DRIVE_MAX_EVENTS switches in one
- * step (chattering) finish the step with RK4 substeps (counted in n_fallback).
+ * step (chattering) finish the step with RK4 substeps (counted in n_fallback).  The
+ * datasheet drive's current-limit cycle (~10 switches per ms in case 1) is not such a
+ * chattering: its crossings are transversal (sliding_condition, counted in n_sliding,
+ * never holds there), so its switches are the exact solution and are all located.
  *
  * RK4 (exact = 0): classical RK4 with ceil(dt / max_substep) equal substeps on the
  * clamped right-hand side - the integrator of the former Python model, same operations.
