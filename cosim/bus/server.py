@@ -3,10 +3,8 @@
 The server answers on the keys of :mod:`cosim.bus.keys`: CTL messages
 (lifecycle, see :data:`cosim.bus.protocol.OPS`) get a REPLY or ERROR on
 ``state``; a STEP on ``in`` is answered with OUTPUTS (or ERROR) on ``out``.
-STEPs are served on Zenoh's receiving thread (a direct callback), CTL in a Zenoh
-callback, one at a time (a STEP thread blocked in Zenoh's channel costs one more
-thread wake-up per exchange; it stays as the measured alternative,
-``COSIM_SERVE_STEP_THREAD=1``, and the fallback where Zenoh has no direct callback). Every message from the master carries the next
+STEPs are served on a thread blocked in Zenoh's channel, CTL in Zenoh's
+callback, one at a time. Every message from the master carries the next
 sequence number; a gap or a
 repeat is answered with an ERROR, never absorbed. One master at a time: a
 ``hello`` attaches it (its liveliness token ``.../master/<id>`` is watched) and
@@ -29,21 +27,6 @@ from ..errors import UserError
 from . import codec, keys
 from .codec import CTL, ERROR, OUTPUTS, REPLY, STEP, WAKE
 from .protocol import description_to_json, wire_schema, wire_variables
-
-#: ``1``: serve STEPs on a thread reading a Zenoh channel instead of on Zenoh's own
-#: receiving thread
-STEP_THREAD_ENV = "COSIM_SERVE_STEP_THREAD"
-
-
-def _direct_callback(fn):
-    """``fn`` as a Zenoh callback run on the receiving thread itself, or None where this
-    Zenoh has no such callback (``indirect=False``, marked unstable in eclipse-zenoh 1.x;
-    a plain Python callable is handed to a Zenoh-owned Python thread instead, the same
-    thread hop as a channel)."""
-    try:
-        return zenoh.handlers.Callback(fn, indirect=False)
-    except (AttributeError, TypeError):
-        return None
 
 
 DEFAULT_LISTEN = "tcp/127.0.0.1:7447"   # without --listen/--connect/--zenoh-config
@@ -104,23 +87,16 @@ class Server:
                                                   congestion_control=zenoh.CongestionControl.BLOCK)
         self._pub_state = session.declare_publisher(key("state"), express=True,
                                                     congestion_control=zenoh.CongestionControl.BLOCK)
-        direct = None if os.environ.get(STEP_THREAD_ENV, "0") == "1" else _direct_callback(
-            self._on_step_sample)
         self._subs = [
-            # STEPs: run by Zenoh's receiving thread itself (which also puts the OUTPUTS),
-            # or read from a Zenoh channel by _step_loop
-            session.declare_subscriber(key("in"), direct) if direct is not None
-            else session.declare_subscriber(key("in")),
+            session.declare_subscriber(key("in")),   # a Zenoh channel, read by _step_loop
             session.declare_subscriber(key("ctl"), self._on_ctl),
             session.liveliness().declare_subscriber(keys.master_token_key(run, name),
                                                     self._on_master),
         ]
         self._in_key = key("in")
-        self._stepper = None
-        if direct is None:
-            self._stepper = threading.Thread(target=self._step_loop, args=(self._subs[0],),
-                                             daemon=True, name="cosim-serve-steps")
-            self._stepper.start()
+        self._stepper = threading.Thread(target=self._step_loop, args=(self._subs[0],),
+                                         daemon=True, name="cosim-serve-steps")
+        self._stepper.start()
         self._token = session.liveliness().declare_token(key("alive"))
 
     # ------------------------------------------------------------------
@@ -169,26 +145,18 @@ class Server:
 
     # ------------------------------------------------------------------
     def _step_loop(self, sub) -> None:
-        """STEPs served on this thread (``COSIM_SERVE_STEP_THREAD=1``), blocked in Zenoh
-        (GIL released) in between."""
+        """STEPs are served on this thread, blocked in Zenoh (GIL released) in between."""
         while not self.stopped.is_set():
             try:
                 data = sub.recv().payload.to_bytes()
             except Exception:  # noqa: BLE001 - the subscriber is gone: the server closes
                 break
-            self._serve_step(data)
-
-    def _on_step_sample(self, sample: zenoh.Sample) -> None:
-        if not self.stopped.is_set():
-            self._serve_step(sample.payload.to_bytes())
-
-    def _serve_step(self, data: bytes) -> None:
-        if data == WAKE:
-            return
-        try:
-            self._on_step(data)
-        except Exception as e:  # noqa: BLE001 - e.g. an output that is not a number
-            self._reply_failure(self._pub_out, data, e)
+            if data == WAKE:
+                continue
+            try:
+                self._on_step(data)
+            except Exception as e:  # noqa: BLE001 - e.g. an output that is not a number
+                self._reply_failure(self._pub_out, data, e)
 
     def _reply_failure(self, pub, data: bytes, e: BaseException) -> None:
         """Answer a message whose handling failed unexpectedly, so the master is not left
@@ -399,8 +367,7 @@ class Server:
 
     def close(self) -> None:
         self.stop()
-        if self._stepper is not None:
-            self._stepper.join(2.0)
+        self._stepper.join(2.0)
         self._token.undeclare()
         for s in self._subs:
             s.undeclare()

@@ -11,15 +11,7 @@ from cosim import registry
 from cosim.bus import RemoteLost, RemoteNotFound, codec, connect_remote, keys, spawn_remote
 from cosim.bus.session import loopback_endpoint, open_session
 from cosim.component import ComponentError
-from cosim.bus.server import STEP_THREAD_ENV
 
-
-@pytest.fixture(params=["direct", "thread"])
-def step_path(request, monkeypatch):
-    """Servers started in the test serve STEPs on Zenoh's receiving thread (the default)
-    or on their STEP thread (``COSIM_SERVE_STEP_THREAD=1``): the same answers either way."""
-    monkeypatch.setenv(STEP_THREAD_ENV, "1" if request.param == "thread" else "0")
-    return request.param
 
 
 def _init(*comps, start=0.0, stop=10.0):
@@ -30,7 +22,7 @@ def _init(*comps, start=0.0, stop=10.0):
         c.exit_initialization_mode()
 
 
-def test_spawned_remote_matches_in_process_bit_for_bit(step_path):
+def test_spawned_remote_matches_in_process_bit_for_bit():
     params = {"amplitude": 0.057, "period": 1.55}
     remote = spawn_remote("wave", "exact1", "wave_sine", parameters=params)
     local = registry.create("wave_sine", "wave", params)
@@ -58,7 +50,7 @@ def test_spawned_remote_matches_in_process_bit_for_bit(step_path):
     assert remote.process.wait(5) == 0
 
 
-def test_feed_through_in_init_mode_and_jacobi_overlap(step_path):
+def test_feed_through_in_init_mode_and_jacobi_overlap():
     a = spawn_remote("g1", "ovl", "gain", parameters={"k": 2.0})
     b = spawn_remote("g2", "ovl", "gain", parameters={"k": -3.0})
     try:
@@ -118,7 +110,7 @@ def test_component_error_on_the_server_names_the_component(serve):
         r.free()
 
 
-def test_lost_and_duplicated_messages_are_detected(serve, step_path):
+def test_lost_and_duplicated_messages_are_detected(serve):
     proc, ep = serve("g", "seq1", "gain")
     r = connect_remote("g", "seq1", ep)
     try:

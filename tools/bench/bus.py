@@ -9,11 +9,9 @@ All processes run with the same CPU affinity (set here, inherited by every child
     python tools/bench/bus.py --repeat 5 --sim-time 2     # rig runs per path, fastest kept
 
 Printed as JSON, each measured for the old path and the new one side by side in
-this run ("stock": Zenoh's default unicast transport, COSIM_ZENOH_LOWLATENCY=0, the
-generic master loops and the servers' STEP thread; "step_thread": cosim's low-latency
-transport and the compiled steppers, STEPs still served on a thread reading a Zenoh
-channel, COSIM_SERVE_STEP_THREAD=1; "new": the defaults, STEPs served on Zenoh's
-receiving thread, one thread wake-up fewer per exchange): RTT median/p99 (us) for raw Zenoh pub/sub ping-pong (pong
+this run ("stock": Zenoh's default unicast transport, COSIM_ZENOH_LOWLATENCY=0, and
+the generic master loops; "new": cosim's default low-latency transport and the
+compiled steppers): RTT median/p99 (us) for raw Zenoh pub/sub ping-pong (pong
 answers in its callback; ping blocks in Zenoh's channel, as cosim's master does, or
 waits on a Python queue fed by a callback; and query/reply with a declared querier),
 cosim remote step RTT (RemoteComponent.do_step of a served gain), the rig loop at
@@ -178,7 +176,8 @@ RIG_PARAMS = {"wave": {"amplitude": 0.057, "period": 1.55}, "ref": {"value": 5.0
 
 def _run(system, algorithm: str, sim_time: float, compiled: bool, physics=None) -> dict:
     from cosim.master import Execution
-    ex = Execution(system, algorithm, base_step=0.001, stop=sim_time)
+    # one step past sim_time: run(until=sim_time) leaves the servers up for the count
+    ex = Execution(system, algorithm, base_step=0.001, stop=sim_time + 0.001)
     ex.compiled = compiled
     if physics is not None:   # time each component's do_step (in-process only)
         for name, e in system.entries.items():
@@ -187,8 +186,9 @@ def _run(system, algorithm: str, sim_time: float, compiled: bool, physics=None) 
                             if getattr(e.component, "process", None) is not None]
     ex.initialize()
     before = _threads_usage(pids)
-    res = ex.run()
+    res = ex.run(until=sim_time)
     after = _threads_usage(pids)
+    ex.close(res)
     steps = max(res.steps, 1)
     out = {"algorithm": algorithm, "status": res.status, "steps": res.steps,
            "sim_time_s": res.sim_time, "wall_time_s": round(res.wall_time, 3),
@@ -250,9 +250,8 @@ def bus_only(algorithm: str, sim_time: float, compiled: bool) -> dict:
 
 
 #: name: (environment of the master and its spawned servers, compiled steppers)
-PATHS = {"stock": ({"COSIM_ZENOH_LOWLATENCY": "0", "COSIM_SERVE_STEP_THREAD": "1"}, False),
-         "step_thread": ({"COSIM_ZENOH_LOWLATENCY": "1", "COSIM_SERVE_STEP_THREAD": "1"}, True),
-         "new": ({"COSIM_ZENOH_LOWLATENCY": "1", "COSIM_SERVE_STEP_THREAD": "0"}, True)}
+PATHS = {"stock": ({"COSIM_ZENOH_LOWLATENCY": "0"}, False),
+         "new": ({"COSIM_ZENOH_LOWLATENCY": "1"}, True)}
 
 
 def side_by_side(measure, repeat: int = 1) -> dict:
