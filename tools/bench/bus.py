@@ -19,7 +19,11 @@ cosim remote step RTT (RemoteComponent.do_step of a served gain), the rig loop a
 ``--remote`` components served as their own processes (real-time factor, Jacobi and
 Gauss-Seidel), and a bus-only chain of four remote gains (the rig's exchanges with
 next to no physics). ``physics_share`` is the remote components' in-process physics
-time over the remote rig's step time.
+time over the remote rig's step time.  ``per_exchange`` (remote step) and
+``cpu_us_per_step``/``wakeups_per_step`` (rig runs): CPU time of every thread of the
+master and the server processes (/proc schedstat) and their voluntary context
+switches (thread wake-ups), per exchange or step - what the bus costs the machine, which
+other processes' load inflates far less than the wall time.
 """
 
 from __future__ import annotations
@@ -104,6 +108,39 @@ def _loop(once, n: int, warmup: int) -> dict:
     return _stats(samples)
 
 
+def _threads_usage(pids) -> tuple[int, int]:
+    """(CPU ns, voluntary context switches) summed over every thread of ``pids``
+    (Linux /proc; (0, 0) elsewhere): what an exchange costs whatever the load."""
+    cpu = switches = 0
+    for pid in pids:
+        base = f"/proc/{pid}/task"
+        try:
+            tids = os.listdir(base)
+        except OSError:
+            continue
+        for tid in tids:
+            try:
+                with open(f"{base}/{tid}/schedstat") as f:
+                    cpu += int(f.read().split()[0])
+                with open(f"{base}/{tid}/status") as f:
+                    for line in f:
+                        if line.startswith("voluntary_ctxt_switches"):
+                            switches += int(line.split()[1])
+            except (OSError, ValueError, IndexError):
+                pass
+    return cpu, switches
+
+
+def _usage_per(before: tuple, after: tuple, n: int) -> dict:
+    """CPU us and thread wake-ups (voluntary switches) per exchange, by process."""
+    out = {}
+    for name in before:
+        (c0, s0), (c1, s1) = before[name], after[name]
+        out[name] = {"cpu_us": round((c1 - c0) / n / 1e3, 1),
+                     "wakeups": round((s1 - s0) / n, 2)}
+    return out
+
+
 def remote_step(n: int, warmup: int) -> dict:
     from cosim.bus import spawn_remote
     r = spawn_remote("g", f"bench{os.getpid()}", "gain", parameters={"k": 2.0})
@@ -119,7 +156,14 @@ def remote_step(n: int, warmup: int) -> dict:
             write([1.0])
             r.do_step(k[0] * 1e-3, 1e-3)
             read()
-        return _loop(once, n, warmup)
+        pids = {"master": os.getpid(), "server": r.process.pid}
+        for _ in range(warmup):
+            once()
+        before = {name: _threads_usage([pid]) for name, pid in pids.items()}
+        out = _loop(once, n, 0)
+        after = {name: _threads_usage([pid]) for name, pid in pids.items()}
+        out["per_exchange"] = _usage_per(before, after, n)
+        return out
     finally:
         r.free()
 
@@ -132,16 +176,28 @@ RIG_PARAMS = {"wave": {"amplitude": 0.057, "period": 1.55}, "ref": {"value": 5.0
 
 def _run(system, algorithm: str, sim_time: float, compiled: bool, physics=None) -> dict:
     from cosim.master import Execution
-    ex = Execution(system, algorithm, base_step=0.001, stop=sim_time)
+    # one step past sim_time: run(until=sim_time) leaves the servers up for the count
+    ex = Execution(system, algorithm, base_step=0.001, stop=sim_time + 0.001)
     ex.compiled = compiled
     if physics is not None:   # time each component's do_step (in-process only)
         for name, e in system.entries.items():
             e.component.do_step = _timed(e.component.do_step, physics, name)
-    res = ex.run()
+    pids = [os.getpid()] + [e.component.process.pid for e in system.entries.values()
+                            if getattr(e.component, "process", None) is not None]
+    ex.initialize()
+    before = _threads_usage(pids)
+    res = ex.run(until=sim_time)
+    after = _threads_usage(pids)
+    ex.close(res)
+    steps = max(res.steps, 1)
     out = {"algorithm": algorithm, "status": res.status, "steps": res.steps,
            "sim_time_s": res.sim_time, "wall_time_s": round(res.wall_time, 3),
            "real_time_factor": round(res.real_time_factor, 2),
-           "step_us": round(res.wall_time / max(res.steps, 1) * 1e6, 1)}
+           "step_us": round(res.wall_time / steps * 1e6, 1),
+           # CPU of the master and every server process (all threads) per step, and
+           # their thread wake-ups: what the loop costs the machine, whatever the load
+           "cpu_us_per_step": round((after[0] - before[0]) / steps / 1e3, 1),
+           "wakeups_per_step": round((after[1] - before[1]) / steps, 2)}
     if physics is not None:
         out["physics_us_per_step"] = {n: round(v / max(res.steps, 1) * 1e6, 1)
                                       for n, v in physics.items()}
@@ -193,26 +249,29 @@ def bus_only(algorithm: str, sim_time: float, compiled: bool) -> dict:
     return _run(system, algorithm, sim_time, compiled)
 
 
-PATHS = {"stock": ("0", False), "new": ("1", True)}   # name: (COSIM_ZENOH_LOWLATENCY, compiled)
+#: name: (environment of the master and its spawned servers, compiled steppers)
+PATHS = {"stock": ({"COSIM_ZENOH_LOWLATENCY": "0"}, False),
+         "new": ({"COSIM_ZENOH_LOWLATENCY": "1"}, True)}
 
 
 def side_by_side(measure, repeat: int = 1) -> dict:
-    """``measure(compiled)`` with each path's transport (children inherit the variable),
-    the paths interleaved ``repeat`` times; for runs, the fastest is kept and the
+    """``measure(compiled)`` with each path's environment (children inherit it), the
+    paths interleaved ``repeat`` times; for runs, the fastest is kept and the
     real-time factors of all are listed (the machine may be shared)."""
-    from cosim.bus.session import LOW_LATENCY_ENV
     runs: dict = {name: [] for name in PATHS}
-    saved = os.environ.get(LOW_LATENCY_ENV)
+    names = {k for env, _ in PATHS.values() for k in env}
+    saved = {k: os.environ.get(k) for k in names}
     try:
         for _ in range(repeat):
             for name, (env, compiled) in PATHS.items():
-                os.environ[LOW_LATENCY_ENV] = env
+                os.environ.update(env)
                 runs[name].append(measure(compiled))
     finally:
-        if saved is None:
-            os.environ.pop(LOW_LATENCY_ENV, None)
-        else:
-            os.environ[LOW_LATENCY_ENV] = saved
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
     if repeat == 1:
         return {name: r[0] for name, r in runs.items()}
     return {name: {**min(r, key=lambda x: x["step_us"]),
@@ -241,7 +300,7 @@ def main() -> int:
     remote = [r for r in a.remote.split(",") if r]
     result = {"cpus": sorted(os.sched_getaffinity(0)), "host_cpus": os.cpu_count(),
               "payload_bytes": PAYLOAD, "load_avg_1min": os.getloadavg()[0],
-              "paths": {name: {"COSIM_ZENOH_LOWLATENCY": env, "compiled_stepper": c}
+              "paths": {name: {**env, "compiled_stepper": c}
                         for name, (env, c) in PATHS.items()}}
     result["raw_zenoh_ping_pong"] = side_by_side(lambda c: raw_ping_pong(a.n, a.warmup))
     result["cosim_remote_step"] = side_by_side(lambda c: remote_step(a.n, a.warmup))
