@@ -32,7 +32,7 @@ from pathlib import Path
 
 from .errors import UserError
 from .ssp import Element, FmuInfo, fmu_variables, init_iterations, parse_xml, typed_value
-from .timebase import to_ns
+from .timebase import MAX_SECONDS, to_ns
 
 ROOT = "ospis:OspSystemStructure"
 MODEL_DESCRIPTION = "_OspModelDescription.xml"
@@ -45,9 +45,13 @@ def _text(el: Element) -> str:
 
 def _number(el: Element) -> float:
     try:
-        return float(_text(el))
+        value = float(_text(el))
     except ValueError:
-        raise UserError(f"<{el.tag}> must be a number (s), got '{_text(el)}'", el.where) from None
+        value = math.nan
+    if not abs(value) <= MAX_SECONDS:
+        raise UserError(f"<{el.tag}> must be a time in s (finite, |t| <= {MAX_SECONDS:.4g}), "
+                        f"got '{_text(el)}'", el.where)
+    return value
 
 
 @dataclass
@@ -172,6 +176,9 @@ class _Builder:
         spec: dict = {"fmu": str(fmu.path), "parameters": {}}
         if "stepSize" in el.attrib:
             ns = to_ns(el.number("stepSize"))
+            if not 0 < ns <= to_ns(MAX_SECONDS):
+                raise UserError(f"stepSize='{el.attrib['stepSize']}' must be a time > 0 s "
+                                f"(at most {MAX_SECONDS:.4g})", el.where)
             k = max(1, ns // base_ns)
             if ns != k * base_ns:
                 self.warnings.append((f"simulator '{name}': stepSize {el.attrib['stepSize']} s "
@@ -347,7 +354,7 @@ def scenario_data(path: str | Path) -> dict:
     if "ospis:BaseStepSize" not in parts:
         raise UserError("give <BaseStepSize> (s)", root.where)
     base = _number(parts["ospis:BaseStepSize"])
-    if not (math.isfinite(base) and to_ns(base) > 0):
+    if not to_ns(base) > 0:
         raise UserError("<BaseStepSize> must be > 0 s", parts["ospis:BaseStepSize"].where)
     data: dict = {"name": path.parent.name or path.stem, "base_step": base,
                   "algorithm": "jacobi", "missing": {}}

@@ -14,6 +14,7 @@ and element, never ignored (geometry, which only draws the system, excepted).
 from __future__ import annotations
 
 import atexit
+import math
 import shutil
 import tempfile
 import zipfile
@@ -78,9 +79,12 @@ class Element:
                 self.require(name)
             return default
         try:
-            return float(text)
+            value = float(text)
         except ValueError:
             raise UserError(f"{name}='{text}' is not a number", self.where) from None
+        if not math.isfinite(value):
+            raise UserError(f"{name}='{text}' must be a finite number", self.where)
+        return value
 
 
 def parse_xml(path: Path) -> Element:
@@ -192,7 +196,7 @@ def _bindings(el: Element, base: Path) -> dict[str, tuple[object, str]]:
             if inline:
                 raise UserError("give either source= or <ssd:ParameterValues>", b.where)
             src = base / b.attrib["source"]
-            if not src.is_file():
+            if not is_file(src):
                 raise UserError(f"parameter set file '{b.attrib['source']}' does not exist",
                                 b.where)
             values.update(_parameter_set(parse_xml(src)))
@@ -200,6 +204,15 @@ def _bindings(el: Element, base: Path) -> dict[str, tuple[object, str]]:
             for ps in pv.children:
                 values.update(_parameter_set(ps))
     return values
+
+
+def is_file(path: Path) -> bool:
+    """Whether ``path`` is a file; False also for a name the system cannot look up
+    (too long, a loop of links)."""
+    try:
+        return path.is_file()
+    except OSError:
+        return False
 
 
 @dataclass
@@ -216,9 +229,9 @@ def fmu_variables(el: Element, fmu: Path, source: str) -> FmuInfo:
     if "://" in source:
         raise UserError(f"source '{source}': only FMU files (no {source.split('://')[0]}:// "
                         "URIs such as libcosim's proxyfmu)", el.where)
-    fmu = fmu.resolve()
-    if not fmu.is_file():
+    if not is_file(fmu):
         raise UserError(f"FMU '{source}' does not exist", el.where)
+    fmu = fmu.resolve()
     try:
         md = read_model_description(str(fmu), validate=False)
     except Exception as e:  # noqa: BLE001 - fmpy raises many kinds

@@ -21,6 +21,7 @@ from collections import deque
 
 from ..component import NativeComponent, Real
 from ..registry import register
+from .transport import history_steps
 
 
 @register
@@ -52,7 +53,7 @@ class EnergyMonitor(NativeComponent):
 
     def step(self, t, dt):
         if self._buf is None:
-            self._buf = deque(maxlen=max(1, int(round(self.window / dt))))
+            self._buf = deque(maxlen=max(1, int(round(history_steps(self, "window", dt)))))
             self._sum = 0.0
         p = (self.f_meas - self.f_ref) * self.v
         e = p * dt

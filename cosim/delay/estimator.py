@@ -34,6 +34,7 @@ import numpy as np
 
 from ..component import Integer, NativeComponent, Real
 from ..registry import register
+from .transport import history_steps
 
 
 def _basis(n: int, regressors) -> np.ndarray:
@@ -118,8 +119,8 @@ class DelayEstimator(NativeComponent):
 
     def step(self, t, dt):
         if self._ref is None:
-            self._n = max(3, int(round(self.window / dt)))
-            self._lag = max(2, int(math.ceil(self.max_delay / dt)))
+            self._n = max(3, int(round(history_steps(self, "window", dt))))
+            self._lag = max(2, int(math.ceil(history_steps(self, "max_delay", dt, self._n))))
             self._ref = deque(maxlen=self._n + self._lag)
             self._meas = deque(maxlen=self._n)
             self._dist = deque(maxlen=self._n)

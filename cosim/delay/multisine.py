@@ -19,11 +19,18 @@ from ..registry import register
 from ..signals import Source
 
 
+MAX_COUNT = 10_000          # sines in one multisine
+MAX_HARMONIC = 10**12       # highest harmonic number f_max * period (int64 with margin)
+
+
 def multisine_frequencies(period: float, f_min: float, f_max: float, count: int) -> np.ndarray:
     """Distinct harmonics of 1/period [Hz] in [f_min, f_max], about ``count``, log-spread."""
-    if not (period > 0 and 0 < f_min <= f_max and count >= 1):
-        raise ValueError(f"need period > 0, 0 < f_min <= f_max, count >= 1; got "
-                         f"period={period}, f_min={f_min}, f_max={f_max}, count={count}")
+    if not (period > 0 and 0 < f_min <= f_max and 1 <= count <= MAX_COUNT):
+        raise ValueError(f"need period > 0, 0 < f_min <= f_max, 1 <= count <= {MAX_COUNT}; "
+                         f"got period={period}, f_min={f_min}, f_max={f_max}, count={count}")
+    if not f_max * period <= MAX_HARMONIC:
+        raise ValueError(f"f_max * period must be at most {MAX_HARMONIC:.0e} harmonics, got "
+                         f"f_max={f_max} Hz, period={period} s")
     lo, hi = math.ceil(f_min * period - 1e-9), math.floor(f_max * period + 1e-9)
     if hi < lo:
         raise ValueError(f"no harmonic of 1/{period} s lies in [{f_min}, {f_max}] Hz")

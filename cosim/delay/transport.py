@@ -14,6 +14,19 @@ from ..component import NativeComponent, Real
 from ..registry import register
 
 
+MAX_HISTORY = 10**7     # samples a delay block keeps (2.8 h of 1 ms steps, 80 MB)
+
+
+def history_steps(comp, key: str, dt: float, extra: float = 0.0) -> float:
+    """Parameter ``key`` [s] of ``comp`` in steps of ``dt`` (s), refused above
+    :data:`MAX_HISTORY` (a typo such as 1e6 s would exhaust memory)."""
+    steps = getattr(comp, key) / dt
+    if not steps + extra <= MAX_HISTORY:
+        raise ValueError(f"{key} = {getattr(comp, key)} s is {steps:.3g} steps of {dt} s; "
+                         f"at most {MAX_HISTORY} samples of history are kept")
+    return steps
+
+
 @register
 class PureDelay(NativeComponent):
     """y(t) = u(t - delay) [same unit as u]; before the start, y = the first input.
@@ -40,7 +53,7 @@ class PureDelay(NativeComponent):
 
     def step(self, t, dt):
         if self._buf is None:
-            steps = self.delay / dt
+            steps = history_steps(self, "delay", dt)
             self._n = int(math.floor(steps + 1e-9))
             self._frac = max(0.0, steps - self._n)
             self._buf = deque([self._first] * (self._n + 2), maxlen=self._n + 2)
