@@ -77,7 +77,12 @@ class Group:
         return None
 
 
-def _group(el: Element, fmu: FmuInfo) -> Group:
+MAX_GROUP_DEPTH = 100     # nested variable groups (the groups are walked recursively)
+
+
+def _group(el: Element, fmu: FmuInfo, depth: int = 1) -> Group:
+    if depth > MAX_GROUP_DEPTH:
+        raise UserError(f"variable groups nested deeper than {MAX_GROUP_DEPTH} levels", el.where)
     g = Group(el.require("name"), el.where)
     for c in el.children:
         if c.tag.rpartition(":")[2] == "Variable":
@@ -86,7 +91,7 @@ def _group(el: Element, fmu: FmuInfo) -> Group:
                 raise UserError(f"FMU '{fmu.path.name}' has no variable '{ref}'", c.where)
             g.variables.append(ref)
         else:
-            g.groups.append(_group(c, fmu))
+            g.groups.append(_group(c, fmu, depth + 1))
     return g
 
 
@@ -379,16 +384,23 @@ def scenario_data(path: str | Path) -> dict:
         b.warnings.append(("<EccoConfiguration> without <Algorithm>ecco</Algorithm>: not used "
                            "(as by libcosim)", parts["ospis:EccoConfiguration"].where))
     base_ns = to_ns(base)
+    lines = {(): root.line}
     if "ospis:Simulators" in parts:
         for sim in parts["ospis:Simulators"].only({"ospis:Simulator"}):
             b.simulator(sim, base_ns)
+            lines[("components", sim.attrib["name"])] = sim.line
     if "ospis:Functions" in parts:
         for fn in parts["ospis:Functions"].children:
             b.function(fn)
+            lines[("components", fn.attrib["name"])] = fn.line
     if "ospis:Connections" in parts:
+        lines[("connections",)] = parts["ospis:Connections"].line
         for con in parts["ospis:Connections"].children:
+            first = len(b.connections)
             b.connection(con)
+            lines.update({("connections", i): con.line for i in range(first, len(b.connections))})
     b.finish()
+    data["lines"] = lines
     for message, where in b.warnings:
         log.warning("%s: %s", where, message)
     return {**data, "init_iterations": init_iterations(len(b.fmus) + len(b.functions)),

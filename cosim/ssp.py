@@ -280,11 +280,22 @@ def _component(el: Element, base: Path) -> tuple[str, dict]:
 def scenario_data(path: str | Path) -> dict:
     """The scenario (as plain data) of SSP file ``path`` (.ssd or .ssp). ``missing``:
     {"stop"|"base_step": (message, where)} for what the file does not give (the
-    command line or a scenario may)."""
+    command line or a scenario may); ``lines``: {key path: line in the file} of the
+    components and connections, for the errors the scenario's checks give."""
     path = Path(path)
     if not path.exists():
         raise UserError(f"system file {path} does not exist")
-    ssd = _unpack(path) if path.suffix.lower() == ".ssp" else path
+    if path.suffix.lower() != ".ssp":
+        return _system_data(path, path)
+    ssd = _unpack(path)
+    try:
+        return _system_data(path, ssd)
+    except UserError as e:    # named inside the archive, not in its temporary copy
+        where = (e.where or str(ssd)).replace(str(ssd.parent), f"{path}!", 1)
+        raise UserError(e.message, where) from None
+
+
+def _system_data(path: Path, ssd: Path) -> dict:
     root = parse_xml(ssd)
     if root.tag != "ssd:SystemStructureDescription":
         raise root.unsupported("expected <ssd:SystemStructureDescription>")
@@ -323,6 +334,7 @@ def scenario_data(path: str | Path) -> dict:
                                 "\"0.001\"/> to <ssd:DefaultExperiment>", root.where)
     components: dict[str, dict] = {}
     connections: list[dict] = []
+    lines = {(): root.line, ("components",): system.line, ("connections",): system.line}
     for part in system.only({"ssd:Elements", "ssd:Connections"}):
         if part.tag == "ssd:Elements":
             for c in part.only({"ssd:Component"}):
@@ -330,6 +342,7 @@ def scenario_data(path: str | Path) -> dict:
                 if name in components:
                     raise UserError(f"component '{name}' defined twice", c.where)
                 components[name] = spec
+                lines[("components", name)] = c.line
             continue
         for con in part.only({"ssd:Connection"}):
             ends = []
@@ -346,12 +359,13 @@ def scenario_data(path: str | Path) -> dict:
             for t in con.only({"ssc:LinearTransformation"}):
                 spec["gain"] = t.number("factor", 1.0)
                 spec["offset"] = t.number("offset", 0.0)
+            lines[("connections", len(connections))] = con.line
             connections.append(spec)
     for spec in components.values():
         del spec["_connectors"], spec["_variables"]
     data = {"name": root.attrib.get("name") or path.stem, "start": start, **master,
             "init_iterations": init_iterations(len(components)), "components": components,
-            "connections": connections, "missing": missing}
+            "connections": connections, "missing": missing, "lines": lines}
     if "stop" not in missing:
         data["stop"] = stop
     if "base_step" not in missing:

@@ -204,11 +204,14 @@ def decode(data: bytes, path: str | Path) -> str:
                         "save the file as UTF-8", f"{path}:{line}") from None
 
 
-def parse(text: str, path: str | Path = "<scenario>", model=Scenario) -> tuple[Scenario, Source]:
+def parse(text: str, path: str | Path = "<scenario>", model=Scenario,
+          lines: dict[tuple, int] | None = None) -> tuple[Scenario, Source]:
     """A scenario (or another ``model``) from YAML text; ``path`` names it in errors and
-    resolves relative paths."""
+    resolves relative paths. ``lines``: the lines errors name (a system file's own,
+    rather than those of the YAML made from it)."""
     path = Path(path)
-    data, lines = _compose(text, path)
+    data, yaml_lines = _compose(text, path)
+    lines = yaml_lines if lines is None else lines
     if not isinstance(data, dict):
         raise UserError("a scenario must be a mapping (key: value lines)", f"{path}:1")
     src = Source(path, text, lines)
@@ -267,6 +270,7 @@ def with_system(data: dict, src: Source) -> dict:
         system, missing = system_data(file)
     except UserError as e:
         raise UserError(e.message, e.where or where) from None
+    system.pop("lines")
     for key, (message, at) in missing.items():
         if key not in data:
             raise UserError(f"{message}, or give '{key}:' in the scenario", at)
@@ -300,7 +304,8 @@ def load(path: str | Path, model=Scenario, what: str = "scenario",
             if key not in data:
                 raise UserError(f"{message}, or run it with {OPTIONS[key]} "
                                 f"{'T' if key == 'stop' else 'H'}", at)
-        return parse(yaml.safe_dump(data, sort_keys=False), path, model)
+        lines = data.pop("lines")
+        return parse(yaml.safe_dump(data, sort_keys=False), path, model, lines)
     if given:
         raise UserError("--stop and --step are for system files (.ssd, .ssp, "
                         "OspSystemStructure.xml); a scenario sets stop: and base_step:",
