@@ -26,7 +26,7 @@ class Fmu1Component(Component):
                  parameters: Mapping[str, Any] | None = None, **_options):
         from fmpy import extract
         from fmpy.fmi1 import FMU1Slave
-        from .importer import read_description
+        from .importer import read_description, set_start_values
         self.path = os.fspath(path)
         self.name = name
         self.time = 0.0
@@ -43,12 +43,7 @@ class Fmu1Component(Component):
             if not self._fmu.component:
                 raise UserError("fmiInstantiateSlave returned no instance (e.g. its GUID "
                                 "does not match its binary)", self.path)
-            for key, value in (parameters or {}).items():
-                try:
-                    var = self.description.variable(key)
-                except KeyError as e:
-                    raise UserError(e.args[0], f"{self.path}: parameters.{key}") from None
-                self._setter(var.type)([var.vr], [value])
+            set_start_values(self, parameters or {}, {v.name: v for v in md.modelVariables})
         except BaseException:
             self.free()
             raise

@@ -281,6 +281,38 @@ class FmuState:
             pass
 
 
+def set_start_values(comp, parameters: Mapping[str, Any], fmpy_vars: Mapping[str, Any]) -> None:
+    """Set the start values ``parameters`` of FMU component ``comp`` (FMI 1, 2 or 3; it has
+    ``description``, ``path`` and ``_setter``), each checked against its variable
+    (``fmpy_vars``: name -> fmpy variable); a bad one is a UserError at
+    ``FMU: parameters.KEY``."""
+    for key, value in parameters.items():
+        try:
+            var = comp.description.variable(key)
+        except KeyError as e:
+            raise UserError(e.args[0], f"{comp.path}: parameters.{key}") from None
+        if var.causality not in (Causality.PARAMETER, Causality.INPUT, Causality.LOCAL) \
+                or var.variability == Variability.CONSTANT:
+            raise UserError(f"'{key}' is {var.variability.value} {var.causality.value}; "
+                            "only parameters, inputs and locals take a start value",
+                            f"{comp.path}: parameters.{key}")
+        where = f"{comp.path}: parameters.{key}"
+        try:
+            value = _coerce(var.type, value)
+        except (TypeError, ValueError, OverflowError):
+            raise UserError(f"expected a {var.type.value} for '{key}', got {value!r}",
+                            where) from None
+        if var.type == VarType.INTEGER:
+            lo, hi, what = integer_range(fmpy_vars[key])
+            if not lo <= value <= hi:
+                raise UserError(f"{value} is out of range for '{key}': {what} is "
+                                f"{lo} .. {hi}", where)
+        try:
+            comp._setter(var.type)([var.vr], [value])
+        except ComponentError as e:
+            raise UserError(f"the FMU rejected {key} = {value!r}: {e.message}", where) from None
+
+
 class FmuComponent(Component):
     """A co-simulation FMU (FMI 2.0 or 3.0) as a cosim component.
 
@@ -444,31 +476,7 @@ class FmuComponent(Component):
         self._set_parameters({k: v for k, v in parameters.items() if k not in structural})
 
     def _set_parameters(self, parameters: Mapping[str, Any]) -> None:
-        for key, value in parameters.items():
-            try:
-                var = self.description.variable(key)
-            except KeyError as e:
-                raise UserError(e.args[0], f"{self.path}: parameters.{key}") from None
-            if var.causality not in (Causality.PARAMETER, Causality.INPUT, Causality.LOCAL) \
-                    or var.variability == Variability.CONSTANT:
-                raise UserError(f"'{key}' is {var.variability.value} {var.causality.value}; "
-                                "only parameters, inputs and locals take a start value",
-                                f"{self.path}: parameters.{key}")
-            where = f"{self.path}: parameters.{key}"
-            try:
-                value = _coerce(var.type, value)
-            except (TypeError, ValueError, OverflowError):
-                raise UserError(f"expected a {var.type.value} for '{key}', got {value!r}",
-                                where) from None
-            if var.type == VarType.INTEGER:
-                lo, hi, what = integer_range(self._fmpy_var[key])
-                if not lo <= value <= hi:
-                    raise UserError(f"{value} is out of range for '{key}': {what} is "
-                                    f"{lo} .. {hi}", where)
-            try:
-                self._setter(var.type)([var.vr], [value])
-            except ComponentError as e:
-                raise UserError(f"the FMU rejected {key} = {value!r}: {e.message}", where) from None
+        set_start_values(self, parameters, self._fmpy_var)
 
     # errors ------------------------------------------------------------------
     def _error(self, what: str) -> ComponentError:

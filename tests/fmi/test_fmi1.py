@@ -65,3 +65,17 @@ def test_fmi1_and_fmi2_shells_of_one_model_record_the_same_bits(ticker1, ticker,
     want = np.where(t <= 0.5 + 1e-12, 2.0 * (t - last), -1.0 * (t - np.maximum(last, 0.5)))
     np.testing.assert_allclose(rec["one.x"], want, atol=1e-12)
     assert rec["one.n"].iloc[-1] == 4
+
+
+@pytest.mark.parametrize("key, value, message", [
+    ("k", "abc", "expected a Real for 'k', got 'abc'"),     # were ValueError/TypeError (exit 70)
+    ("k", [1.0], "expected a Real for 'k', got \\[1.0\\]"),
+    ("k", {"a": 1}, "expected a Real for 'k'"),
+    ("y", 1.0, "'y' is continuous output; only parameters"),   # was the FMU's fmiSetReal error
+    ("nope", 1.0, "has no variable 'nope'"),
+])
+def test_a_bad_fmi1_start_value_is_a_located_error(ticker1, key, value, message):
+    from cosim.errors import UserError
+    with pytest.raises(UserError, match=message) as e:
+        Fmu1Component(ticker1, "t", {key: value})
+    assert e.value.where == f"{ticker1}: parameters.{key}"

@@ -26,6 +26,7 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 from cosim.cli import main
 from cosim.errors import UserError
 from cosim.scenario import validate
+from test_osp_functions import GROUPS     # lag's variable groups (nested, in, out)
 
 ROOT = Path(__file__).resolve().parents[2]
 LAG = ROOT / "fmus" / "build" / "lag.fmu"
@@ -41,7 +42,6 @@ for prefix, uri in (("ssd", "http://ssp-standard.org/SSP1/SystemStructureDescrip
                     ("osp", "http://opensimulationplatform.com/SSP/OSPAnnotations")):
     ET.register_namespace(prefix, uri)
 OSPIS = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
-OSPMD = "http://opensimulationplatform.com/MSMI/OSPModelDescription"
 
 # OSP-IS over two lags: an initial value, a stepSize, a Sum and a VectorSum fed by
 # variable groups, a LinearTransformation, and a group connection
@@ -77,17 +77,6 @@ OSP = f"""<?xml version="1.0" encoding="utf-8"?>
     <VariableGroupConnection><VariableGroup simulator="a" name="out_port"/><VariableGroup simulator="d" name="in_port"/></VariableGroupConnection>
   </Connections>
 </OspSystemStructure>
-"""
-GROUPS = f"""<?xml version="1.0" encoding="utf-8"?>
-<OspModelDescription xmlns="{OSPMD}" version="0.1">
-  <UnitDefinitions><Unit name="one"><BaseUnit factor="1.0" offset="0.0"/></Unit></UnitDefinitions>
-  <VariableGroups>
-    <Generic name="out_port"><Generic name="out_value"><Variable ref="y"/></Generic></Generic>
-    <Generic name="in_port"><Generic name="in_value"><Variable ref="u"/></Generic></Generic>
-    <Generic name="out"><Variable ref="y"/></Generic>
-    <Generic name="in"><Variable ref="u"/></Generic>
-  </VariableGroups>
-</OspModelDescription>
 """
 
 NUMBERS = ["nan", "NaN", "inf", "-inf", "1e400", "1e300", "-1e300", "9.3e9", "-1", "0", "-0",
