@@ -54,16 +54,19 @@ DOF_6 = (False, False, False, True, True, True)
 
 @dataclass(frozen=True)
 class Froude:
-    """Froude map for length scale ``scale`` (lambda > 0) and ``rho_ratio``."""
+    """Froude map for length scale ``scale`` (lambda) and ``rho_ratio``, each in
+    [1e-6, 1e6] (:data:`LIMITS`: beyond, a moment factor lambda^4 leaves the floats)."""
 
     scale: float
     rho_ratio: float = 1.0
+    LIMITS = (1e-6, 1e6)
 
     def __post_init__(self):
+        lo, hi = self.LIMITS
         for key in ("scale", "rho_ratio"):
             v = getattr(self, key)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ValueError(f"{key} must be a finite number > 0, got {v!r}")
+            if not (isinstance(v, (int, float)) and lo <= v <= hi):
+                raise ValueError(f"{key} must be a number in [{lo:g}, {hi:g}], got {v!r}")
 
     def factor(self, unit: str) -> float:
         """full-scale value / model-scale value for a quantity in ``unit`` (SI-based

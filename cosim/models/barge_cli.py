@@ -13,14 +13,15 @@ from cosim.errors import UserError
 from cosim.scaling import QUANTITIES, SEA_OVER_BASIN, Froude
 
 POSITIVE = number_option(1e-300, 1e300, "a finite number > 0")
+SCALE = number_option(*Froude.LIMITS, "a Froude factor in [1e-6, 1e6]")
 FINITE = number_option(-1e308, 1e308, "a finite number")
 
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("scale", help="Froude-scale one value between model and "
                                             "full scale")
-    p.add_argument("--scale", type=POSITIVE, required=True, help="lambda = L_full / L_model")
-    p.add_argument("--rho-ratio", type=POSITIVE, default=SEA_OVER_BASIN,
+    p.add_argument("--scale", type=SCALE, required=True, help="lambda = L_full / L_model")
+    p.add_argument("--rho-ratio", type=SCALE, default=SEA_OVER_BASIN,
                    help=f"rho_full / rho_model (default {SEA_OVER_BASIN})")
     what = p.add_mutually_exclusive_group(required=True)
     what.add_argument("--quantity", choices=sorted(QUANTITIES), help="named quantity")
@@ -39,9 +40,9 @@ def register(subparsers) -> None:
                                 "scale, 'barge_3dof' for MODELS.md section 3, or a scenario "
                                 "with a barge_3dof component")
     f.add_argument("--component", help="the scenario's barge_3dof component (if several)")
-    f.add_argument("--scale", type=POSITIVE, default=None, help="analyse at model scale "
+    f.add_argument("--scale", type=SCALE, default=None, help="analyse at model scale "
                    "1:SCALE (default: the component's scale, else 1 = full scale)")
-    f.add_argument("--rho-ratio", type=POSITIVE, default=None,
+    f.add_argument("--rho-ratio", type=SCALE, default=None,
                    help=f"rho_full / rho_model (default: the component's, else "
                         f"{SEA_OVER_BASIN})")
     f.add_argument("--safety-factor", type=POSITIVE, default=10.0, help="sampling rate = "

@@ -40,9 +40,10 @@ def test_study_numbers():
 
 
 @pytest.mark.parametrize("kw", [dict(scale=0), dict(scale=-1), dict(scale=math.nan),
-                                dict(scale=70, rho_ratio=0), dict(scale="70")])
-def test_bad_scale(kw):
-    with pytest.raises(ValueError, match="must be a finite number > 0"):
+                                dict(scale=70, rho_ratio=0), dict(scale="70"),
+                                dict(scale=1e300), dict(scale=70, rho_ratio=1e-300)])
+def test_bad_scale(kw):     # 1e300: was an OverflowError (lambda^3) at the first step
+    with pytest.raises(ValueError, match=r"must be a number in \[1e-06, 1e\+06\]"):
         Froude(**kw)
 
 
