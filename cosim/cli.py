@@ -118,7 +118,10 @@ def _live_observers(args) -> tuple[list, object, object]:
         panels = panels_from(sc.plot, args.ui_signal) if (sc.plot or args.ui_signal) else None
         ui = LiveUi(None, panels, args.ui_listen, args.ui_token, title=sc.name or "")
     endpoint = args.telemetry or loopback_endpoint()
-    session = open_session(listen=[endpoint])
+    try:
+        session = open_session(listen=[endpoint])
+    except UserError as e:
+        raise UserError(e.message, "--telemetry") from None
     observers = [TelemetryPublisher(decimation=args.telemetry_decimation, session=session),
                  EstopListener(session)]
     print(f"run {args.run_id}, telemetry on {endpoint}: cosim monitor|ui|estop {args.run_id} "

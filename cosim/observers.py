@@ -315,7 +315,8 @@ def read_recording(path: str | os.PathLike):
         for cand in (p / f"{RECORDING}.parquet", p / f"{RECORDING}.csv", p / f"{RECORDING}.parts"):
             if cand.exists():
                 return read_recording(cand)
-        raise UserError(f"no recording in {p}")
+        raise UserError(f"no recording ({RECORDING}.parquet, .csv or .parts) in this "
+                        "directory", str(p))
     if p.is_dir():
         parts = sorted(p.glob("part-*.parquet"))
         if not parts:

@@ -344,7 +344,7 @@ def scenario_data(path: str | Path) -> dict:
     """The scenario data of OSP-IS file ``path``; ``missing`` as :func:`cosim.ssp.scenario_data`'s."""
     path = Path(path)
     if not path.exists():
-        raise UserError(f"system file {path} does not exist")
+        raise UserError("system file does not exist", str(path))
     root = parse_xml(path)
     if root.tag != ROOT:
         raise root.unsupported("expected <OspSystemStructure> in namespace "

@@ -284,7 +284,7 @@ def scenario_data(path: str | Path) -> dict:
     components and connections, for the errors the scenario's checks give."""
     path = Path(path)
     if not path.exists():
-        raise UserError(f"system file {path} does not exist")
+        raise UserError("system file does not exist", str(path))
     if path.suffix.lower() != ".ssp":
         return _system_data(path, path)
     ssd = _unpack(path)

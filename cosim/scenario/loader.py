@@ -266,6 +266,8 @@ def with_system(data: dict, src: Source) -> dict:
         raise UserError(f"give the path of an .ssd, .ssp or OspSystemStructure.xml file, "
                         f"got {ref!r}", where)
     file = Path(ref) if Path(ref).is_absolute() else src.path.parent / ref
+    if not file.exists():
+        raise UserError(f"system file {file} does not exist", where)
     try:
         system, missing = system_data(file)
     except UserError as e:

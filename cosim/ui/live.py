@@ -12,6 +12,7 @@ import sys
 from typing import Callable, Sequence
 
 from ..bus.estop import operator, send_estop
+from ..errors import UserError
 from .feed import TelemetryFeed
 from .layout import Panel, live_document, panels_from
 from .server import DEFAULT_LISTEN, UiServer, session_authorised
@@ -70,6 +71,12 @@ class LiveUi:
         self.page: LivePage | None = None
 
     def start(self, execution) -> None:
+        for p in self.panels or ():     # the scenario's panels are checked; --ui-signal's now
+            for name in [*p.signals, *(p.error or ())]:
+                try:
+                    execution.system.variable(name)
+                except UserError as e:
+                    raise UserError(e.message, "--ui-signal") from None
         run = getattr(execution, "run_id", None) or "default"
         self.page = LivePage(self.session, run, self.panels, self.listen, self.token,
                              self.title, where="--ui-listen").start()
