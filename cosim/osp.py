@@ -32,7 +32,7 @@ from pathlib import Path
 
 from .errors import UserError
 from .ssp import Element, FmuInfo, fmu_variables, init_iterations, parse_xml, typed_value
-from .timebase import to_ns
+from .timebase import MAX_SECONDS, to_ns
 
 ROOT = "ospis:OspSystemStructure"
 MODEL_DESCRIPTION = "_OspModelDescription.xml"
@@ -45,9 +45,13 @@ def _text(el: Element) -> str:
 
 def _number(el: Element) -> float:
     try:
-        return float(_text(el))
+        value = float(_text(el))
     except ValueError:
-        raise UserError(f"<{el.tag}> must be a number (s), got '{_text(el)}'", el.where) from None
+        value = math.nan
+    if not abs(value) <= MAX_SECONDS:
+        raise UserError(f"<{el.tag}> must be a time in s (finite, |t| <= {MAX_SECONDS:.4g}), "
+                        f"got '{_text(el)}'", el.where)
+    return value
 
 
 @dataclass
@@ -73,7 +77,12 @@ class Group:
         return None
 
 
-def _group(el: Element, fmu: FmuInfo) -> Group:
+MAX_GROUP_DEPTH = 100     # nested variable groups (the groups are walked recursively)
+
+
+def _group(el: Element, fmu: FmuInfo, depth: int = 1) -> Group:
+    if depth > MAX_GROUP_DEPTH:
+        raise UserError(f"variable groups nested deeper than {MAX_GROUP_DEPTH} levels", el.where)
     g = Group(el.require("name"), el.where)
     for c in el.children:
         if c.tag.rpartition(":")[2] == "Variable":
@@ -82,7 +91,7 @@ def _group(el: Element, fmu: FmuInfo) -> Group:
                 raise UserError(f"FMU '{fmu.path.name}' has no variable '{ref}'", c.where)
             g.variables.append(ref)
         else:
-            g.groups.append(_group(c, fmu))
+            g.groups.append(_group(c, fmu, depth + 1))
     return g
 
 
@@ -172,6 +181,9 @@ class _Builder:
         spec: dict = {"fmu": str(fmu.path), "parameters": {}}
         if "stepSize" in el.attrib:
             ns = to_ns(el.number("stepSize"))
+            if not 0 < ns <= to_ns(MAX_SECONDS):
+                raise UserError(f"stepSize='{el.attrib['stepSize']}' must be a time > 0 s "
+                                f"(at most {MAX_SECONDS:.4g})", el.where)
             k = max(1, ns // base_ns)
             if ns != k * base_ns:
                 self.warnings.append((f"simulator '{name}': stepSize {el.attrib['stepSize']} s "
@@ -332,7 +344,7 @@ def scenario_data(path: str | Path) -> dict:
     """The scenario data of OSP-IS file ``path``; ``missing`` as :func:`cosim.ssp.scenario_data`'s."""
     path = Path(path)
     if not path.exists():
-        raise UserError(f"system file {path} does not exist")
+        raise UserError("system file does not exist", str(path))
     root = parse_xml(path)
     if root.tag != ROOT:
         raise root.unsupported("expected <OspSystemStructure> in namespace "
@@ -347,7 +359,7 @@ def scenario_data(path: str | Path) -> dict:
     if "ospis:BaseStepSize" not in parts:
         raise UserError("give <BaseStepSize> (s)", root.where)
     base = _number(parts["ospis:BaseStepSize"])
-    if not (math.isfinite(base) and to_ns(base) > 0):
+    if not to_ns(base) > 0:
         raise UserError("<BaseStepSize> must be > 0 s", parts["ospis:BaseStepSize"].where)
     data: dict = {"name": path.parent.name or path.stem, "base_step": base,
                   "algorithm": "jacobi", "missing": {}}
@@ -372,16 +384,23 @@ def scenario_data(path: str | Path) -> dict:
         b.warnings.append(("<EccoConfiguration> without <Algorithm>ecco</Algorithm>: not used "
                            "(as by libcosim)", parts["ospis:EccoConfiguration"].where))
     base_ns = to_ns(base)
+    lines = {(): root.line}
     if "ospis:Simulators" in parts:
         for sim in parts["ospis:Simulators"].only({"ospis:Simulator"}):
             b.simulator(sim, base_ns)
+            lines[("components", sim.attrib["name"])] = sim.line
     if "ospis:Functions" in parts:
         for fn in parts["ospis:Functions"].children:
             b.function(fn)
+            lines[("components", fn.attrib["name"])] = fn.line
     if "ospis:Connections" in parts:
+        lines[("connections",)] = parts["ospis:Connections"].line
         for con in parts["ospis:Connections"].children:
+            first = len(b.connections)
             b.connection(con)
+            lines.update({("connections", i): con.line for i in range(first, len(b.connections))})
     b.finish()
+    data["lines"] = lines
     for message, where in b.warnings:
         log.warning("%s: %s", where, message)
     return {**data, "init_iterations": init_iterations(len(b.fmus) + len(b.functions)),

@@ -21,6 +21,7 @@ and element, never ignored (geometry, which only draws the system, excepted).
 from __future__ import annotations
 
 import atexit
+import math
 import shutil
 import tempfile
 import zipfile
@@ -86,9 +87,12 @@ class Element:
                 self.require(name)
             return default
         try:
-            return float(text)
+            value = float(text)
         except ValueError:
             raise UserError(f"{name}='{text}' is not a number", self.where) from None
+        if not math.isfinite(value):
+            raise UserError(f"{name}='{text}' must be a finite number", self.where)
+        return value
 
 
 def parse_xml(path: Path) -> Element:
@@ -209,7 +213,7 @@ def _bindings(el: Element, base: Path, units: dict[str, Unit]) -> dict[str, tupl
             if inline:
                 raise UserError("give either source= or <ssd:ParameterValues>", b.where)
             src = base / b.attrib["source"]
-            if not src.is_file():
+            if not is_file(src):
                 raise UserError(f"parameter set file '{b.attrib['source']}' does not exist",
                                 b.where)
             found.update(_parameter_set(parse_xml(src), {}))
@@ -219,6 +223,15 @@ def _bindings(el: Element, base: Path, units: dict[str, Unit]) -> dict[str, tupl
         prefix = b.attrib.get("prefix", "")
         values.update({prefix + name: v for name, v in found.items()})
     return values
+
+
+def is_file(path: Path) -> bool:
+    """Whether ``path`` is a file; False also for a name the system cannot look up
+    (too long, a loop of links)."""
+    try:
+        return path.is_file()
+    except OSError:
+        return False
 
 
 @dataclass
@@ -237,9 +250,9 @@ def fmu_variables(el: Element, fmu: Path, source: str) -> FmuInfo:
     if "://" in source:
         raise UserError(f"source '{source}': only FMU files (no {source.split('://')[0]}:// "
                         "URIs such as libcosim's proxyfmu)", el.where)
-    fmu = fmu.resolve()
-    if not fmu.is_file():
+    if not is_file(fmu):
         raise UserError(f"FMU '{source}' does not exist", el.where)
+    fmu = fmu.resolve()
     try:
         md = read_model_description(str(fmu), validate=False)
     except Exception as e:  # noqa: BLE001 - fmpy raises many kinds
@@ -344,6 +357,7 @@ class _Flat:
         self.components: dict[str, dict] = {}
         self.hops: list[_Hop] = []
         self.nodes: set[tuple] = set()          # system connectors ("s", path, name)
+        self.lines: dict[tuple, int] = {}       # scenario key path -> line in the file
 
     def read(self, system: Element, path: tuple = ()) -> None:
         local: dict[str, str] = {}              # element name -> "c" or "s"
@@ -374,6 +388,7 @@ class _Flat:
                         raise UserError(f"component '{flat}' (nested names joined by "
                                         f"'{SEP}') defined twice", c.where)
                     self.components[flat] = _component(c, self.base, self.units)[1]
+                    self.lines[("components", flat)] = c.line
             else:
                 for con in part.only({"ssd:Connection"}):
                     self.hops.append(self._hop(con, path, local))
@@ -436,6 +451,7 @@ class _Flat:
         def walk(chain: list[_Hop]) -> None:
             last = chain[-1]
             if last.end[0] == "c":
+                self.lines[("connections", len(out))] = chain[0].el.line
                 out.append(self._connection(chain))
                 return
             if len(chain) > len(self.hops):
@@ -464,11 +480,22 @@ class _Flat:
 def scenario_data(path: str | Path) -> dict:
     """The scenario (as plain data) of SSP file ``path`` (.ssd or .ssp). ``missing``:
     {"stop"|"base_step": (message, where)} for what the file does not give (the
-    command line or a scenario may)."""
+    command line or a scenario may); ``lines``: {key path: line in the file} of the
+    components and connections, for the errors the scenario's checks give."""
     path = Path(path)
     if not path.exists():
-        raise UserError(f"system file {path} does not exist")
-    ssd = _unpack(path) if path.suffix.lower() == ".ssp" else path
+        raise UserError("system file does not exist", str(path))
+    if path.suffix.lower() != ".ssp":
+        return _system_data(path, path)
+    ssd = _unpack(path)
+    try:
+        return _system_data(path, ssd)
+    except UserError as e:    # named inside the archive, not in its temporary copy
+        where = (e.where or str(ssd)).replace(str(ssd.parent), f"{path}!", 1)
+        raise UserError(e.message, where) from None
+
+
+def _system_data(path: Path, ssd: Path) -> dict:
     root = parse_xml(ssd)
     if root.tag != "ssd:SystemStructureDescription":
         raise root.unsupported("expected <ssd:SystemStructureDescription>")
@@ -517,7 +544,9 @@ def scenario_data(path: str | Path) -> dict:
     described = {k: root.attrib[k] for k in ("description",) if k in root.attrib}
     data = {"name": root.attrib.get("name") or path.stem, **described, "start": start,
             **master, "init_iterations": init_iterations(len(components)),
-            "components": components, "connections": connections, "missing": missing}
+            "components": components, "connections": connections, "missing": missing,
+            "lines": {(): root.line, ("components",): system.line,
+                      ("connections",): system.line, **flat.lines}}
     if "stop" not in missing:
         data["stop"] = stop
     if "base_step" not in missing:
