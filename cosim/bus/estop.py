@@ -32,7 +32,10 @@ def send_estop(session: zenoh.Session, run: str, reason: str = "", by: str | Non
     for i in range(max(1, repeat)):
         if i:
             time.sleep(0.02)
-        session.put(key, codec.encode(codec.CTL, 0, body=body))
+        # never dropped under congestion, ahead of telemetry and samples
+        session.put(key, codec.encode(codec.CTL, 0, body=body),
+                    congestion_control=zenoh.CongestionControl.BLOCK,
+                    priority=zenoh.Priority.REAL_TIME, express=True)
     return key
 
 

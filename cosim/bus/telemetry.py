@@ -56,7 +56,9 @@ class TelemetryPublisher:
             self._session = open_session(**self._options)
         try:
             self._declare(execution.system)
-            self._events = self._session.declare_publisher(keys.events_key(self.run_id))
+            # faults and the end are rare and must arrive: block, never drop (telemetry drops)
+            self._events = self._session.declare_publisher(
+                keys.events_key(self.run_id), congestion_control=zenoh.CongestionControl.BLOCK)
         except BaseException:   # the execution calls stop() only after a good start
             self.stop(None)
             raise

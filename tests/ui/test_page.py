@@ -55,7 +55,9 @@ def test_live_run_plots_update_and_the_estop_stops_it_safe(page, tmp_path):
         page.get_by_role("button", name="E-STOP").click()
         page.wait_for_function("Bokeh.documents[0].get_model_by_name('status').text"
                                ".includes('SAFE STOP, exit 5')", timeout=60000)
-        assert "e-stop" in doc_value(page, "faults")
+        # the fault and the end status are two events: each reaches the page in its own update
+        page.wait_for_function("Bokeh.documents[0].get_model_by_name('faults').text"
+                               ".includes('e-stop')", timeout=30000)
         assert doc_value(page, "estop", "label") == "E-STOP SENT"
         page.screenshot(path=str(tmp_path / "stopped.png"))
         assert proc.wait(90) == 5
