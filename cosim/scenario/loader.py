@@ -301,6 +301,10 @@ def load(path: str | Path, model=Scenario, what: str = "scenario",
     given = {k: v for k, v in (("stop", stop), ("base_step", step)) if v is not None}
     if model is Scenario and path.suffix.lower() in SYSTEM_SUFFIXES:
         data, missing = system_data(path)
+        start = data.get("start", 0.0)
+        if "stop" in given and isinstance(start, (int, float)) and given["stop"] <= start:
+            raise UserError(f"stop ({given['stop']:g} s) must be after the system's start "
+                            f"({start:g} s)", OPTIONS["stop"])
         data.update(given)
         for key, (message, at) in missing.items():
             if key not in data:

@@ -48,6 +48,8 @@ CASES = [
     (["run", "{d}/s.yaml"], "{d}/s.yaml:2: system", "does not exist"),
     (["run", "{d}/SystemStructure.ssd", "--stop", "nan"], "argument --stop", "a time in s"),
     (["run", "{d}/SystemStructure.ssd", "--step", "0"], "argument --step", ">= 1 ns"),
+    (["run", "{d}/SystemStructure.ssd", "--stop", "-1"], "--stop",
+     "stop (-1 s) must be after the system's start (0 s)"),
     (["run", "{d}/OspSystemStructure.xml"], "{d}/OspSystemStructure.xml",
      "without <EndTime> has no stop time, or run it with --stop T"),
     (["run", "{d}/nostep.ssd"], "{d}/nostep.ssd:2", "or run it with --step H"),
