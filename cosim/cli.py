@@ -114,7 +114,7 @@ def _live_observers(args) -> tuple[list, object, object]:
         from .ui.layout import panels_from
         from .ui.live import LiveUi
         require_bokeh()
-        sc = load(args.scenario)[0]
+        sc = load(args.scenario, stop=args.stop, step=args.step)[0]
         panels = panels_from(sc.plot, args.ui_signal) if (sc.plot or args.ui_signal) else None
         ui = LiveUi(None, panels, args.ui_listen, args.ui_token, title=sc.name or "")
     endpoint = args.telemetry or loopback_endpoint()

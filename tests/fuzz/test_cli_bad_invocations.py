@@ -61,6 +61,10 @@ CASES = [
      "Endpoints must be of the form"),
     (["run", "{d}/SystemStructure.ssd", "--ui", "--ui-listen", "127.0.0.1:{port}",
       "--ui-signal", "ghost.y", "--ui-linger", "0"], "--ui-signal", "no component 'ghost'"),
+    # --ui reads the system file with the --stop it was given (it has no EndTime)
+    (["run", "{d}/OspSystemStructure.xml", "--stop", "1", "--ui", "--ui-listen",
+      "127.0.0.1:{port}", "--ui-signal", "ghost.y", "--ui-linger", "0"], "--ui-signal",
+     "no component 'ghost'"),
     (["run", "{d}/SystemStructure.ssd", "--ui", "--ui-listen", "nowhere"], "--ui-listen",
      "expected HOST:PORT"),
     (["ui"], "cosim ui", "give the run id"),
