@@ -305,8 +305,8 @@ def _component(el: Element, base: Path, units: dict[str, Unit]) -> tuple[str, di
                                     "such variable", where)
                 params[key] = converted(value, unit, variables[key], f"parameter '{key}'",
                                          where)
-    from .scenario.builder import _resolve_paths
-    params = _resolve_paths(params, base)       # data files are relative to the .ssd
+    from .scenario.builder import resolve_paths
+    params = resolve_paths(params, base)       # data files are relative to the .ssd
     return name, {"fmu": str(fmu), "parameters": params, **timing,
                   "_connectors": connectors, "_variables": variables}
 

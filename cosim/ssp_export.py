@@ -151,7 +151,7 @@ def _notes(src) -> list[str]:
 def export_ssp(scenario_path: str | Path, output: str | Path) -> list[str]:
     """Write the SSP archive ``output`` of scenario ``scenario_path``; returns notes on
     what the archive does not carry (each ``file:line: key: ...``)."""
-    from .scenario.builder import _resolve_paths, connection_ends, file_parameters
+    from .scenario.builder import connection_ends, file_parameters, resolve_paths
     from .scenario.loader import load
     sc, src = load(scenario_path)
     notes = _notes(src)
@@ -193,7 +193,7 @@ def export_ssp(scenario_path: str | Path, output: str | Path) -> list[str]:
             variables = fmus.variables[member]
             params = dict(c.parameters)
             for key in file_parameters(params):     # the data file travels in the archive
-                path = Path(_resolve_paths({key: params[key]}, base)[key])
+                path = Path(resolve_paths({key: params[key]}, base)[key])
                 if not path.is_file():
                     raise UserError(f"file {path} does not exist",
                                     src.where("components", name, "parameters", key))

@@ -37,7 +37,7 @@ def file_parameters(params: dict) -> list[str]:
             if isinstance(v, str) and v and (k == "file" or k.endswith("_file"))]
 
 
-def _resolve_paths(params: dict, base: Path) -> dict:
+def resolve_paths(params: dict, base: Path) -> dict:
     """``params`` with its relative file paths made relative to ``base`` instead."""
     out = dict(params)
     for k in file_parameters(params):
@@ -63,7 +63,7 @@ def _locate(src: Source, where: str | None, default: tuple, name: str | None = N
 
 def make_component(name: str, spec, base: Path, src: Source, run_id: str):
     where = src.where("components", name)
-    params = _resolve_paths(spec.parameters, base)
+    params = resolve_paths(spec.parameters, base)
     if spec.proxy is not None:
         from ..device.deploy import proxy_from_scenario
         try:

@@ -23,7 +23,7 @@ from pydantic import ValidationError
 
 from ..errors import UserError
 from ..scenario import loader
-from ..scenario.builder import _resolve_paths
+from ..scenario.builder import resolve_paths
 from ..scenario.schema import Scenario
 from .schema import Sweep
 
@@ -114,7 +114,7 @@ def _absolute_paths(data: dict, base_dir: Path) -> None:
         if isinstance(spec.get("fmu"), str) and not Path(spec["fmu"]).is_absolute():
             spec["fmu"] = str(base_dir / spec["fmu"])
         if isinstance(spec.get("parameters"), dict):
-            spec["parameters"] = _resolve_paths(spec["parameters"], base_dir)
+            spec["parameters"] = resolve_paths(spec["parameters"], base_dir)
 
 
 def _plain(v):
