@@ -64,7 +64,9 @@ class DeviceBridge:
         self.last_cmd_ns: int | None = None
         self._prev: tuple[tuple, int] | None = None     # last applied values, their t_ns
         self._in_effect = getattr(driver, "in_effect", None)
-        self._writes: deque[tuple[int, int]] = deque()   # (write number, seq) not in effect
+        # (write number, seq) not in effect yet; bounded like the proxy's sent list, so a
+        # driver whose in_effect() stalls cannot grow it without limit
+        self._writes: deque[tuple[int, int]] = deque(maxlen=100_000)
         self._n_writes = 0
         self.counts = {"commands": 0, "superseded": 0, "garbage": 0, "refused": 0,
                        "watchdog_trips": 0, "samples": 0, "overruns": 0}
