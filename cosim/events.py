@@ -91,6 +91,14 @@ class Event:
         _, op, x = self._cond
         return _OPS[op](float(self._cget(self._cvr)[0]), x)
 
+    def quiet_until(self) -> float:
+        """Time (ns) before which :meth:`apply` changes nothing, as things stand: the
+        trigger time of an ``at`` event not fired, ``math.inf`` once done, 0 (any step)
+        for a condition not yet true or a ramp under way."""
+        if self._start_ns is None:
+            return 0 if self._at_ns is None else self._at_ns
+        return math.inf if self._done else 0
+
     def apply(self, t_ns: int) -> None:
         if self._start_ns is None:
             if not self._triggered(t_ns):

@@ -4,6 +4,12 @@ Protocol: ``start(execution)`` after initialization, ``observe(t_ns)`` after
 initialization and after every macro step, ``stop(result)`` at the end (also
 after a failure). Columns are ``time`` (s) and ``component.variable``.
 
+Bulk path (a fused run, :mod:`cosim.master.fused`, needs it of every observer):
+``bulk_signals``, the ``component.variable`` names it reads (known after
+``start``), and ``observe_rows(times_ns, values)`` instead of ``observe`` for a
+chunk of macro steps: ``times_ns`` the end time of each step (int64 array),
+``values[j, m]`` signal m after step j (float64, valid during the call only).
+
 :class:`Recorder` writes Parquet (or CSV) in chunks while the run goes on:
 every chunk is a complete part file in ``recording.parts/``, so a run killed
 mid-way loses at most the rows since the last chunk; at a clean end the parts
@@ -107,6 +113,21 @@ class MemoryRecorder:
             self.rows.append(self.sampler.sample(t_ns))
         self._count += 1
 
+    @property
+    def bulk_signals(self) -> list[str]:
+        return self.sampler.names
+
+    def observe_rows(self, times_ns, values) -> None:
+        """``observe`` for each row of a chunk (the same rows, as lists of floats)."""
+        self.rows.extend(self._kept_rows(times_ns, values))
+
+    def _kept_rows(self, times_ns, values) -> list[list]:
+        """The rows ``[t (s), values...]`` of a chunk that ``decimation`` keeps."""
+        import numpy as np
+        keep = slice(-self._count % self.decimation, None, self.decimation)
+        self._count += len(times_ns)
+        return np.column_stack((times_ns[keep] / 1e9, values[keep])).tolist()
+
     def stop(self, result) -> None:
         pass
 
@@ -196,6 +217,19 @@ class Recorder(MemoryRecorder):
                     time.perf_counter() - self._last_flush > self.chunk_seconds):
                 self.flush()
         self._count += 1
+
+    def observe_rows(self, times_ns, values) -> None:
+        """``observe`` for each row of a chunk: the same rows, flushed at the same rows
+        (``chunk_rows``), the wall-time flush checked once per chunk."""
+        rows = self._kept_rows(times_ns, values)
+        while rows:
+            room = max(1, self.chunk_rows - len(self.rows))
+            self.rows.extend(rows[:room])
+            rows = rows[room:]
+            if len(self.rows) >= self.chunk_rows:
+                self.flush()
+        if time.perf_counter() - self._last_flush > self.chunk_seconds:
+            self.flush()
 
     def flush(self) -> None:
         """Write the rows held in memory as one chunk (kept in memory if that fails)."""

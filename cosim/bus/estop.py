@@ -75,7 +75,12 @@ class EstopListener:
                 supervisor.trip("estop", "estop", text)
         self._sub = self.session.declare_subscriber(keys.estop_key(run), on_estop)
 
+    bulk_signals: list[str] = []
+
     def observe(self, t_ns: int) -> None:
+        pass
+
+    def observe_rows(self, times_ns, values) -> None:
         pass
 
     def stop(self, result) -> None:

@@ -13,6 +13,7 @@ what happened.
 from __future__ import annotations
 
 import logging
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any, Callable
@@ -94,7 +95,9 @@ class Execution:
     initialization. ``limits`` (:class:`cosim.safety.Limit`) are checked after
     every macro step (:class:`cosim.safety.LimitMonitor`). A real-time clock's
     signals (:class:`cosim.master.clock.ClockSignals`) join the system as
-    component ``master``.
+    component ``master``. ``fused`` (default True): where every component is
+    compiled and the run is eligible, chunks of macro steps run in one C call
+    (:mod:`cosim.master.fused`; ``fused_reason`` says why a run is not fused).
     """
 
     compiled: bool = True
@@ -105,12 +108,15 @@ class Execution:
                  stop: float | str = 10.0, clock=None, order: list[str] | None = None,
                  extrapolation: str = "none", init_iterations: int = 1,
                  init_tolerance: float = 1e-10, supervisor: Supervisor | None = None,
-                 limits: list[Limit] | None = None):
+                 limits: list[Limit] | None = None, fused: bool = True):
         if algorithm not in ALGORITHMS:
             raise UserError(f"unknown algorithm '{algorithm}', expected one of: {', '.join(ALGORITHMS)}")
         if extrapolation not in ("none", "linear"):
             raise UserError(f"unknown extrapolation '{extrapolation}', expected none or linear")
         self.system = system
+        self.fused = fused
+        self.fused_reason: str | None = None    # why the run is not fused (None: not tried)
+        self._fused = None
         self.algorithm = algorithm
         self.extrapolation = extrapolation
         self.base_ns = to_ns(base_step)
@@ -329,6 +335,11 @@ class Execution:
         if monitor is not None:
             monitor.start(supervisor)
         next_report = wall0 + 0.2
+        if self.fused and self._fused is None and not clock.real_time:
+            from .fused import fuse
+            self._fused = fuse(self) or False
+        if self._fused and not clock.real_time:
+            return self._fused_loop(n, n_stop, progress, next_report)
         while n < n_stop:
             t_ns = start + n * base
             clock.wait_until(t_ns)
@@ -349,6 +360,39 @@ class Execution:
             if monitor is not None:
                 monitor.check(n)
             if progress is not None and not n & 255:
+                now = time.perf_counter()
+                if now >= next_report:
+                    next_report = now + 0.2
+                    progress((self.time_ns - start) / (self.stop_ns - start))
+
+    def _fused_loop(self, n: int, n_stop: int, progress, next_report: float) -> None:
+        """:meth:`_loop` in chunks of macro steps run by the fused plan (one C call each):
+        a chunk ends before the next step an event may act at, at the stop, after
+        ``fused.CHUNK`` steps, or after a step on which a limit would be judged broken."""
+        from .fused import CHUNK
+        fused, events, ends = self._fused, self.events, self.end_requests
+        base, start = self.base_ns, self.start_ns
+        supervisor, monitor = self.supervisor, self.monitor
+        while n < n_stop:
+            t_ns = start + n * base
+            if supervisor.pending:
+                supervisor.check()
+            n1 = min(n_stop, n + CHUNK)
+            if events:
+                self._apply_events(t_ns)
+                due = min(ev.quiet_until() if hasattr(ev, "quiet_until") else 0
+                          for ev in events)
+                if due < math.inf:      # the first step starting at or after it
+                    n1 = min(n1, max(n + 1, -((start - int(due)) // base)))
+            done, flagged = fused.run(n, n1)
+            n += done
+            self.time_ns = start + n * base
+            self.steps += done
+            if ends:
+                return self._end_early(self.time_ns - base)
+            if flagged:
+                monitor.check(n)
+            if progress is not None:
                 now = time.perf_counter()
                 if now >= next_report:
                     next_report = now + 0.2

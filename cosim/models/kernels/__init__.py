@@ -70,16 +70,17 @@ def _cdef(src: Path = HERE) -> str:
     return text
 
 
-def _build(cc: str, target: Path, src: Path = HERE) -> None:
+def _build(cc: str, target: Path, src: Path = HERE, sources=SOURCES, includes=(),
+           what: str = "the physics kernels") -> None:
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=target.stem, suffix=".so.tmp", dir=target.parent)
     os.close(fd)
-    cmd = [*cc.split(), "-shared", *CFLAGS, f"-I{src}",
-           *[str(src / s) for s in SOURCES], "-o", tmp, "-lm"]
+    cmd = [*cc.split(), "-shared", *CFLAGS, f"-I{src}", *[f"-I{i}" for i in includes],
+           *[str(src / s) for s in sources], "-o", tmp, "-lm"]
     try:
         res = subprocess.run(cmd, capture_output=True, text=True)
         if res.returncode != 0:
-            raise UserError(f"compiling the physics kernels failed (exit {res.returncode}):\n"
+            raise UserError(f"compiling {what} failed (exit {res.returncode}):\n"
                             f"{res.stderr.strip()}\ncommand: {' '.join(cmd)}", str(src))
         os.replace(tmp, target)
     finally:
@@ -89,12 +90,22 @@ def _build(cc: str, target: Path, src: Path = HERE) -> None:
 
 def library_path() -> Path:
     """Path of the compiled kernel library, building it first if needed."""
+    return shared_library("cosim_kernels", HERE, SOURCES, HEADERS)
+
+
+def shared_library(stem: str, src: Path, sources, headers=(), includes=(),
+                   what: str = "the physics kernels") -> Path:
+    """Path of the shared library ``stem_<hash>.so`` compiled from ``sources`` (names in
+    ``src``) with :data:`CFLAGS` and ``-I`` ``src`` and ``includes``, building it first if
+    needed: one per content hash of the sources, ``headers`` (names in ``src`` or paths),
+    flags and compiler, in :func:`cache_dir`, under a file lock, moved in atomically.
+    ``what`` names it in a compile error."""
     cc = compiler()
     h = hashlib.sha256()
-    for name in SOURCES + HEADERS:
-        h.update(name.encode() + b"\0" + (HERE / name).read_bytes())
-    h.update(repr((cc, CFLAGS, sys.platform)).encode())
-    target = cache_dir() / f"cosim_kernels_{h.hexdigest()[:16]}.so"
+    for name in (*sources, *headers):
+        h.update(str(name).encode() + b"\0" + (Path(src) / name).read_bytes())
+    h.update(repr((cc, CFLAGS, sys.platform, [str(i) for i in includes])).encode())
+    target = cache_dir() / f"{stem}_{h.hexdigest()[:16]}.so"
     if target.exists():
         return target
     try:
@@ -110,7 +121,7 @@ def library_path() -> Path:
         if fcntl:
             fcntl.flock(lock, fcntl.LOCK_EX)
         if not target.exists():             # another process may have built it meanwhile
-            _build(cc, target)
+            _build(cc, target, Path(src), tuple(sources), tuple(includes), what)
     return target
 
 
@@ -173,4 +184,5 @@ def struct(ctype: str, values: dict):
     return ffi.new(ctype + " *", values)
 
 
-__all__ = ["CFLAGS", "HERE", "Kernel", "SOURCES", "compiler", "field", "load", "struct"]
+__all__ = ["CFLAGS", "HERE", "Kernel", "SOURCES", "compiler", "field", "load", "shared_library",
+           "struct"]
