@@ -79,7 +79,7 @@ _NAN = float("nan")
 
 
 @register
-class ForceObserver(NativeComponent):
+class ForceObserver(kernels.Compiled, NativeComponent):
     """Luenberger observer of the line force on a copy of the stiff-line rig model."""
 
     type_name = "force_observer"
@@ -125,13 +125,10 @@ class ForceObserver(NativeComponent):
         _lib.cosim_observer_init(k.ptr, self.u, self.f_meas, self.z_meas,
                                  int(self.init_from_measurement), self.l_start)
         self.__dict__.update(zip(OUTPUTS, k.out))
+        self._block = kernels.Block("cosim_observer_cstep", k, ("u", "f_meas", "z_meas"),
+                                    OUTPUTS)
 
     def prepare_step(self, dt):
         """Build the drive's exact-step tables for steps of dt [s] now, not in do_step."""
         _lib.cosim_drive_prepare(kernels.field(self._k, "d"), dt)
 
-    def step(self, t, dt):
-        k = self._k
-        _lib.cosim_observer_step(k.ptr, self.u, self.f_meas, self.z_meas, dt)
-        (self.f_hat, self.f_pred, self.f_tilde, self.l_hat, self.w_hat, self.i_hat,
-         self.theta_hat, self.xi_hat, self.q_hat) = k.out

@@ -64,6 +64,8 @@ from . import kernels
 _lib = None
 
 _FT = ("z_osc", "l_w", "v_w")
+#: the kernel's outputs (cosim_vessel.out), in its order
+OUTPUTS = ("x", "v", "T", "f_spring", "slack")
 
 
 def rig_parameter_variables():
@@ -91,7 +93,7 @@ def check_rig_parameters(comp) -> None:
 
 
 @register
-class HeaveVessel(NativeComponent):
+class HeaveVessel(kernels.Compiled, NativeComponent):
     """Mass-spring heave rig with an elastic tension-only line to the winch."""
 
     type_name = "heave_vessel"
@@ -141,9 +143,5 @@ class HeaveVessel(NativeComponent):
     def initialize(self):
         k = self._k = self._kernel()
         _lib.cosim_vessel_init(k.ptr, self.z_osc, self.l_w, self.v_w)
-        self.x, self.v, self.T, self.f_spring, self.slack = k.out
-
-    def step(self, t, dt):
-        k = self._k
-        _lib.cosim_vessel_step(k.ptr, self.z_osc, self.l_w, self.v_w, dt)
-        self.x, self.v, self.T, self.f_spring, self.slack = k.out
+        self.__dict__.update(zip(OUTPUTS, k.out))
+        self._block = kernels.Block("cosim_vessel_cstep", k, _FT, OUTPUTS)

@@ -35,7 +35,7 @@ _lib = None
 
 
 @register
-class MotorWinch(NativeComponent):
+class MotorWinch(kernels.Compiled, NativeComponent):
     """DC motor-winch with the drive's speed loop (MODELS.md section 4)."""
 
     type_name = "motor_winch"
@@ -67,13 +67,9 @@ class MotorWinch(NativeComponent):
         _lib.cosim_winch_setup(k.ptr, motor_params(self), self.integrator == "exact")
         _lib.cosim_winch_init(k.ptr, self.u, self.T, self.l_start)
         self.__dict__.update(zip(OUTPUTS, k.out))
+        self._block = kernels.Block("cosim_winch_cstep", k, ("u", "T"), OUTPUTS)
 
     def prepare_step(self, dt):
         """Build the drive's exact-step tables for steps of dt [s] now, not in do_step."""
         _lib.cosim_drive_prepare(kernels.field(self._k, "d"), dt)
 
-    def step(self, t, dt):
-        k = self._k
-        _lib.cosim_winch_step(k.ptr, self.u, self.T, dt)
-        (self.l_w, self.v_w, self.theta, self.w, self.speed, self.w0, self.i, self.u_a,
-         self.xi, self.q) = k.out

@@ -79,9 +79,10 @@ def library(rev=None):
     import cffi
     tmp = Path(tempfile.mkdtemp(prefix="drive_kernel_"))
     for name in kernels.SOURCES + kernels.HEADERS:
-        text = subprocess.run(["git", "-C", str(ROOT), "show", f"{rev}:{KERNEL_DIR}/{name}"],
-                              capture_output=True, text=True, check=True).stdout
-        (tmp / name).write_text(text)
+        res = subprocess.run(["git", "-C", str(ROOT), "show", f"{rev}:{KERNEL_DIR}/{name}"],
+                             capture_output=True, text=True)
+        if res.returncode == 0:           # a file the revision does not have is skipped
+            (tmp / name).write_text(res.stdout)
     target = tmp / "kernels.so"
     kernels._build(kernels.compiler(), target, tmp)
     ffi = cffi.FFI()

@@ -1,8 +1,13 @@
 """The compiled physics kernels: one C source per model, shared with the C FMUs.
 
-``drive.c`` (motor-winch drive: ``motor_winch`` and the ``force_observer``'s model copy)
-and ``vessel.c`` (``heave_vessel``) hold each model's state and parameters in a C
-struct and step it.  The native components call them through cffi (ABI mode, the
+``drive.c`` (motor-winch drive: ``motor_winch`` and the ``force_observer``'s model copy),
+``vessel.c`` (``heave_vessel``), ``wave_sine.c``, ``lookup_mooring.c``, ``force_ring.c``
+and ``force_controller.c`` hold each model's state and parameters in a C struct and step
+it.  Compiled steps (``cstep.h``, :class:`CStep`): every one of these components also
+has one C function ``fn(ctx, v, t, dt)`` that steps it on a value block ``v`` (one
+double per variable); its own Python ``do_step`` calls that same function through a
+:class:`Block`, and a C executor may call it directly (``components.c`` holds the
+functions of the drive and vessel kernels).  The native components call them through cffi (ABI mode, the
 library opened with ``dlopen``); ``cosim.fmi.build`` compiles the same files into the
 FMUs (``fmu.json``: ``kernels``), with the same flags (:data:`CFLAGS`), so native and
 FMU runs of a model are the same code and agree bit for bit.
@@ -20,20 +25,27 @@ kernel use raises a :class:`~cosim.errors.UserError` saying so.
 
 from __future__ import annotations
 
+import copy
 import hashlib
+import operator
 import os
 import re
+import struct as struct_
 import shutil
 import subprocess
 import sys
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, Callable, Sequence
 
 from ...errors import UserError
 
 HERE = Path(__file__).resolve().parent
-SOURCES = ("drive.c", "vessel.c")
-HEADERS = ("cosim_expm.h", "drive.h", "vessel.h")
+SOURCES = ("drive.c", "vessel.c", "components.c")
+#: the headers cffi reads (in this order); cosim_expm.h is internal to drive.c
+CDEF_HEADERS = ("cstep.h", "drive.h", "vessel.h", "components.h")
+HEADERS = ("cosim_expm.h",) + CDEF_HEADERS
 #: compiler flags of the kernels and the FMUs: no fused multiply-add, so the same source
 #: gives the same bits in both forms
 CFLAGS = ("-O3", "-std=c99", "-ffp-contract=off", "-fPIC", "-Wall", "-Wno-unused-parameter",
@@ -61,8 +73,10 @@ def cache_dir() -> Path:
 
 
 def _cdef(src: Path = HERE) -> str:
-    """The headers without preprocessor lines, #define'd sizes substituted (for cffi)."""
-    text = "\n".join((src / h).read_text() for h in ("drive.h", "vessel.h"))
+    """The headers without preprocessor lines, #define'd sizes substituted (for cffi).
+
+    Headers missing from ``src`` are skipped (an older checkout's kernels)."""
+    text = "\n".join((src / h).read_text() for h in CDEF_HEADERS if (src / h).exists())
     consts = dict(re.findall(r"^#define\s+(\w+)\s+(\d+)", text, re.M))
     text = "\n".join(line for line in text.splitlines() if not line.lstrip().startswith("#"))
     for name, value in consts.items():
@@ -75,7 +89,7 @@ def _build(cc: str, target: Path, src: Path = HERE) -> None:
     fd, tmp = tempfile.mkstemp(prefix=target.stem, suffix=".so.tmp", dir=target.parent)
     os.close(fd)
     cmd = [*cc.split(), "-shared", *CFLAGS, f"-I{src}",
-           *[str(src / s) for s in SOURCES], "-o", tmp, "-lm"]
+           *[str(src / s) for s in SOURCES if (src / s).exists()], "-o", tmp, "-lm"]
     try:
         res = subprocess.run(cmd, capture_output=True, text=True)
         if res.returncode != 0:
@@ -130,22 +144,49 @@ class Kernel:
     """One kernel struct (``ctype``, e.g. ``"cosim_winch"``) owned by a component.
 
     ``ptr`` is the cffi pointer passed to the C functions, ``out`` a memoryview of its
-    ``out`` array (the outputs in the order the C header documents).  A deep copy copies
-    the struct, so a component's ``get_state``/``set_state`` snapshot covers the kernel.
+    ``out`` array (the outputs in the order the C header documents; None if it has none).
+    ``buffers``: the ``double[]`` arrays that pointer members of the struct point to
+    (:meth:`attach`), owned here.  A deep copy copies the struct and its buffers, so a
+    component's ``get_state``/``set_state`` snapshot covers the kernel; :meth:`restore`
+    copies a snapshot back in place (the struct keeps its address).
     """
 
-    __slots__ = ("ctype", "ptr", "out")
+    __slots__ = ("ctype", "ptr", "out", "buffers")
 
     def __init__(self, ctype: str):
         ffi, _ = load()
         self.ctype = ctype
         self.ptr = ffi.new(ctype + " *")
-        self.out = memoryview(ffi.buffer(self.ptr.out)).cast("d")
+        out = getattr(self.ptr, "out", None)
+        self.out = None if out is None else memoryview(ffi.buffer(out)).cast("d")
+        self.buffers = {}
+
+    def attach(self, member: str, values) -> None:
+        """Point ``member`` (a ``double *``) at a new array owned here: ``values`` is a
+        length or a sequence of floats."""
+        ffi, _ = load()
+        arr = ffi.new("double[]", values)
+        self.buffers[member] = arr
+        setattr(self.ptr, member, arr)
+
+    def restore(self, other: "Kernel") -> None:
+        """Make this struct (and its buffers) a copy of ``other``'s, in place."""
+        ffi, _ = load()
+        ffi.memmove(self.ptr, other.ptr, ffi.sizeof(self.ctype))
+        for member in [m for m in self.buffers if m not in other.buffers]:
+            del self.buffers[member]      # the copied pointer is other's (not attached: NULL)
+        for member, arr in other.buffers.items():
+            mine = self.buffers.get(member)
+            if mine is None or len(mine) != len(arr):
+                self.attach(member, len(arr))
+                mine = self.buffers[member]
+            else:
+                setattr(self.ptr, member, mine)
+            ffi.memmove(mine, arr, ffi.sizeof(arr))
 
     def __deepcopy__(self, memo):
-        ffi, _ = load()
         k = Kernel(self.ctype)
-        ffi.memmove(k.ptr, self.ptr, ffi.sizeof(self.ctype))
+        k.restore(self)
         return k
 
     def __copy__(self):
@@ -153,12 +194,15 @@ class Kernel:
 
     def __getstate__(self):
         ffi, _ = load()
-        return {"ctype": self.ctype, "bytes": bytes(ffi.buffer(self.ptr))}
+        return {"ctype": self.ctype, "bytes": bytes(ffi.buffer(self.ptr)),
+                "buffers": {m: list(a) for m, a in self.buffers.items()}}
 
     def __setstate__(self, state):
         ffi, _ = load()
         self.__init__(state["ctype"])
         ffi.memmove(self.ptr, state["bytes"], len(state["bytes"]))
+        for member, values in state.get("buffers", {}).items():
+            self.attach(member, values)
 
 
 def field(kernel: Kernel, name: str):
@@ -173,4 +217,187 @@ def struct(ctype: str, values: dict):
     return ffi.new(ctype + " *", values)
 
 
-__all__ = ["CFLAGS", "HERE", "Kernel", "SOURCES", "compiler", "field", "load", "struct"]
+def ffi():
+    """The kernels' cffi FFI (compiled on first use)."""
+    return load()[0]
+
+
+def lib():
+    """The kernels' library (cffi ``dlopen``), compiled on first use."""
+    return load()[1]
+
+
+def address(cdata) -> int:
+    """The address of a cffi pointer, array or function as an int (for another library)."""
+    return int(ffi().cast("uintptr_t", cdata))
+
+
+@dataclass
+class CStep:
+    """A component stepped from C (the compiled-step contract, ``cstep.h``).
+
+    ``fn(ctx, block, t, dt)`` steps the component over [t, t + dt] [s] on its value block
+    ``block`` (``double[]``; ``index``: variable name -> slot, for every input, output and
+    local the function reads or writes); ``ctx`` is its C struct.  The component keeps
+    ``ctx`` and ``block`` alive at fixed addresses.  ``load(n_steps)`` copies the
+    component's Python attributes into the block (and refills what ``n_steps`` C steps
+    consume, e.g. noise); ``store()`` copies the outputs and locals back.  Between the two
+    the caller owns the block.
+    """
+
+    fn: Any
+    ctx: Any
+    block: Any
+    index: dict[str, int]
+    load: Callable[[int], None]
+    store: Callable[[], None]
+
+    @property
+    def fn_address(self) -> int:
+        return address(self.fn)
+
+    @property
+    def ctx_address(self) -> int:
+        return address(self.ctx)
+
+    @property
+    def block_address(self) -> int:
+        return address(self.block)
+
+
+def _getter(names: tuple[str, ...]):
+    """``(dict) -> tuple`` of the values of ``names``."""
+    if not names:
+        return lambda d: ()
+    if len(names) == 1:
+        name = names[0]
+        return lambda d: (d[name],)
+    return operator.itemgetter(*names)
+
+
+class Block:
+    """A component's value block and its compiled step ``fn`` (``cstep.h``) on ``kernel``.
+
+    Slots: the attributes ``reads`` (inputs, tunable parameters, outputs that carry
+    state) are copied from the component into the block before each step, ``writes``
+    (outputs, locals) back after it; a name in both has one slot.  :meth:`step` is the
+    component's Python step; :meth:`cstep` the same function for a C executor.
+    """
+
+    __slots__ = ("fn_name", "kernel", "slots", "index", "n_read", "first_write", "v", "buf",
+                 "fn", "_get", "_get_all", "_pack", "_pack_all", "_unpack", "_writes")
+
+    def __init__(self, fn_name: str, kernel: Kernel, reads: Sequence[str],
+                 writes: Sequence[str]):
+        both = [n for n in reads if n in writes]
+        slots = ([n for n in reads if n not in writes] + both
+                 + [n for n in writes if n not in reads])
+        self.fn_name, self.kernel, self.slots = fn_name, kernel, tuple(slots)
+        self.index = {n: i for i, n in enumerate(slots)}
+        self.n_read = len(reads)
+        self.first_write = len(reads) - len(both)
+        ffi, lib = load()
+        self.v = ffi.new("double[]", max(len(slots), 1))
+        self.buf = ffi.buffer(self.v)
+        self.fn = getattr(lib, fn_name)
+        self._get = _getter(self.slots[:self.n_read])
+        self._get_all = _getter(self.slots)
+        self._pack = struct_.Struct(f"{self.n_read}d").pack_into
+        self._pack_all = struct_.Struct(f"{len(slots)}d").pack_into
+        self._writes = self.slots[self.first_write:]
+        self._unpack = struct_.Struct(f"{len(self._writes)}d").unpack_from
+
+    def step(self, d: dict, t: float, dt: float) -> None:
+        """Step on the component's attributes ``d`` (its ``__dict__``)."""
+        self._pack(self.buf, 0, *self._get(d))
+        self.fn(self.kernel.ptr, self.v, t, dt)
+        d.update(zip(self._writes, self._unpack(self.buf, 8 * self.first_write)))
+
+    def call(self, fn_name: str, d: dict, *args) -> None:
+        """Call another function ``fn_name(ctx, v, *args)`` of the kernel (e.g. its
+        initialization) on the block, with every slot copied in and the writes out."""
+        self.load(d)
+        getattr(load()[1], fn_name)(self.kernel.ptr, self.v, *args)
+        self.store(d)
+
+    def load(self, d: dict) -> None:
+        """Copy every slot's attribute into the block."""
+        self._pack_all(self.buf, 0, *self._get_all(d))
+
+    def store(self, d: dict) -> None:
+        """Copy the block's writes (outputs, locals) into the attributes."""
+        d.update(zip(self._writes, self._unpack(self.buf, 8 * self.first_write)))
+
+    def cstep(self, d: dict, before_load: Callable[[int], None] | None = None) -> CStep:
+        """The :class:`CStep` of this block for the component attributes ``d``;
+        ``before_load(n_steps)`` runs first in its ``load``."""
+        def load_(n_steps: int) -> None:
+            if before_load is not None:
+                before_load(n_steps)
+            self.load(d)
+        return CStep(fn=self.fn, ctx=self.kernel.ptr, block=self.v, index=dict(self.index),
+                     load=load_, store=lambda: self.store(d))
+
+    def restore(self, other: "Block") -> None:
+        """Make this block and its kernel a copy of ``other``'s, in place."""
+        ffi, _ = load()
+        self.kernel.restore(other.kernel)
+        ffi.memmove(self.v, other.v, ffi.sizeof(self.v))
+
+    def __deepcopy__(self, memo):
+        b = Block(self.fn_name, copy.deepcopy(self.kernel, memo), self.slots[:self.n_read],
+                  self._writes)
+        ffi, _ = load()
+        ffi.memmove(b.v, self.v, ffi.sizeof(self.v))
+        return b
+
+    def __getstate__(self):
+        return {"fn_name": self.fn_name, "kernel": self.kernel, "reads": self.slots[:self.n_read],
+                "writes": self._writes, "values": list(self.v)}
+
+    def __setstate__(self, state):
+        self.__init__(state["fn_name"], state["kernel"], state["reads"], state["writes"])
+        for i, x in enumerate(state["values"]):
+            self.v[i] = x
+
+
+class Compiled:
+    """Mixin (before ``NativeComponent``) for a component stepped by its :class:`Block`
+    ``self._block`` (set in ``initialize``): ``do_step`` calls the block's C step,
+    ``compiled_step()`` hands it out, ``set_state`` restores the kernel and block in
+    place.  ``_before_load(n_steps)``, if set, runs first in the CStep's ``load``."""
+
+    _before_load = None
+
+    def do_step(self, t, dt):
+        d = self.__dict__
+        d["_block"].step(d, t, dt)
+        d["time"] = t + dt
+
+    def step(self, t, dt):
+        self._block.step(self.__dict__, t, dt)
+
+    def compiled_step(self) -> CStep | None:
+        block = self.__dict__.get("_block")
+        return None if block is None else block.cstep(self.__dict__, self._before_load)
+
+    def set_state(self, state):
+        restore_in_place(self, state)
+
+
+def restore_in_place(comp, state: dict) -> None:
+    """``set_state`` for a component holding :class:`Kernel`/:class:`Block` attributes:
+    those are restored in place (a :class:`CStep` handed out keeps its addresses), the
+    rest of ``state`` replaces the attributes (as ``NativeComponent.set_state``)."""
+    state = copy.deepcopy(state)
+    d = comp.__dict__
+    for key, value in list(state.items()):
+        cur = d.get(key)
+        if isinstance(value, (Kernel, Block)) and type(cur) is type(value):
+            cur.restore(value)
+            del state[key]
+    d.update(state)
+
+
+__all__ = ["Block", "CFLAGS", "Compiled", "CStep", "HERE", "Kernel", "SOURCES", "address", "compiler",
+           "ffi", "field", "lib", "load", "restore_in_place", "struct"]

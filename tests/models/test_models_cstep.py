@@ -1,0 +1,122 @@
+"""Compiled steps (cstep.h, kernels.CStep): the C function a component hands out steps it
+exactly as its own ``do_step``, through load/store, and survives get_state/set_state.
+
+Each case drives two identical instances with the same input sequence: one through its
+Python ``do_step`` (the master's path), one as a C executor would - ``load(n)`` once,
+then per step the inputs written into the block at ``index`` and ``fn(ctx, block, t, dt)``
+called through cffi by address, then ``store()``.  Bits must agree at every step.
+"""
+
+import copy
+import math
+import struct
+
+import numpy as np
+import pytest
+
+from cosim.models import kernels
+from models_helpers import started
+
+DT = 1e-3
+
+
+def bits(x):
+    return struct.pack("<d", float(x))
+
+
+def rig_inputs(k):
+    """A deterministic input pattern around case 1's operating point (step k)."""
+    t = k * DT
+    return {"u": 0.02 * math.sin(7.0 * t) + 1e-3 * math.sin(1300.0 * t),
+            "T": 4.0 + 0.5 * math.sin(3.0 * t),
+            "z_osc": 0.5 + 0.057 * math.sin(4.05 * t), "z_meas": 0.5 + 0.057 * math.sin(4.05 * t),
+            "l_w": 0.0815 + 1e-3 * math.sin(2.0 * t), "v_w": 2e-3 * math.cos(2.0 * t),
+            "f_meas": 4.0 + 0.5 * math.sin(3.0 * t) + 0.01 * math.sin(900.0 * t),
+            "heave": 0.06 * math.sin(4.05 * t), "heave_rate": 0.24 * math.cos(4.05 * t),
+            "f": 4.0 + 0.5 * math.sin(3.0 * t),
+            "f_ref": 4.0 + 0.5 * math.sin(3.0 * t), "f_fb": 4.0 + 0.45 * math.sin(3.1 * t)}
+
+
+CASES = [
+    ("motor_winch", {"parameter_set": "datasheet", "l_start": 0.0815}, ("u", "T")),
+    ("motor_winch", {"parameter_set": "identified", "integrator": "rk4"}, ("u", "T")),
+    ("heave_vessel", {"m": 0.0, "k1": 50.0, "x0": 0.8, "y0": 0.3}, ("z_osc", "l_w", "v_w")),
+    ("heave_vessel", {"m": 2.0}, ("z_osc", "l_w", "v_w")),
+    ("force_observer", {"parameter_set": "datasheet", "m": 0.0, "omega_o": 60.0},
+     ("u", "f_meas", "z_meas")),
+]
+
+
+def outputs_of(comp):
+    from cosim.component import Causality
+    return [v.name for v in comp.description.variables
+            if v.causality in (Causality.OUTPUT, Causality.LOCAL) and isinstance(
+                getattr(comp, v.name), float)]
+
+
+def start(type_name, params, inputs):
+    comp = started(type_name, inputs={n: rig_inputs(0)[n] for n in inputs}, **params)
+    comp.prepare_step(DT)
+    return comp
+
+
+def step_python(comp, inputs, k0, n):
+    rows = []
+    for k in range(k0, k0 + n):
+        comp.__dict__.update({name: rig_inputs(k + 1)[name] for name in inputs})
+        comp.do_step(k * DT, DT)
+        rows.append([bits(getattr(comp, o)) for o in outputs_of(comp)])
+    return rows
+
+
+def step_c(comp, cs, inputs, k0, n):
+    """Step through the CStep as an executor would: by address, in a second cffi FFI."""
+    import cffi
+    ffi = cffi.FFI()
+    ffi.cdef("typedef void (*cosim_cstep_fn)(void *ctx, double *v, double t, double dt);")
+    fn = ffi.cast("cosim_cstep_fn", cs.fn_address)
+    ctx = ffi.cast("void *", cs.ctx_address)
+    v = ffi.cast("double *", cs.block_address)
+    outs = outputs_of(comp)
+    rows = []
+    cs.load(n)
+    for k in range(k0, k0 + n):
+        for name in inputs:
+            v[cs.index[name]] = rig_inputs(k + 1)[name]
+        fn(ctx, v, k * DT, DT)
+        rows.append([bits(v[cs.index[o]]) for o in outs])
+    cs.store()
+    return rows
+
+
+@pytest.mark.parametrize("type_name, params, inputs", CASES)
+def test_cstep_equals_do_step_bit_for_bit(type_name, params, inputs):
+    a, b = start(type_name, params, inputs), start(type_name, params, inputs)
+    cs = b.compiled_step()
+    assert cs is not None and isinstance(cs, kernels.CStep)
+    assert set(inputs) <= set(cs.index) and set(outputs_of(b)) <= set(cs.index)
+    for k0, n in ((0, 1), (1, 250), (251, 7)):   # chunks of several sizes
+        ra, rb = step_python(a, inputs, k0, n), step_c(b, cs, inputs, k0, n)
+        assert ra == rb, f"{type_name}: steps {k0}..{k0 + n} differ"
+        assert [bits(getattr(a, o)) for o in outputs_of(a)] == \
+            [bits(getattr(b, o)) for o in outputs_of(b)]      # store() left the attributes
+    # the Python path continues from what the C steps left, and vice versa
+    assert step_python(a, inputs, 258, 20) == step_python(b, inputs, 258, 20)
+
+
+@pytest.mark.parametrize("type_name, params, inputs", CASES)
+def test_set_state_restores_exactly_and_keeps_the_cstep(type_name, params, inputs):
+    a = start(type_name, params, inputs)
+    cs = a.compiled_step()
+    addresses = (cs.fn_address, cs.ctx_address, cs.block_address)
+    step_python(a, inputs, 0, 50)
+    snap = a.get_state()
+    first = step_python(a, inputs, 50, 100)
+    a.set_state(snap)
+    assert step_python(a, inputs, 50, 100) == first           # Python path after rollback
+    a.set_state(snap)
+    cs2 = a.compiled_step()
+    assert (cs2.fn_address, cs2.ctx_address, cs2.block_address) == addresses
+    assert step_c(a, cs, inputs, 50, 100) == first            # the old CStep still valid
+    b = copy.deepcopy(a)                                      # a deep copy is independent
+    assert step_python(a, inputs, 150, 10) == step_python(b, inputs, 150, 10)
