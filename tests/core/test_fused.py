@@ -9,7 +9,6 @@ at every step, so the order and the inputs are compared, not only the outputs.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +19,7 @@ from cosim.events import Event
 from cosim.master import Execution, System
 from cosim.master import fused as fused_mod
 from cosim.models import kernels
+from cosim.models.kernels import CStep
 from cosim.observers import MemoryRecorder, Recorder, read_recording
 from cosim.safety import Limit, Supervisor
 
@@ -40,35 +40,6 @@ def lib():
                     void fz_integrator(void *, double *, double, double);""")
         _lib = ffi, ffi.dlopen(str(path))
     return _lib
-
-
-try:
-    from cosim.models.kernels import CStep
-except ImportError:  # the contract's class (helper ckern); same fields
-    @dataclass
-    class CStep:
-        fn: object
-        ctx: object
-        block: object
-        index: dict
-        load: object
-        store: object
-
-        def _address(self, x) -> int:
-            ffi, _ = lib()
-            return int(ffi.cast("uintptr_t", x))
-
-        @property
-        def fn_address(self) -> int:
-            return self._address(self.fn)
-
-        @property
-        def ctx_address(self) -> int:
-            return self._address(self.ctx)
-
-        @property
-        def block_address(self) -> int:
-            return self._address(self.block)
 
 
 class Log:

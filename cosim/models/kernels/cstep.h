@@ -1,5 +1,7 @@
-/* The compiled-step contract (issue 11): a component whose step the fused executor
- * (cosim/master/fused.c) can call directly. */
+/* The compiled-step contract (docs/design.md, "Compiled steps"): a component that can be
+ * stepped from C gives a function of this type, its context (state and parameters) and
+ * its value block (inputs, outputs and locals, one double per variable, slots named by
+ * the component's CStep.index). */
 #ifndef COSIM_CSTEP_H
 #define COSIM_CSTEP_H
 
