@@ -154,7 +154,8 @@ def cmd_run(args) -> int:
         s = run_scenario(args.scenario, args.output, args.until, progress=prog,
                          plot=not args.no_plot, observers=observers,
                          realtime=realtime or None, run_id=args.run_id,
-                         stop=args.stop, step=args.step)
+                         stop=args.stop, step=args.step,
+                         fused=False if args.no_fused else None)
         if ui is not None and ui.page is not None and args.ui_linger:
             print(f"cosim ui: the page stays up {args.ui_linger:g} s (Ctrl-C ends it)",
                   file=sys.stderr, flush=True)
@@ -310,6 +311,8 @@ def parser() -> argparse.ArgumentParser:
                    help="system file: base step (s), over the file's own")
     r.add_argument("--json", action="store_true", help="print the summary as JSON")
     r.add_argument("--no-plot", action="store_true", help="skip the figure")
+    r.add_argument("--no-fused", action="store_true",
+                   help="step compiled components in Python, not in chunks in one C call")
     r.add_argument("--real-time", nargs="?", type=SPEED, const=1.0, metavar="SPEED",
                    help="pace to the wall clock (SPEED x real time, default 1); the options "
                         "below override the scenario's realtime: block and also turn it on")

@@ -224,7 +224,7 @@ def build(scenario: Scenario, src: Source, run_id: str | None = None,
                            scenario.stop, clock=clock, order=scenario.order,
                            extrapolation=scenario.extrapolation,
                            init_iterations=scenario.init_iterations,
-                           supervisor=supervisor, limits=limits)
+                           supervisor=supervisor, limits=limits, fused=scenario.fused)
         except UserError as e:
             delayed = [n for n in scenario.components if e.message.startswith(
                 f"computation delay of '{n}'")]

@@ -41,10 +41,12 @@ def run_scenario(path: str | os.PathLike, out_dir: str | os.PathLike | None = No
                  until: float | None = None, progress: Callable[[float], None] | None = None,
                  plot: bool = True, observers=(), clock=None,
                  realtime: dict | None = None, run_id: str | None = None,
-                 stop: float | None = None, step: float | None = None) -> dict:
+                 stop: float | None = None, step: float | None = None,
+                 fused: bool | None = None) -> dict:
     """Run the scenario at ``path``; returns the summary (also written to summary.json).
 
     ``stop``, ``step`` (s): a system file's stop time and base step (over its own).
+    ``fused``: over the scenario's ``fused:`` (False: step in Python, never fused).
 
     ``realtime``: options of a ``realtime:`` block that override the scenario's
     (and make the run real-time). ``run_id``: the run's namespace on the bus (default
@@ -60,6 +62,8 @@ def run_scenario(path: str | os.PathLike, out_dir: str | os.PathLike | None = No
         raise UserError(f"{until} s must be after the scenario's start ({sc.start} s)", "--until")
     out = Path(out_dir) if out_dir else default_output(path, sc.name)
     _writable(out)
+    if fused is not None:
+        sc.fused = fused
     ex = build(sc, src, run_id=run_id, clock=clock, realtime=realtime)
     try:
         variables, notes = check_references(sc, src, ex.system)

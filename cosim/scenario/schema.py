@@ -252,6 +252,7 @@ class Scenario(_Spec):
     order: list[str] | None = None
     extrapolation: Literal["none", "linear"] = "none"
     init_iterations: int = Field(1, ge=1, le=100_000)
+    fused: bool = True       # compiled components stepped in chunks in one C call (master.fused)
     real_time: Union[bool, float] = False     # true or a speed factor: pace to the wall clock
     watchdog: Step | None = None    # s: a real-time step this late stops the run
     realtime: RealtimeSpec | None = None        # the full form of real_time + watchdog

@@ -2,8 +2,10 @@
 
 Each component adds 1 to its input (no feed-through, so the chain is a pure
 delay line). Measured side by side in one run for the generic stepper loops
-(``Execution.compiled = False``: one prepared batched set and get per component)
-and the compiled straight-line steppers (dict-to-dict copies). Prints JSON: for
+(``Execution.compiled = False``: one prepared batched set and get per component),
+the compiled straight-line steppers (dict-to-dict copies) and the fused plan
+(``fused``: the same relay in C, ``relay.c``, chunks of macro steps in one C call,
+:mod:`cosim.master.fused`; the first two run the Python relay). Prints JSON: for
 each algorithm, path and N the wall time per component-step (us, best of
 ``--repeat``, the component's own ``step`` included) and a least-squares line
 total_us_per_macro_step = a + b N with its R^2 (b: the per-component cost);
@@ -20,10 +22,15 @@ import json
 import platform
 import time
 
+from pathlib import Path
+
 import numpy as np
 
 from cosim.component import NativeComponent, Real
 from cosim.master import Execution, System
+from cosim.models import kernels
+
+HERE = Path(__file__).resolve().parent
 
 
 class Relay(NativeComponent):
@@ -34,19 +41,56 @@ class Relay(NativeComponent):
         self.y = self.u + 1.0
 
 
-def chain(n: int, steps: int, algorithm: str, compiled: bool) -> float:
+_relay_lib = None
+
+
+class CRelay(Relay):
+    """The relay in C (relay.c), with its compiled step."""
+
+    type_name = "bench_c_relay"
+
+    def __init__(self, name):
+        global _relay_lib
+        super().__init__(name)
+        if _relay_lib is None:
+            import cffi
+            ffi = cffi.FFI()
+            ffi.cdef("void bench_relay(void *, double *, double, double);")
+            _relay_lib = ffi, ffi.dlopen(str(kernels.shared_library(
+                "cosim_bench_relay", HERE, ("relay.c",), includes=(kernels.HERE,))))
+        self._ffi, lib = _relay_lib
+        self._fn, self._v = lib.bench_relay, self._ffi.new("double[2]")
+
+    def step(self, t, dt):
+        self._v[0] = self.u
+        self._fn(self._ffi.NULL, self._v, t, dt)
+        self.y = self._v[1]
+
+    def compiled_step(self):
+        def load(n_steps):
+            self._v[0], self._v[1] = self.u, self.y
+
+        def store():
+            self.u, self.y = self._v[0], self._v[1]
+        return kernels.CStep(self._fn, self._ffi.NULL, self._v, {"u": 0, "y": 1}, load, store)
+
+
+def chain(n: int, steps: int, algorithm: str, path: str) -> float:
     s = System()
     for i in range(n):
-        s.add(f"c{i}", Relay(f"c{i}"))
+        s.add(f"c{i}", (CRelay if path == "fused" else Relay)(f"c{i}"))
     for i in range(1, n):
         s.connect(f"c{i - 1}.y", f"c{i}.u")
-    ex = Execution(s, algorithm, base_step=0.001, stop=steps * 0.001)
-    ex.compiled = compiled
+    ex = Execution(s, algorithm, base_step=0.001, stop=steps * 0.001,
+                   fused=path == "fused")
+    ex.compiled = path != "generic"
     ex.initialize()
     t0 = time.perf_counter()
     r = ex.run()
     wall = time.perf_counter() - t0
     assert r.status == "completed" and r.steps == steps
+    assert bool(ex._fused) == (path == "fused"), ex.fused_reason
+    assert s.component(f"c{n - 1}").y == min(n, steps)     # the delay line filled up
     return wall
 
 
@@ -98,11 +142,11 @@ def main() -> None:
            "machine": platform.machine(), "results": {}}
     for alg in ("gauss-seidel", "jacobi"):
         out["results"][alg] = {}
-        for path, compiled in (("generic", False), ("compiled", True)):
+        for path in ("generic", "compiled", "fused"):
             rows = []
             for n in sizes:
                 steps = max(1000, args.component_steps // n)
-                best = min(chain(n, steps, alg, compiled) for _ in range(args.repeat))
+                best = min(chain(n, steps, alg, path) for _ in range(args.repeat))
                 rows.append({"n": n, "macro_steps": steps,
                              "us_per_macro_step": best / steps * 1e6,
                              "us_per_component_step": best / steps / n * 1e6})
@@ -111,6 +155,9 @@ def main() -> None:
         out["results"][alg]["generic_over_compiled_per_component"] = (
             r["generic"]["fit_us_per_macro_step"]["per_component"]
             / r["compiled"]["fit_us_per_macro_step"]["per_component"])
+        out["results"][alg]["compiled_over_fused_per_component"] = (
+            r["compiled"]["fit_us_per_macro_step"]["per_component"]
+            / r["fused"]["fit_us_per_macro_step"]["per_component"])
     out["recorder"] = recorder_costs(args.repeat)
     print(json.dumps(out, indent=2))
 
