@@ -48,13 +48,14 @@ class RunResult:
     sim_time: float = 0.0        # s simulated in this run
     faults: list[dict] = field(default_factory=list)   # cosim.safety.Fault.as_dict()
     realtime: dict | None = None  # wall-clock runs: WallClock.report()
+    fused: bool = False          # stepped in chunks by the fused plan (cosim.master.fused)
 
     def as_dict(self) -> dict[str, Any]:
         return {"status": self.status, "steps": self.steps, "t_end": self.t_end,
                 "sim_time": self.sim_time, "wall_time": self.wall_time,
                 "real_time_factor": self.real_time_factor, "error": self.error,
                 "exit_code": self.exit_code, "warnings": self.warnings,
-                "overruns": self.overruns, "faults": self.faults,
+                "overruns": self.overruns, "faults": self.faults, "fused": self.fused,
                 **({"realtime": self.realtime} if self.realtime is not None else {})}
 
 
@@ -302,7 +303,7 @@ class Execution:
                                list(self.warnings), self.clock.overruns,
                                sim_time=(self.time_ns - t_begin) / 1e9,
                                faults=[f.as_dict() for f in self.supervisor.faults],
-                               realtime=realtime)
+                               realtime=realtime, fused=bool(self._fused))
             for h in (realtime or {}).get("hardening", []):
                 if not h["applied"]:
                     result.warnings.append(f"real-time hardening {h['item']} "
@@ -335,10 +336,13 @@ class Execution:
         if monitor is not None:
             monitor.start(supervisor)
         next_report = wall0 + 0.2
-        if self.fused and self._fused is None and not clock.real_time:
-            from .fused import fuse
-            self._fused = fuse(self) or False
-        if self._fused and not clock.real_time:
+        if self._fused is None:
+            if self.fused:
+                from .fused import fuse
+                self._fused = fuse(self) or False
+            else:
+                self._fused, self.fused_reason = False, "switched off (fused=False)"
+        if self._fused:
             return self._fused_loop(n, n_stop, progress, next_report)
         while n < n_stop:
             t_ns = start + n * base

@@ -152,6 +152,13 @@ def chain(algorithm="gauss-seidel", fused=True, stop=0.1, k=2.0, feedback=False,
     return ex, rec, log
 
 
+def same_bits(a, b) -> bool:
+    """Two recordings hold the same columns and the same bits in every value."""
+    return (list(a.columns) == list(b.columns) and a.shape == b.shape
+            and (a.to_numpy(np.float64).view(np.uint64)
+                 == b.to_numpy(np.float64).view(np.uint64)).all())
+
+
 def run_both(**kw):
     out = []
     for fused in (True, False):
@@ -174,7 +181,7 @@ def test_fused_equals_python_steppers_bit_for_bit_and_in_order(algorithm, small_
     (exf, rf, ff, lf), (exu, ru, fu, lu) = run_both(algorithm=algorithm)
     assert rf.status == ru.status == "completed" and rf.steps == ru.steps == 100
     assert lf == lu and len(lf) == 300                      # same order, times, inputs
-    assert ff.equals(fu)                                    # every value, bit for bit
+    assert same_bits(ff, fu)                                    # every value, bit for bit
     assert [c.time for c in exf.plan.comps] == [c.time for c in exu.plan.comps]
     # order within a step: src, gain, integ; the log's times are the master's floats
     assert [e[0] for e in lf[:6]] == [1, 2, 3, 1, 2, 3]
@@ -204,7 +211,7 @@ def test_fused_chain_against_the_analytic_sums(algorithm, small_chunks):
 def test_feedback_loop_is_explicit_euler(small_chunks):
     # order gain, integ: gain reads x_n, the integrator its new output: x_{n+1} = x_n (1 + k h)
     (exf, rf, ff, lf), (_, _, fu, lu) = run_both(feedback=True, k=-3.0, order=["gain", "integ"])
-    assert ff.equals(fu) and lf == lu
+    assert same_bits(ff, fu) and lf == lu
     np.testing.assert_allclose(ff["integ.x"], (1 - 3.0 * H) ** np.arange(101), rtol=1e-12)
 
 
@@ -218,7 +225,7 @@ def test_events_at_mid_chunk_times_act_at_the_same_step(small_chunks):
         assert ex.run().status == "completed"
         out.append((ex, rec.frame(), log.entries()))
     (exf, ff, lf), (_, fu, lu) = out
-    assert exf._fused and ff.equals(fu) and lf == lu
+    assert exf._fused and same_bits(ff, fu) and lf == lu
     assert [ev.fired_at for ev in exf.events] == [ev.fired_at for ev in out[1][0].events]
     assert [ev.fired_at for ev in exf.events] == [0.038, 0.05, 0.035]
     # k = 5 from the gain's step at t = 38 ms on (its input logged there)
@@ -248,7 +255,7 @@ def test_a_limit_tripping_mid_chunk_is_judged_as_unfused(tmp_path, limit, policy
     assert rf.status == ru.status == ("safe_stop" if policy == "abort" else "completed")
     assert rf.faults == ru.faults and len(rf.faults) == 1 and jf == ju
     assert 0 < rf.faults[0]["t"] < 0.2 and rf.faults[0]["t"] * 1e3 % 16 != 0  # mid-chunk
-    assert rf.steps == ru.steps and df.equals(du)
+    assert rf.steps == ru.steps and same_bits(df, du)
 
 
 def test_a_failing_load_fails_the_run_named_with_the_recording_up_to_then(tmp_path,

@@ -2,10 +2,14 @@
 """Benchmark: the full rig loop at 1 kHz, in-process; prints the real-time factor as JSON.
 
 The loop is scenarios/case1_lookup.yaml (wave, lookup mooring, winch, vessel with line,
-force ring, observer, controller), run two ways:
+force ring, observer, controller), run three ways:
 
 * ``master``: built by the scenario builder and run by ``cosim.master.Execution``
-  (Gauss-Seidel, no recorder);
+  (Gauss-Seidel, no recorder), stepping in Python (``fused=False``);
+* ``fused``: the same with the fused plan (``cosim.master.fused``: chunks of macro steps
+  of the compiled components in one C call); ``fused`` in the output says whether the
+  run was fused, else why not (``fused_reason``), and ``fused_equals_master`` whether
+  every component's state after the run is the same, bit for bit, as the master's;
 * ``direct``: the same component instances stepped by a bare Python loop with the
   connections as precomputed attribute copies - the floor the components set, without
   the master's bookkeeping - with the time spent in each component's ``do_step``.
@@ -51,7 +55,7 @@ ROOT = Path(__file__).resolve().parents[2]
 DRIVE_TYPES = ("motor_winch", "force_observer")
 
 
-def build(path, seconds, parameter_set, integrator=None):
+def build(path, seconds, parameter_set, integrator=None, fused=False):
     from cosim.scenario.builder import build as build_execution
     from cosim.scenario.loader import load
     sc, src = load(path)
@@ -63,6 +67,7 @@ def build(path, seconds, parameter_set, integrator=None):
             if integrator:
                 spec.parameters["integrator"] = integrator
     sc.events = []
+    sc.fused = fused
     return build_execution(sc, src)
 
 
@@ -73,8 +78,20 @@ def drive_kernels(ex):
             and getattr(e.component, "_k", None) is not None}
 
 
-def run_master(path, seconds, parameter_set, integrator=None):
-    ex = build(path, seconds, parameter_set, integrator)
+def outputs(ex) -> dict:
+    """Every Real output of every component after the run (to compare two runs)."""
+    from cosim.component import VarType
+    out = {}
+    for name, e in ex.system.entries.items():
+        c = e.component
+        for v in c.description.outputs:
+            if v.type == VarType.REAL:
+                out[f"{name}.{v.name}"] = c.get_real([v.vr])[0]
+    return out
+
+
+def run_master(path, seconds, parameter_set, integrator=None, fused=False):
+    ex = build(path, seconds, parameter_set, integrator, fused)
     wall0 = time.perf_counter()
     ex.initialize()
     init_ms = 1e3 * (time.perf_counter() - wall0)
@@ -91,7 +108,9 @@ def run_master(path, seconds, parameter_set, integrator=None):
                        "switches_with_sliding_condition": int(d.n_sliding),
                        "tables_built_at_initialization": int(tables[name]),
                        "tables_built_while_stepping": int(d.n_tables - tables[name])}
-    return seconds / res.wall_time, seconds / cpu, res.steps, stats, init_ms
+    fused_state = bool(ex._fused) if fused else None
+    return (seconds / res.wall_time, seconds / cpu, res.steps, stats, init_ms,
+            {"fused": fused_state, "fused_reason": ex.fused_reason, "outputs": outputs(ex)})
 
 
 def run_direct(path, seconds, parameter_set, integrator=None):
@@ -137,8 +156,10 @@ def main(argv=None):
     runs = []
     for ps in args.parameter_set.split(","):
         for integ in args.integrator.split(","):
-            rtf_master, cpu_master, steps, stats, init_ms = run_master(
+            rtf_master, cpu_master, steps, stats, init_ms, plain = run_master(
                 args.scenario, args.seconds, ps, integ)
+            rtf_fused, cpu_fused, _, _, _, fz = run_master(
+                args.scenario, args.seconds, ps, integ, fused=True)
             rtf_direct, cpu_direct, per_comp = run_direct(args.scenario, args.seconds, ps,
                                                           integ)
             h = 1e-3
@@ -151,6 +172,13 @@ def main(argv=None):
                 "goal_met": rtf_master >= 200.0,
                 "master_us_per_step": round(1e6 * h / rtf_master, 2),
                 "master_cpu_us_per_step": round(1e6 * h / cpu_master, 2),
+                "fused": fz["fused"], "fused_reason": fz["fused_reason"],
+                "fused_equals_master": fz["outputs"] == plain["outputs"],
+                "real_time_factor_fused": round(rtf_fused, 2),
+                "real_time_factor_fused_cpu": round(cpu_fused, 2),
+                "fused_us_per_step": round(1e6 * h / rtf_fused, 2),
+                "fused_cpu_us_per_step": round(1e6 * h / cpu_fused, 2),
+                "goal_met_fused": rtf_fused >= 200.0,
                 "initialization_ms": round(init_ms, 1),
                 "direct_us_per_step": round(1e6 * h / rtf_direct, 2),
                 "do_step_us_per_step": per_comp,
