@@ -11,6 +11,9 @@ the observer's heave measurement use.
 Optional table source: ``file`` names a CSV file with columns ``time`` [s] and ``z``
 [m] (positions, down); z is linearly interpolated, dz is the slope of the current
 segment, and the ends are held.  (Generic signal sources live in :mod:`cosim.signals`.)
+
+The sine is computed by the C kernel ``cosim/models/kernels/wave_sine.c`` (the component's
+compiled step); the table source stays in Python (``compiled_step()`` is None).
 """
 
 from __future__ import annotations
@@ -20,10 +23,15 @@ import math
 
 from ..component import NativeComponent, Real, String
 from ..registry import register
+from . import kernels
+
+#: the variables the kernel reads (tunable parameters) and writes, in its block order
+_READS = ("amplitude", "bias")
+_WRITES = ("z", "dz", "heave", "heave_rate")
 
 
 @register
-class WaveSine(NativeComponent):
+class WaveSine(kernels.Compiled, NativeComponent):
     """Oscillator heave z = bias + amplitude sin(2 pi t / period + phase) (down positive)."""
 
     type_name = "wave_sine"
@@ -54,27 +62,30 @@ class WaveSine(NativeComponent):
                     raise ValueError(f"file: {self.file}:{lines[k]}: 'time' must be strictly "
                                      f"increasing ({self._t[k]:g} s after {self._t[k - 1]:g} s)")
 
-    def _eval(self, t):
-        if self._t is not None:
-            ts, zs = self._t, self._z
-            i = bisect.bisect_right(ts, t)
-            if i <= 0:
-                return zs[0], 0.0
-            if i >= len(ts):
-                return zs[-1], 0.0
-            slope = (zs[i] - zs[i - 1]) / (ts[i] - ts[i - 1])
-            return zs[i - 1] + slope * (t - ts[i - 1]), slope
-        w = 2.0 * math.pi / self.period
-        arg = w * t + self.phase
-        return self.bias + self.amplitude * math.sin(arg), self.amplitude * w * math.cos(arg)
+    def _eval_table(self, t):
+        ts, zs = self._t, self._z
+        i = bisect.bisect_right(ts, t)
+        if i <= 0:
+            return zs[0], 0.0
+        if i >= len(ts):
+            return zs[-1], 0.0
+        slope = (zs[i] - zs[i - 1]) / (ts[i] - ts[i - 1])
+        return zs[i - 1] + slope * (t - ts[i - 1]), slope
 
-    def _set(self, t):
-        self.z, self.dz = self._eval(t)
+    def _set_table(self, t):
+        self.z, self.dz = self._eval_table(t)
         self.heave = self.bias - self.z
         self.heave_rate = -self.dz
 
     def initialize(self):
-        self._set(self.time)
+        if self._t is not None:
+            self._block = None
+            self._set_table(self.time)
+            return
+        k = kernels.Kernel("cosim_wave_sine")
+        k.ptr.period, k.ptr.phase = self.period, self.phase
+        self._block = kernels.Block("cosim_wave_sine_cstep", k, _READS, _WRITES)
+        self._block.call("cosim_wave_sine_eval", self.__dict__, self.time)
 
     def step(self, t, dt):
-        self._set(t + dt)
+        self._set_table(t + dt)

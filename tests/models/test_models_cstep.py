@@ -44,6 +44,7 @@ CASES = [
     ("heave_vessel", {"m": 2.0}, ("z_osc", "l_w", "v_w")),
     ("force_observer", {"parameter_set": "datasheet", "m": 0.0, "omega_o": 60.0},
      ("u", "f_meas", "z_meas")),
+    ("wave_sine", {"amplitude": 0.057, "period": 1.55, "bias": 0.5, "phase": 0.3}, ()),
 ]
 
 
@@ -120,3 +121,30 @@ def test_set_state_restores_exactly_and_keeps_the_cstep(type_name, params, input
     assert step_c(a, cs, inputs, 50, 100) == first            # the old CStep still valid
     b = copy.deepcopy(a)                                      # a deep copy is independent
     assert step_python(a, inputs, 150, 10) == step_python(b, inputs, 150, 10)
+
+
+def test_wave_sine_is_the_libm_sine_to_the_bit():
+    """Oracle: the formula of the model evaluated in Python with math.sin/cos (libm)."""
+    amp, period, bias, phase = 0.057, 1.55, 0.5, 0.3
+    w = started("wave_sine", amplitude=amp, period=period, bias=bias, phase=phase)
+    for k in range(3000):
+        w.do_step(k * DT, DT)
+        t = k * DT + DT
+        om = 2.0 * math.pi / period
+        z = bias + amp * math.sin(om * t + phase)
+        dz = amp * om * math.cos(om * t + phase)
+        assert [bits(v) for v in (w.z, w.dz, w.heave, w.heave_rate)] == \
+            [bits(v) for v in (z, dz, bias - z, -dz)]
+    w.amplitude = 0.01                        # a tunable set between steps (an event)
+    w.do_step(3.0, DT)
+    assert w.z == bias + 0.01 * math.sin(2.0 * math.pi / period * (3.0 + DT) + phase)
+
+
+def test_wave_sine_from_a_file_has_no_compiled_step(tmp_path):
+    f = tmp_path / "z.csv"
+    f.write_text("time,z\n0,0.5\n1,0.6\n")
+    w = started("wave_sine", file=str(f))
+    assert w.compiled_step() is None
+    w.do_step(0.0, 0.5)
+    slope = (0.6 - 0.5) / 1.0
+    assert (w.z, w.dz, w.heave) == (0.5 + slope * 0.5, slope, 0.5 - (0.5 + slope * 0.5))

@@ -42,9 +42,9 @@ from typing import Any, Callable, Sequence
 from ...errors import UserError
 
 HERE = Path(__file__).resolve().parent
-SOURCES = ("drive.c", "vessel.c", "components.c")
+SOURCES = ("drive.c", "vessel.c", "components.c", "wave_sine.c")
 #: the headers cffi reads (in this order); cosim_expm.h is internal to drive.c
-CDEF_HEADERS = ("cstep.h", "drive.h", "vessel.h", "components.h")
+CDEF_HEADERS = ("cstep.h", "drive.h", "vessel.h", "components.h", "wave_sine.h")
 HEADERS = ("cosim_expm.h",) + CDEF_HEADERS
 #: compiler flags of the kernels and the FMUs: no fused multiply-add, so the same source
 #: gives the same bits in both forms
@@ -368,10 +368,15 @@ class Compiled:
     place.  ``_before_load(n_steps)``, if set, runs first in the CStep's ``load``."""
 
     _before_load = None
+    _block = None
 
     def do_step(self, t, dt):
         d = self.__dict__
-        d["_block"].step(d, t, dt)
+        block = d["_block"]
+        if block is None:             # not compiled in this configuration: its own step
+            self.step(t, dt)
+        else:
+            block.step(d, t, dt)
         d["time"] = t + dt
 
     def step(self, t, dt):
