@@ -18,16 +18,17 @@ CSV format: a comment line may start with ``#``; columns ``heave`` [m, increasin
 linearized line elasticity plus a drag-like damping term; see that script) - a stopgap,
 right only for that motion, like the study's RIFLEX table.
 
-``f_ref`` has direct feed-through from ``heave`` and ``heave_rate``.
+``f_ref`` has direct feed-through from ``heave`` and ``heave_rate``.  The lookup is the C
+kernel ``cosim/models/kernels/lookup_mooring.c`` (the component's compiled step).
 """
 
 from __future__ import annotations
 
-import bisect
 from pathlib import Path
 
 from ..component import NativeComponent, Real, String
 from ..registry import register
+from . import kernels
 
 DEFAULT_TABLE = Path(__file__).with_name("data") / "mooring_table_1to70.csv"
 
@@ -52,7 +53,7 @@ def read_table(path, key: str = "file") -> tuple[list[float], list[float], list[
 
 
 @register
-class LookupMooring(NativeComponent):
+class LookupMooring(kernels.Compiled, NativeComponent):
     """Hysteretic heave -> top-node force table; branch by the sign of heave velocity."""
 
     type_name = "lookup_mooring"
@@ -71,27 +72,12 @@ class LookupMooring(NativeComponent):
     def check_parameters(self):
         self._h, self._up, self._down = read_table(self.file or DEFAULT_TABLE)
 
-    def _lookup(self):
-        rate = self.heave_rate
-        if rate > 0.0:
-            self.branch = 1.0
-        elif rate < 0.0:
-            self.branch = -1.0
-        ys = self._up if self.branch > 0 else self._down
-        hs, h = self._h, self.heave
-        if h <= hs[0]:
-            f = ys[0]
-        elif h >= hs[-1]:
-            f = ys[-1]
-        else:
-            i = bisect.bisect_right(hs, h)
-            h0, h1 = hs[i - 1], hs[i]
-            f = ys[i - 1] + (ys[i] - ys[i - 1]) * (h - h0) / (h1 - h0)
-        self.f_ref = self.scale * f + self.offset
-
     def initialize(self):
-        self.branch = 1.0 if self.heave_rate >= 0.0 else -1.0
-        self._lookup()
-
-    def step(self, t, dt):
-        self._lookup()
+        k = kernels.Kernel("cosim_lookup_mooring")
+        for member, values in (("h", self._h), ("up", self._up), ("down", self._down)):
+            k.attach(member, values)
+        k.ptr.n, k.ptr.scale = len(self._h), self.scale
+        self._block = kernels.Block("cosim_lookup_mooring_cstep", k,
+                                    ("heave", "heave_rate", "offset", "branch"),
+                                    ("branch", "f_ref"))
+        self._block.call("cosim_lookup_mooring_init", self.__dict__)

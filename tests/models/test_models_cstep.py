@@ -45,6 +45,7 @@ CASES = [
     ("force_observer", {"parameter_set": "datasheet", "m": 0.0, "omega_o": 60.0},
      ("u", "f_meas", "z_meas")),
     ("wave_sine", {"amplitude": 0.057, "period": 1.55, "bias": 0.5, "phase": 0.3}, ()),
+    ("lookup_mooring", {"scale": 1.5, "offset": 0.25}, ("heave", "heave_rate")),
 ]
 
 
@@ -148,3 +149,37 @@ def test_wave_sine_from_a_file_has_no_compiled_step(tmp_path):
     w.do_step(0.0, 0.5)
     slope = (0.6 - 0.5) / 1.0
     assert (w.z, w.dz, w.heave) == (0.5 + slope * 0.5, slope, 0.5 - (0.5 + slope * 0.5))
+
+
+def lookup_oracle(hs, up, down, h, rate, branch, scale, offset):
+    """The table lookup of MODELS.md section 6, in Python (bisect_right, linear)."""
+    import bisect
+    branch = 1.0 if rate > 0.0 else -1.0 if rate < 0.0 else branch
+    ys = up if branch > 0 else down
+    if h <= hs[0]:
+        f = ys[0]
+    elif h >= hs[-1]:
+        f = ys[-1]
+    else:
+        i = bisect.bisect_right(hs, h)
+        f = ys[i - 1] + (ys[i] - ys[i - 1]) * (h - hs[i - 1]) / (hs[i] - hs[i - 1])
+    return branch, scale * f + offset
+
+
+def test_lookup_mooring_equals_the_python_table_lookup_to_the_bit():
+    from cosim.models.mooring import DEFAULT_TABLE, read_table
+    hs, up, down = read_table(DEFAULT_TABLE)
+    c = started("lookup_mooring", scale=1.5, offset=0.25)
+    rng = np.random.default_rng(3)
+    grid = list(hs) + [hs[0] - 0.01, hs[-1] + 0.01, 0.0]
+    heaves = grid + rng.uniform(hs[0] - 0.02, hs[-1] + 0.02, 2000).tolist()
+    rates = rng.choice([-0.2, 0.0, 0.3], len(heaves)).tolist()
+    branch = c.branch
+    for k, (h, r) in enumerate(zip(heaves, rates)):
+        c.heave, c.heave_rate = h, r
+        c.do_step(k * DT, DT)
+        branch, f = lookup_oracle(hs, up, down, h, r, branch, 1.5, 0.25)
+        assert (bits(c.branch), bits(c.f_ref)) == (bits(branch), bits(f)), (h, r)
+    c.offset = -1.0                            # tunable, set between steps
+    c.do_step(1.0, DT)
+    assert c.f_ref == lookup_oracle(hs, up, down, heaves[-1], rates[-1], branch, 1.5, -1.0)[1]
