@@ -44,6 +44,8 @@ CASES = [
     ("heave_vessel", {"m": 2.0}, ("z_osc", "l_w", "v_w")),
     ("force_observer", {"parameter_set": "datasheet", "m": 0.0, "omega_o": 60.0},
      ("u", "f_meas", "z_meas")),
+    ("wave_sine", {"amplitude": 0.057, "period": 1.55, "bias": 0.5, "phase": 0.3}, ()),
+    ("lookup_mooring", {"scale": 1.5, "offset": 0.25}, ("heave", "heave_rate")),
 ]
 
 
@@ -120,3 +122,64 @@ def test_set_state_restores_exactly_and_keeps_the_cstep(type_name, params, input
     assert step_c(a, cs, inputs, 50, 100) == first            # the old CStep still valid
     b = copy.deepcopy(a)                                      # a deep copy is independent
     assert step_python(a, inputs, 150, 10) == step_python(b, inputs, 150, 10)
+
+
+def test_wave_sine_is_the_libm_sine_to_the_bit():
+    """Oracle: the formula of the model evaluated in Python with math.sin/cos (libm)."""
+    amp, period, bias, phase = 0.057, 1.55, 0.5, 0.3
+    w = started("wave_sine", amplitude=amp, period=period, bias=bias, phase=phase)
+    for k in range(3000):
+        w.do_step(k * DT, DT)
+        t = k * DT + DT
+        om = 2.0 * math.pi / period
+        z = bias + amp * math.sin(om * t + phase)
+        dz = amp * om * math.cos(om * t + phase)
+        assert [bits(v) for v in (w.z, w.dz, w.heave, w.heave_rate)] == \
+            [bits(v) for v in (z, dz, bias - z, -dz)]
+    w.amplitude = 0.01                        # a tunable set between steps (an event)
+    w.do_step(3.0, DT)
+    assert w.z == bias + 0.01 * math.sin(2.0 * math.pi / period * (3.0 + DT) + phase)
+
+
+def test_wave_sine_from_a_file_has_no_compiled_step(tmp_path):
+    f = tmp_path / "z.csv"
+    f.write_text("time,z\n0,0.5\n1,0.6\n")
+    w = started("wave_sine", file=str(f))
+    assert w.compiled_step() is None
+    w.do_step(0.0, 0.5)
+    slope = (0.6 - 0.5) / 1.0
+    assert (w.z, w.dz, w.heave) == (0.5 + slope * 0.5, slope, 0.5 - (0.5 + slope * 0.5))
+
+
+def lookup_oracle(hs, up, down, h, rate, branch, scale, offset):
+    """The table lookup of MODELS.md section 6, in Python (bisect_right, linear)."""
+    import bisect
+    branch = 1.0 if rate > 0.0 else -1.0 if rate < 0.0 else branch
+    ys = up if branch > 0 else down
+    if h <= hs[0]:
+        f = ys[0]
+    elif h >= hs[-1]:
+        f = ys[-1]
+    else:
+        i = bisect.bisect_right(hs, h)
+        f = ys[i - 1] + (ys[i] - ys[i - 1]) * (h - hs[i - 1]) / (hs[i] - hs[i - 1])
+    return branch, scale * f + offset
+
+
+def test_lookup_mooring_equals_the_python_table_lookup_to_the_bit():
+    from cosim.models.mooring import DEFAULT_TABLE, read_table
+    hs, up, down = read_table(DEFAULT_TABLE)
+    c = started("lookup_mooring", scale=1.5, offset=0.25)
+    rng = np.random.default_rng(3)
+    grid = list(hs) + [hs[0] - 0.01, hs[-1] + 0.01, 0.0]
+    heaves = grid + rng.uniform(hs[0] - 0.02, hs[-1] + 0.02, 2000).tolist()
+    rates = rng.choice([-0.2, 0.0, 0.3], len(heaves)).tolist()
+    branch = c.branch
+    for k, (h, r) in enumerate(zip(heaves, rates)):
+        c.heave, c.heave_rate = h, r
+        c.do_step(k * DT, DT)
+        branch, f = lookup_oracle(hs, up, down, h, r, branch, 1.5, 0.25)
+        assert (bits(c.branch), bits(c.f_ref)) == (bits(branch), bits(f)), (h, r)
+    c.offset = -1.0                            # tunable, set between steps
+    c.do_step(1.0, DT)
+    assert c.f_ref == lookup_oracle(hs, up, down, heaves[-1], rates[-1], branch, 1.5, -1.0)[1]
