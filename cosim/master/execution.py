@@ -372,9 +372,12 @@ class Execution:
     def _fused_loop(self, n: int, n_stop: int, progress, next_report: float) -> None:
         """:meth:`_loop` in chunks of macro steps run by the fused plan (one C call each):
         a chunk ends before the next step an event may act at, at the stop, after
-        ``fused.CHUNK`` steps, or after a step on which a limit would be judged broken."""
+        ``fused.CHUNK`` steps, or after a step on which a limit would be judged broken.
+        A chunk of one step (an event acting at every step) is the Python stepper's:
+        the same C steps, without a chunk's set-up."""
         from .fused import CHUNK
         fused, events, ends = self._fused, self.events, self.end_requests
+        observers = self.observers
         base, start = self.base_ns, self.start_ns
         supervisor, monitor = self.supervisor, self.monitor
         while n < n_stop:
@@ -388,14 +391,26 @@ class Execution:
                           for ev in events)
                 if due < math.inf:      # the first step starting at or after it
                     n1 = min(n1, max(n + 1, -((start - int(due)) // base)))
-            done, flagged = fused.run(n, n1)
-            n += done
-            self.time_ns = start + n * base
-            self.steps += done
-            if ends:
-                return self._end_early(self.time_ns - base)
-            if flagged:
-                monitor.check(n)
+            if n1 == n + 1:     # one step: the Python stepper's (a chunk's set-up costs more)
+                self._step(n, t_ns)
+                n += 1
+                self.time_ns = start + n * base
+                self.steps += 1
+                if ends:
+                    return self._end_early(t_ns)
+                for obs in observers:
+                    obs.observe(self.time_ns)
+                if monitor is not None:
+                    monitor.check(n)
+            else:
+                done, flagged = fused.run(n, n1)
+                n += done
+                self.time_ns = start + n * base
+                self.steps += done
+                if ends:
+                    return self._end_early(self.time_ns - base)
+                if flagged:
+                    monitor.check(n)
             if progress is not None:
                 now = time.perf_counter()
                 if now >= next_report:
