@@ -16,24 +16,28 @@ least squares) to ``calibration_file``, a CSV with columns ``voltage_mV`` and
 (about -14.5 N/V): the amplifier output falls as the tension rises. Giving both
 ``slope`` and ``intercept`` skips the file.
 
-Noise: numpy ``default_rng(seed)`` normal samples, drawn in blocks of 4096 so the hot path
-is a list pop; the same seed gives the same sequence.  The noise is per sample, so its
-spectral density depends on the step (sensor sampling) rate.
+Noise: numpy ``default_rng(seed)`` normal samples, drawn ahead in blocks of (at least) 4096
+into the C kernel's buffer; the same seed gives the same sequence whatever the blocks.
+The noise is per sample, so its spectral density depends on the step (sensor sampling)
+rate.  The chain (noise, ADC, delay line) is the C kernel
+``cosim/models/kernels/force_ring.c`` (the component's compiled step); the ADC rounds half
+to even, as Python's ``round``.
 
 Delay: ``delay_steps`` whole steps, or ``delay`` seconds rounded to whole steps of the
-first step size (``delay_steps`` wins if both are set).  The outputs are declared
+first step size (``prepare_step``'s, else the first step's; ``delay_steps`` wins if both
+are set).  The outputs are declared
 feed-through from ``f`` (they are, with no delay).
 """
 
 from __future__ import annotations
 
 import math
-from collections import deque
 from functools import lru_cache
 from pathlib import Path
 
 from ..component import Integer, NativeComponent, Real, String
 from ..registry import register
+from . import kernels
 
 CALIBRATION_FILE = Path(__file__).parent / "data" / "force_ring_calibration.csv"
 
@@ -47,7 +51,7 @@ def calibration(path: str = "") -> tuple[float, float]:
 
 
 @register
-class ForceRing(NativeComponent):
+class ForceRing(kernels.Compiled, NativeComponent):
     """Force ring: calibration, bias, white noise, quantization, delay."""
 
     type_name = "force_ring"
@@ -91,42 +95,63 @@ class ForceRing(NativeComponent):
             if not v >= 0 or v == math.inf:
                 raise ValueError(f"{k} must be >= 0, got {v}")
 
-    def _voltage(self, f):
-        u = (f - self.intercept) / self.slope
-        lsb = self.quantization
-        if lsb > 0.0:
-            u = lsb * round(u / lsb)
-        return u
-
     def initialize(self):
         import numpy as np
         self.check_parameters()   # parameters may have been set after creation
         self._rng = np.random.default_rng(self.seed)
-        self._noise = []
-        self._buf = None                      # sized on the first step (needs dt)
-        u = self._voltage(self.f + self.bias)  # noiseless initial value
-        self._u0 = u
-        self.u_meas = u
-        self.f_meas = self.slope * u + self.intercept
+        k = self._k = kernels.Kernel("cosim_force_ring")
+        for name in ("slope", "intercept", "noise_std", "quantization"):
+            setattr(k.ptr, name, getattr(self, name))
+        self._sized = False                    # the delay line: on the first step (needs dt)
+        self._left = 0                         # steps the kernel can take before _ready
+        self._block = kernels.Block("cosim_force_ring_cstep", k, ("f", "bias"),
+                                    ("u_meas", "f_meas"))
+        self._block.call("cosim_force_ring_init", self.__dict__)   # noiseless initial value
 
-    def _draw(self):
-        noise = self._noise
-        if not noise:
-            noise.extend(self._rng.standard_normal(4096).tolist())
-            noise.reverse()
-        return noise.pop()
-
-    def step(self, t, dt):
-        f = self.f + self.bias
-        if self.noise_std > 0.0:
-            f += self.noise_std * self._draw()
-        u = self._voltage(f)
-        buf = self._buf
-        if buf is None:
+    def _ready(self, dt, n_steps):
+        """Size the delay line for steps of ``dt`` [s] (once; None: only if that needs no
+        dt) and draw noise ahead so the kernel can take ``n_steps`` steps."""
+        k = self._k.ptr
+        if not self._sized and (dt is not None or not self.delay or self.delay_steps):
             n = self.delay_steps or int(round(self.delay / dt))
-            buf = self._buf = deque([self._u0] * n) if n > 0 else False
-        if buf:
-            buf.append(u)
-            u = buf.popleft()
-        self.u_meas = u
-        self.f_meas = self.slope * u + self.intercept
+            if n > 0:
+                self._k.attach("delay", [k.u0] * n)
+                k.delay_n, k.delay_head = n, 0
+            self._sized = True
+        if self.noise_std > 0.0:
+            have = k.noise_n - k.noise_pos
+            if have < n_steps:
+                import numpy as np
+                ffi = kernels.ffi()
+                old = ffi.unpack(k.noise + k.noise_pos, have) if have else []
+                new = np.concatenate([old, self._rng.standard_normal(max(4096, n_steps - have))])
+                self._k.attach("noise", len(new))
+                ffi.memmove(k.noise, new, new.nbytes)
+                k.noise_n, k.noise_pos = len(new), 0
+        self._after_store()
+
+    def _after_store(self):
+        k = self._k.ptr
+        self._left = (0 if not self._sized else k.noise_n - k.noise_pos if self.noise_std > 0.0
+                      else math.inf)
+
+    def _before_load(self, n_steps):
+        self._ready(None, n_steps)
+
+    def prepare_step(self, dt):
+        """Size the delay line for steps of ``dt`` [s] now."""
+        self._ready(dt, 1)
+
+    def compiled_step(self):
+        """None while the delay line waits for its step size (``delay`` in seconds before
+        ``prepare_step``)."""
+        self._ready(None, 1)
+        return super().compiled_step() if self._sized else None
+
+    def do_step(self, t, dt):
+        d = self.__dict__
+        if d["_left"] <= 0:
+            self._ready(dt, 1)
+        d["_left"] -= 1
+        d["_block"].step(d, t, dt)
+        d["time"] = t + dt

@@ -46,6 +46,9 @@ CASES = [
      ("u", "f_meas", "z_meas")),
     ("wave_sine", {"amplitude": 0.057, "period": 1.55, "bias": 0.5, "phase": 0.3}, ()),
     ("lookup_mooring", {"scale": 1.5, "offset": 0.25}, ("heave", "heave_rate")),
+    ("force_ring", {"noise_std": 0.02, "quantization": 0.001, "seed": 1, "delay_steps": 5},
+     ("f",)),
+    ("force_ring", {"noise_std": 0.05, "bias": 0.1, "delay": 0.0034}, ("f",)),
 ]
 
 
@@ -97,13 +100,13 @@ def test_cstep_equals_do_step_bit_for_bit(type_name, params, inputs):
     cs = b.compiled_step()
     assert cs is not None and isinstance(cs, kernels.CStep)
     assert set(inputs) <= set(cs.index) and set(outputs_of(b)) <= set(cs.index)
-    for k0, n in ((0, 1), (1, 250), (251, 7)):   # chunks of several sizes
+    for k0, n in ((0, 1), (1, 250), (251, 7), (258, 5000)):   # chunks of several sizes
         ra, rb = step_python(a, inputs, k0, n), step_c(b, cs, inputs, k0, n)
         assert ra == rb, f"{type_name}: steps {k0}..{k0 + n} differ"
         assert [bits(getattr(a, o)) for o in outputs_of(a)] == \
             [bits(getattr(b, o)) for o in outputs_of(b)]      # store() left the attributes
     # the Python path continues from what the C steps left, and vice versa
-    assert step_python(a, inputs, 258, 20) == step_python(b, inputs, 258, 20)
+    assert step_python(a, inputs, 5258, 20) == step_python(b, inputs, 5258, 20)
 
 
 @pytest.mark.parametrize("type_name, params, inputs", CASES)
@@ -183,3 +186,56 @@ def test_lookup_mooring_equals_the_python_table_lookup_to_the_bit():
     c.offset = -1.0                            # tunable, set between steps
     c.do_step(1.0, DT)
     assert c.f_ref == lookup_oracle(hs, up, down, heaves[-1], rates[-1], branch, 1.5, -1.0)[1]
+
+
+class RingOracle:
+    """The force-ring chain of MODELS.md section 7 in Python: numpy noise drawn in blocks
+    of 4096, Python's round (half to even, an int), a deque as the delay line."""
+
+    def __init__(self, slope, intercept, noise_std, lsb, bias, seed, n_delay, f0):
+        from collections import deque
+        self.p = slope, intercept, noise_std, lsb, bias
+        self.rng, self.noise = np.random.default_rng(seed), []
+        self.buf = deque([self.voltage(f0 + bias)] * n_delay)
+
+    def voltage(self, f):
+        slope, intercept, _, lsb, _ = self.p
+        u = (f - intercept) / slope
+        return lsb * round(u / lsb) if lsb > 0.0 else u
+
+    def step(self, f):
+        slope, intercept, noise_std, _, bias = self.p
+        f = f + bias
+        if noise_std > 0.0:
+            if not self.noise:
+                self.noise = self.rng.standard_normal(4096).tolist()[::-1]
+            f += noise_std * self.noise.pop()
+        u = self.voltage(f)
+        if self.buf:
+            self.buf.append(u)
+            u = self.buf.popleft()
+        return u, slope * u + intercept
+
+
+@pytest.mark.parametrize("params, n_delay", [
+    ({"noise_std": 0.02, "quantization": 0.001, "seed": 7, "delay_steps": 3}, 3),
+    ({"noise_std": 0.02, "quantization": 0.001, "seed": 7, "delay": 0.0034}, 3),
+    ({"noise_std": 0.0, "quantization": 0.0}, 0),
+])
+def test_force_ring_equals_the_python_chain_to_the_bit(params, n_delay):
+    r = started("force_ring", inputs={"f": 4.0}, **params)
+    o = RingOracle(r.slope, r.intercept, r.noise_std, r.quantization, r.bias,
+                   params.get("seed", 0), n_delay, 4.0)
+    for k in range(9000):                      # past two noise blocks
+        f = rig_inputs(k + 1)["f"]
+        r.f = f
+        r.do_step(k * DT, DT)
+        assert (bits(r.u_meas), bits(r.f_meas)) == tuple(bits(x) for x in o.step(f)), k
+
+
+def test_force_ring_adc_rounds_half_to_even_and_never_gives_minus_zero():
+    r = started("force_ring", slope=1.0, intercept=0.0, quantization=1.0)
+    for f, u in ((2.5, 2.0), (3.5, 4.0), (-2.5, -2.0), (-0.4, 0.0), (-0.5, 0.0), (0.49, 0.0)):
+        r.f = f
+        r.do_step(0.0, DT)
+        assert bits(r.u_meas) == bits(u) == bits(1.0 * round(f)), f

@@ -43,10 +43,10 @@ from ...errors import UserError
 
 HERE = Path(__file__).resolve().parent
 SOURCES = ("drive.c", "vessel.c", "components.c", "wave_sine.c",
-           "lookup_mooring.c")
+           "lookup_mooring.c", "force_ring.c")
 #: the headers cffi reads (in this order); cosim_expm.h is internal to drive.c
 CDEF_HEADERS = ("cstep.h", "drive.h", "vessel.h", "components.h", "wave_sine.h",
-                "lookup_mooring.h")
+                "lookup_mooring.h", "force_ring.h")
 HEADERS = ("cosim_expm.h",) + CDEF_HEADERS
 #: compiler flags of the kernels and the FMUs: no fused multiply-add, so the same source
 #: gives the same bits in both forms
@@ -330,15 +330,22 @@ class Block:
         """Copy the block's writes (outputs, locals) into the attributes."""
         d.update(zip(self._writes, self._unpack(self.buf, 8 * self.first_write)))
 
-    def cstep(self, d: dict, before_load: Callable[[int], None] | None = None) -> CStep:
+    def cstep(self, d: dict, before_load: Callable[[int], None] | None = None,
+              after_store: Callable[[], None] | None = None) -> CStep:
         """The :class:`CStep` of this block for the component attributes ``d``;
-        ``before_load(n_steps)`` runs first in its ``load``."""
+        ``before_load(n_steps)`` runs first in its ``load``, ``after_store()`` last in
+        its ``store``."""
         def load_(n_steps: int) -> None:
             if before_load is not None:
                 before_load(n_steps)
             self.load(d)
+
+        def store_() -> None:
+            self.store(d)
+            if after_store is not None:
+                after_store()
         return CStep(fn=self.fn, ctx=self.kernel.ptr, block=self.v, index=dict(self.index),
-                     load=load_, store=lambda: self.store(d))
+                     load=load_, store=store_)
 
     def restore(self, other: "Block") -> None:
         """Make this block and its kernel a copy of ``other``'s, in place."""
@@ -367,9 +374,10 @@ class Compiled:
     """Mixin (before ``NativeComponent``) for a component stepped by its :class:`Block`
     ``self._block`` (set in ``initialize``): ``do_step`` calls the block's C step,
     ``compiled_step()`` hands it out, ``set_state`` restores the kernel and block in
-    place.  ``_before_load(n_steps)``, if set, runs first in the CStep's ``load``."""
+    place.  ``_before_load(n_steps)``, if set, runs first in the CStep's ``load``,
+    ``_after_store()`` last in its ``store``."""
 
-    _before_load = None
+    _before_load = _after_store = None
     _block = None
 
     def do_step(self, t, dt):
@@ -386,7 +394,9 @@ class Compiled:
 
     def compiled_step(self) -> CStep | None:
         block = self.__dict__.get("_block")
-        return None if block is None else block.cstep(self.__dict__, self._before_load)
+        if block is None:
+            return None
+        return block.cstep(self.__dict__, self._before_load, self._after_store)
 
     def set_state(self, state):
         restore_in_place(self, state)
