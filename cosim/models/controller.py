@@ -22,6 +22,9 @@ filter starts on the current f_fb.  Manual mode: while ``enable`` < 0.5 the
 output is ``u_manual`` and I tracks u_manual - kp e, so re-enabling does not bump.
 
 Units: kp V/N, ki V/(N s), kd V s/N.  Gains of the scenarios are documented there.
+
+The update is the C kernel ``cosim/models/kernels/force_controller.c`` (the component's
+compiled step); the gains are read from the attributes at every step (tunable).
 """
 
 from __future__ import annotations
@@ -30,12 +33,16 @@ import math
 
 from ..component import NativeComponent, Real
 from ..registry import register
+from . import kernels
 
 _FT = ("f_ref", "f_fb", "enable", "u_manual", "u_ff")
+#: the kernel's block (force_controller.h): read, read and written, written
+_READS = _FT + ("kp", "ki", "kd", "integral", "d_term", "u")
+_WRITES = ("integral", "d_term", "u", "e", "u_pid")
 
 
 @register
-class ForceController(NativeComponent):
+class ForceController(kernels.Compiled, NativeComponent):
     """PID force controller with output limits, anti-windup and bumpless start."""
 
     type_name = "force_controller"
@@ -70,44 +77,12 @@ class ForceController(NativeComponent):
             if not math.isfinite(getattr(self, k)):
                 raise ValueError(f"{k} must be a finite number, got {getattr(self, k)}")
 
-    def _clamp(self, u):
-        lim = self.u_max
-        return lim if u > lim else -lim if u < -lim else u
-
     def initialize(self):
-        self.e = self.f_ref - self.f_fb
-        self._y_prev = self.f_fb
-        self.d_term = 0.0
-        # bumpless only with an integrator; a P(D) controller starts at kp e(0)
-        self.integral = (self.u_start - self.kp * self.e - self.u_ff) if self.ki != 0.0 else 0.0
-        self.u = self.u_pid = self._clamp(self.u_start if self.enable >= 0.5 else self.u_manual)
-
-    def step(self, t, dt):
-        e = self.f_ref - self.f_fb
-        y = self.f_fb
-        tf = self.td_filter
-        self.d_term = (tf * self.d_term - self.kd * (y - self._y_prev)) / (tf + dt)
-        self._y_prev = y
-        self.e = e
-        if self.enable < 0.5:
-            u = self._clamp(self.u_manual)
-            self.integral = u - self.kp * e - self.d_term - self.u_ff if self.ki != 0.0 else 0.0
-            self._output(u, dt)
-            return
-        i_new = self.integral + self.ki * e * dt
-        ff = self.u_ff
-        u_raw = self.kp * e + i_new + self.d_term + ff
-        u = self._clamp(u_raw)
-        if u != u_raw and (u_raw - u) * e > 0.0:
-            i_new = self.integral              # saturated and winding up: hold I
-            u = self._clamp(self.kp * e + i_new + self.d_term + ff)
-        self.integral = i_new
-        self._output(u, dt)
-
-    def _output(self, u, dt):
-        self.u_pid = u
-        tf = self.tu_filter
-        self.u = u if tf <= 0.0 else (tf * self.u + dt * u) / (tf + dt)
+        k = kernels.Kernel("cosim_force_controller")
+        for name in ("td_filter", "tu_filter", "u_max", "u_start"):
+            setattr(k.ptr, name, getattr(self, name))
+        self._block = kernels.Block("cosim_force_controller_cstep", k, _READS, _WRITES)
+        self._block.call("cosim_force_controller_init", self.__dict__)
 
     def enter_safe_state(self):
         """Command 0 V (the winch holds still) and clear the integrator."""

@@ -34,7 +34,9 @@ def rig_inputs(k):
             "f_meas": 4.0 + 0.5 * math.sin(3.0 * t) + 0.01 * math.sin(900.0 * t),
             "heave": 0.06 * math.sin(4.05 * t), "heave_rate": 0.24 * math.cos(4.05 * t),
             "f": 4.0 + 0.5 * math.sin(3.0 * t),
-            "f_ref": 4.0 + 0.5 * math.sin(3.0 * t), "f_fb": 4.0 + 0.45 * math.sin(3.1 * t)}
+            "f_ref": 4.0 + 0.5 * math.sin(3.0 * t), "f_fb": 4.0 + 0.45 * math.sin(3.1 * t),
+            "enable": 0.0 if 0.1 <= t < 0.15 else 1.0, "u_manual": 0.3,
+            "u_ff": 0.2 * math.cos(5.0 * t)}
 
 
 CASES = [
@@ -49,6 +51,9 @@ CASES = [
     ("force_ring", {"noise_std": 0.02, "quantization": 0.001, "seed": 1, "delay_steps": 5},
      ("f",)),
     ("force_ring", {"noise_std": 0.05, "bias": 0.1, "delay": 0.0034}, ("f",)),
+    ("force_controller", {"kp": 7.0, "ki": 0.0, "kd": 0.0}, ("f_ref", "f_fb")),
+    ("force_controller", {"kp": 8.0, "ki": 60.0, "kd": 0.02, "tu_filter": 0.004, "u_max": 2.0,
+                          "u_start": 0.5}, ("f_ref", "f_fb", "enable", "u_manual", "u_ff")),
 ]
 
 
@@ -239,3 +244,68 @@ def test_force_ring_adc_rounds_half_to_even_and_never_gives_minus_zero():
         r.f = f
         r.do_step(0.0, DT)
         assert bits(r.u_meas) == bits(u) == bits(1.0 * round(f)), f
+
+
+class PidOracle:
+    """The force_controller's PID (controller.py's equations) in Python."""
+
+    def __init__(self, kp, ki, kd, td, tu, u_max, u_start, f_ref, f_fb, enable, u_manual, u_ff):
+        self.kp, self.ki, self.kd, self.td, self.tu, self.lim = kp, ki, kd, td, tu, u_max
+        e = f_ref - f_fb
+        self.y_prev, self.d = f_fb, 0.0
+        self.i = (u_start - kp * e - u_ff) if ki != 0.0 else 0.0
+        self.u = self.u_pid = self.clamp(u_start if enable >= 0.5 else u_manual)
+
+    def clamp(self, u):
+        lim = self.lim
+        return lim if u > lim else -lim if u < -lim else u
+
+    def step(self, f_ref, f_fb, enable, u_manual, u_ff, dt):
+        e, tf = f_ref - f_fb, self.td
+        self.d = (tf * self.d - self.kd * (f_fb - self.y_prev)) / (tf + dt)
+        self.y_prev = f_fb
+        if enable < 0.5:
+            u = self.clamp(u_manual)
+            self.i = u - self.kp * e - self.d - u_ff if self.ki != 0.0 else 0.0
+        else:
+            i_new = self.i + self.ki * e * dt
+            u_raw = self.kp * e + i_new + self.d + u_ff
+            u = self.clamp(u_raw)
+            if u != u_raw and (u_raw - u) * e > 0.0:
+                i_new = self.i
+                u = self.clamp(self.kp * e + i_new + self.d + u_ff)
+            self.i = i_new
+        self.u_pid = u
+        self.u = u if self.tu <= 0.0 else (self.tu * self.u + dt * u) / (self.tu + dt)
+        return e
+
+
+@pytest.mark.parametrize("params", [
+    {"kp": 7.0, "ki": 0.0, "kd": 0.0},
+    {"kp": 8.0, "ki": 60.0, "kd": 0.02, "tu_filter": 0.004, "u_max": 2.0, "u_start": 0.5},
+    {"kp": 30.0, "ki": 400.0, "kd": 0.0, "u_max": 1.0},          # saturates: anti-windup
+])
+def test_force_controller_equals_the_python_pid_to_the_bit(params):
+    names = ("f_ref", "f_fb", "enable", "u_manual", "u_ff")
+    x0 = rig_inputs(0)
+    c = started("force_controller", inputs={n: x0[n] for n in names}, **params)
+    o = PidOracle(c.kp, c.ki, c.kd, c.td_filter, c.tu_filter, c.u_max, c.u_start,
+                  *(x0[n] for n in names))
+    assert (bits(c.u), bits(c.integral)) == (bits(o.u), bits(o.i))
+    saturated = 0
+    for k in range(3000):
+        x = rig_inputs(k + 1)
+        c.__dict__.update({n: x[n] for n in names})
+        c.do_step(k * DT, DT)
+        e = o.step(*(x[n] for n in names), DT)
+        saturated += abs(o.u_pid) == c.u_max
+        assert [bits(v) for v in (c.e, c.u, c.u_pid, c.integral, c.d_term)] == \
+            [bits(v) for v in (e, o.u, o.u_pid, o.i, o.d)], k
+    if params["kp"] == 30.0:
+        assert saturated > 100
+    c.enter_safe_state()                       # the safe state is seen by the next step
+    o.u = o.u_pid = o.i = 0.0
+    c.do_step(3.0, DT)
+    o.step(*(x[n] for n in names), DT)        # the inputs are still the last step's
+    assert [bits(v) for v in (c.u, c.u_pid, c.integral)] == \
+        [bits(v) for v in (o.u, o.u_pid, o.i)]

@@ -43,10 +43,10 @@ from ...errors import UserError
 
 HERE = Path(__file__).resolve().parent
 SOURCES = ("drive.c", "vessel.c", "components.c", "wave_sine.c",
-           "lookup_mooring.c", "force_ring.c")
+           "lookup_mooring.c", "force_ring.c", "force_controller.c")
 #: the headers cffi reads (in this order); cosim_expm.h is internal to drive.c
 CDEF_HEADERS = ("cstep.h", "drive.h", "vessel.h", "components.h", "wave_sine.h",
-                "lookup_mooring.h", "force_ring.h")
+                "lookup_mooring.h", "force_ring.h", "force_controller.h")
 HEADERS = ("cosim_expm.h",) + CDEF_HEADERS
 #: compiler flags of the kernels and the FMUs: no fused multiply-add, so the same source
 #: gives the same bits in both forms
