@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import copy
 import hashlib
-import operator
 import os
 import re
 import struct as struct_
@@ -267,14 +266,14 @@ class CStep:
         return address(self.block)
 
 
-def _getter(names: tuple[str, ...]):
-    """``(dict) -> tuple`` of the values of ``names``."""
-    if not names:
-        return lambda d: ()
-    if len(names) == 1:
-        name = names[0]
-        return lambda d: (d[name],)
-    return operator.itemgetter(*names)
+def _block_code(n_read: int, slots: tuple[str, ...], first_write: int) -> str:
+    """Source of a block's ``step(d, t, dt)``, ``load(d)`` and ``store(d)``: one line per
+    slot (``mv``: the block as doubles), no loop - the component's hot path."""
+    get = [f"    mv[{i}] = d[{n!r}]" for i, n in enumerate(slots)]
+    put = [f"    d[{n!r}] = mv[{i}]" for i, n in enumerate(slots) if i >= first_write]
+    return "\n".join(["def step(d, t, dt):", *get[:n_read], "    fn(ptr, v, t, dt)", *put,
+                      "def load(d):", *get, "    pass",
+                      "def store(d):", *put, "    pass"])
 
 
 class Block:
@@ -282,12 +281,14 @@ class Block:
 
     Slots: the attributes ``reads`` (inputs, tunable parameters, outputs that carry
     state) are copied from the component into the block before each step, ``writes``
-    (outputs, locals) back after it; a name in both has one slot.  :meth:`step` is the
-    component's Python step; :meth:`cstep` the same function for a C executor.
+    (outputs, locals) back after it; a name in both has one slot.  ``step(d, t, dt)`` is
+    the component's Python step on its attributes ``d`` (its ``__dict__``); ``load(d)``
+    copies every slot in, ``store(d)`` the writes out; :meth:`cstep` hands the same
+    function to a C executor.
     """
 
     __slots__ = ("fn_name", "kernel", "slots", "index", "n_read", "first_write", "v", "buf",
-                 "fn", "_get", "_get_all", "_pack", "_pack_all", "_unpack", "_writes")
+                 "fn", "step", "load", "store", "_writes")
 
     def __init__(self, fn_name: str, kernel: Kernel, reads: Sequence[str],
                  writes: Sequence[str]):
@@ -298,37 +299,22 @@ class Block:
         self.index = {n: i for i, n in enumerate(slots)}
         self.n_read = len(reads)
         self.first_write = len(reads) - len(both)
+        self._writes = self.slots[self.first_write:]
         ffi, lib = load()
         self.v = ffi.new("double[]", max(len(slots), 1))
         self.buf = ffi.buffer(self.v)
         self.fn = getattr(lib, fn_name)
-        self._get = _getter(self.slots[:self.n_read])
-        self._get_all = _getter(self.slots)
-        self._pack = struct_.Struct(f"{self.n_read}d").pack_into
-        self._pack_all = struct_.Struct(f"{len(slots)}d").pack_into
-        self._writes = self.slots[self.first_write:]
-        self._unpack = struct_.Struct(f"{len(self._writes)}d").unpack_from
-
-    def step(self, d: dict, t: float, dt: float) -> None:
-        """Step on the component's attributes ``d`` (its ``__dict__``)."""
-        self._pack(self.buf, 0, *self._get(d))
-        self.fn(self.kernel.ptr, self.v, t, dt)
-        d.update(zip(self._writes, self._unpack(self.buf, 8 * self.first_write)))
+        scope = {"mv": memoryview(self.buf).cast("d"), "fn": self.fn, "ptr": kernel.ptr,
+                 "v": self.v}
+        exec(_block_code(self.n_read, self.slots, self.first_write), scope)
+        self.step, self.load, self.store = scope["step"], scope["load"], scope["store"]
 
     def call(self, fn_name: str, d: dict, *args) -> None:
         """Call another function ``fn_name(ctx, v, *args)`` of the kernel (e.g. its
         initialization) on the block, with every slot copied in and the writes out."""
         self.load(d)
-        getattr(load()[1], fn_name)(self.kernel.ptr, self.v, *args)
+        getattr(lib(), fn_name)(self.kernel.ptr, self.v, *args)
         self.store(d)
-
-    def load(self, d: dict) -> None:
-        """Copy every slot's attribute into the block."""
-        self._pack_all(self.buf, 0, *self._get_all(d))
-
-    def store(self, d: dict) -> None:
-        """Copy the block's writes (outputs, locals) into the attributes."""
-        d.update(zip(self._writes, self._unpack(self.buf, 8 * self.first_write)))
 
     def cstep(self, d: dict, before_load: Callable[[int], None] | None = None,
               after_store: Callable[[], None] | None = None) -> CStep:
@@ -386,7 +372,7 @@ class Compiled:
         if block is None:             # not compiled in this configuration: its own step
             self.step(t, dt)
         else:
-            block.step(d, t, dt)
+            block.step(d, t, dt)      # the generated step of the block (not a method)
         d["time"] = t + dt
 
     def step(self, t, dt):
