@@ -322,17 +322,12 @@ class Execution:
             self._finish(result, True)
 
     def _loop(self, stop_ns: int, progress, wall0: float) -> None:
-        step, observers, events = self._step, self.observers, self.events
-        ends = self.end_requests
         base, start = self.base_ns, self.start_ns
         clock, supervisor, monitor = self.clock, self.supervisor, self.monitor
         n = (self.time_ns - start) // base
         n_stop = (stop_ns - start) // base
         if clock.real_time:
             clock.start(self.time_ns, base, supervisor)
-            done = clock.step_done
-        else:
-            done = None
         if monitor is not None:
             monitor.start(supervisor)
         next_report = wall0 + 0.2
@@ -343,8 +338,19 @@ class Execution:
             else:
                 self._fused, self.fused_reason = False, "switched off (fused=False)"
         if self._fused:
-            return self._fused_loop(n, n_stop, progress, next_report)
-        while n < n_stop:
+            self._fused_loop(n, n_stop, progress, next_report)
+        else:
+            self._steps(n, n_stop, progress, next_report)
+
+    def _steps(self, n: int, n_end: int, progress, next_report: float) -> float | None:
+        """Macro steps n .. n_end - 1 by the Python stepper; the next progress report's
+        wall time, None if a component ended the run."""
+        step, observers, events = self._step, self.observers, self.events
+        ends = self.end_requests
+        base, start = self.base_ns, self.start_ns
+        clock, supervisor, monitor = self.clock, self.supervisor, self.monitor
+        done = clock.step_done if clock.real_time else None
+        while n < n_end:
             t_ns = start + n * base
             clock.wait_until(t_ns)
             if supervisor.pending:
@@ -358,7 +364,8 @@ class Execution:
             self.time_ns = start + n * base
             self.steps += 1
             if ends:
-                return self._end_early(t_ns)
+                self._end_early(t_ns)
+                return None
             for obs in observers:
                 obs.observe(self.time_ns)
             if monitor is not None:
@@ -368,49 +375,42 @@ class Execution:
                 if now >= next_report:
                     next_report = now + 0.2
                     progress((self.time_ns - start) / (self.stop_ns - start))
+        return next_report
 
     def _fused_loop(self, n: int, n_stop: int, progress, next_report: float) -> None:
         """:meth:`_loop` in chunks of macro steps run by the fused plan (one C call each):
-        a chunk ends before the next step an event may act at, at the stop, after
-        ``fused.CHUNK`` steps, or after a step on which a limit would be judged broken.
-        A chunk of one step (an event acting at every step) is the Python stepper's:
-        the same C steps, without a chunk's set-up."""
+        a chunk ends before the next step at which an event may act
+        (``Event.quiet_until``), at the stop, after ``fused.CHUNK`` steps, or after a
+        step on which a limit would be judged broken. A macro step at which an event
+        may act is the Python stepper's (:meth:`_steps`: the same C steps, the events
+        applied as unfused)."""
         from .fused import CHUNK
         fused, events, ends = self._fused, self.events, self.end_requests
-        observers = self.observers
         base, start = self.base_ns, self.start_ns
         supervisor, monitor = self.supervisor, self.monitor
         while n < n_stop:
-            t_ns = start + n * base
-            if supervisor.pending:
-                supervisor.check()
             n1 = min(n_stop, n + CHUNK)
             if events:
-                self._apply_events(t_ns)
                 due = min(ev.quiet_until() if hasattr(ev, "quiet_until") else 0
                           for ev in events)
                 if due < math.inf:      # the first step starting at or after it
                     n1 = min(n1, max(n + 1, -((start - int(due)) // base)))
-            if n1 == n + 1:     # one step: the Python stepper's (a chunk's set-up costs more)
-                self._step(n, t_ns)
-                n += 1
-                self.time_ns = start + n * base
-                self.steps += 1
-                if ends:
-                    return self._end_early(t_ns)
-                for obs in observers:
-                    obs.observe(self.time_ns)
-                if monitor is not None:
-                    monitor.check(n)
-            else:
-                done, flagged = fused.run(n, n1)
-                n += done
-                self.time_ns = start + n * base
-                self.steps += done
-                if ends:
-                    return self._end_early(self.time_ns - base)
-                if flagged:
-                    monitor.check(n)
+            if n1 == n + 1:
+                next_report = self._steps(n, n1, progress, next_report)
+                if next_report is None:
+                    return
+                n = n1
+                continue
+            if supervisor.pending:
+                supervisor.check()
+            done, flagged = fused.run(n, n1)
+            n += done
+            self.time_ns = start + n * base
+            self.steps += done
+            if ends:
+                return self._end_early(self.time_ns - base)
+            if flagged:
+                monitor.check(n)
             if progress is not None:
                 now = time.perf_counter()
                 if now >= next_report:

@@ -231,9 +231,9 @@ def test_events_at_mid_chunk_times_act_at_the_same_step(small_chunks):
     # k = 5 from the gain's step at t = 38 ms on (its input logged there)
     u_gain = [e[2] for e in lf if e[0] == 2]
     assert ff["gain.y"][39] == 5.0 * u_gain[38] and ff["gain.y"][38] == 1.0 * u_gain[37]
-    # steps one by one in Python while the condition is false (to 35 ms), chunks up to the
-    # 38 ms event and to the ramp at 50 ms, Python steps while it ramps (to 61 ms), then 16s
-    assert exf.system.component("gain").loads == [3, 12, 16, 16, 7]
+    # Python steps where an event may act: while the condition is false (to 35 ms), at
+    # 38 ms, while the ramp is under way (50 to 61 ms); chunks in between, then 16s
+    assert exf.system.component("gain").loads == [2, 11, 16, 16, 6]
 
 
 @pytest.mark.parametrize("policy", ["abort", "degraded"])
