@@ -1,5 +1,7 @@
 /* The fused executor: see fused.h and cosim/master/fused.py (the semantics). */
+#define _POSIX_C_SOURCE 199309L
 #include <math.h>
+#include <time.h>
 #include "cstep.h"
 #include "fused.h"
 
@@ -33,6 +35,26 @@ static inline int limits_broken(cosim_fused_plan *p)
     return 0;
 }
 
+static double now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec * 1e9 + ts.tv_nsec;
+}
+
+/* One component's step, timed into p->prof when profiling. */
+static inline void step(const cosim_fused_plan *p, int32_t i, double t)
+{
+    cosim_fused_comp *c = &p->comps[i];
+    if (p->prof) {
+        double t0 = now_ns();
+        ((cosim_cstep_fn)c->fn)(c->ctx, c->v, t, c->dt);
+        p->prof[i] += now_ns() - t0;
+    } else {
+        ((cosim_cstep_fn)c->fn)(c->ctx, c->v, t, c->dt);
+    }
+}
+
 int64_t cosim_fused_run(cosim_fused_plan *p, int64_t n0, int64_t n1, double *rows,
                         int32_t *flagged)
 {
@@ -43,15 +65,12 @@ int64_t cosim_fused_run(cosim_fused_plan *p, int64_t n0, int64_t n1, double *row
         if (p->jacobi) {
             for (int32_t i = 0; i < p->n_comps; i++)
                 gather(p, &p->comps[i]);
-            for (int32_t i = 0; i < p->n_comps; i++) {
-                cosim_fused_comp *c = &p->comps[i];
-                ((cosim_cstep_fn)c->fn)(c->ctx, c->v, t, c->dt);
-            }
+            for (int32_t i = 0; i < p->n_comps; i++)
+                step(p, i, t);
         } else {
             for (int32_t i = 0; i < p->n_comps; i++) {
-                cosim_fused_comp *c = &p->comps[i];
-                gather(p, c);
-                ((cosim_cstep_fn)c->fn)(c->ctx, c->v, t, c->dt);
+                gather(p, &p->comps[i]);
+                step(p, i, t);
             }
         }
         double *row = rows + (n - n0) * p->n_rec;

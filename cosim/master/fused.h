@@ -39,6 +39,7 @@ typedef struct {
     const double **rec;          /* recorded slots, a row per step */
     cosim_fused_limit *lims;
     int64_t start_ns, base_ns;   /* macro step n runs from start_ns + n base_ns */
+    double *prof;                /* NULL, or per component: wall ns spent in its steps (+=) */
 } cosim_fused_plan;
 
 /* Runs macro steps n0 .. n1 - 1, writing after each the recorded slots into rows

@@ -171,6 +171,15 @@ class FusedPlan:
         self._flag = ffi.new("int32_t *")
         self._times = [(c, dt) for c, dt in zip(plan.comps, plan.dts) if "time" in c.__dict__]
 
+    def profile(self) -> None:
+        """From now on, time each component's C steps (:meth:`component_seconds`)."""
+        self._prof = self.ffi.new("double[]", len(self.steps))
+        self.c.prof = self._prof
+
+    def component_seconds(self) -> dict[str, float]:
+        """Wall seconds spent in each component's C steps since :meth:`profile`."""
+        return {n: self._prof[i] / 1e9 for i, n in enumerate(self.plan.names)}
+
     def _ptr(self, address: int):
         return self.ffi.cast("double *", address)
 

@@ -8,8 +8,13 @@ force ring, observer, controller), run three ways:
   (Gauss-Seidel, no recorder), stepping in Python (``fused=False``);
 * ``fused``: the same with the fused plan (``cosim.master.fused``: chunks of macro steps
   of the compiled components in one C call); ``fused`` in the output says whether the
-  run was fused, else why not (``fused_reason``), and ``fused_equals_master`` whether
-  every component's state after the run is the same, bit for bit, as the master's;
+  run was fused, else why not (``fused_reason``), ``fused_equals_master`` whether
+  every component's output after the run is the same, bit for bit, as the master's,
+  ``fuse_ms`` the time to build the fused plan (before the timed stepping);
+  ``fused_profiled``: a third run, fused, with each component's C steps timed inside
+  the executor (``c_step_us_per_step``; the clock reads add ~0.03 us per
+  component-step) and ``rest_us_per_step`` the rest of its wall time (the executor's
+  connections, limit checks and rows, and the Python around each chunk);
 * ``direct``: the same component instances stepped by a bare Python loop with the
   connections as precomputed attribute copies - the floor the components set, without
   the master's bookkeeping - with the time spent in each component's ``do_step``.
@@ -90,11 +95,19 @@ def outputs(ex) -> dict:
     return out
 
 
-def run_master(path, seconds, parameter_set, integrator=None, fused=False):
+def run_master(path, seconds, parameter_set, integrator=None, fused=False, profile=False):
     ex = build(path, seconds, parameter_set, integrator, fused)
     wall0 = time.perf_counter()
     ex.initialize()
     init_ms = 1e3 * (time.perf_counter() - wall0)
+    fuse_ms = None
+    if fused:                             # the fused plan built before the stepping is timed
+        from cosim.master.fused import fuse
+        t0 = time.perf_counter()
+        ex._fused = fuse(ex) or False
+        fuse_ms = round(1e3 * (time.perf_counter() - t0), 2)
+        if profile and ex._fused:         # time each component's C steps in the executor
+            ex._fused.profile()
     tables = {name: d.n_tables for name, d in drive_kernels(ex).items()}
     cpu0 = time.process_time()
     res = ex.run()                        # initialized: the wall time is the stepping's
@@ -109,8 +122,14 @@ def run_master(path, seconds, parameter_set, integrator=None, fused=False):
                        "tables_built_at_initialization": int(tables[name]),
                        "tables_built_while_stepping": int(d.n_tables - tables[name])}
     fused_state = bool(ex._fused) if fused else None
-    return (seconds / res.wall_time, seconds / cpu, res.steps, stats, init_ms,
-            {"fused": fused_state, "fused_reason": ex.fused_reason, "outputs": outputs(ex)})
+    extra = {"fused": fused_state, "fused_reason": ex.fused_reason, "outputs": outputs(ex),
+             "fuse_ms": fuse_ms}
+    if profile and ex._fused:
+        spent = ex._fused.component_seconds()
+        extra["c_step_us_per_step"] = {n: round(1e6 * s / res.steps, 2) for n, s in spent.items()}
+        extra["rest_us_per_step"] = round(1e6 * (res.wall_time - sum(spent.values()))
+                                          / res.steps, 2)
+    return seconds / res.wall_time, seconds / cpu, res.steps, stats, init_ms, extra
 
 
 def run_direct(path, seconds, parameter_set, integrator=None):
@@ -160,6 +179,8 @@ def main(argv=None):
                 args.scenario, args.seconds, ps, integ)
             rtf_fused, cpu_fused, _, _, _, fz = run_master(
                 args.scenario, args.seconds, ps, integ, fused=True)
+            prof = run_master(args.scenario, args.seconds, ps, integ, fused=True,
+                              profile=True)[5]
             rtf_direct, cpu_direct, per_comp = run_direct(args.scenario, args.seconds, ps,
                                                           integ)
             h = 1e-3
@@ -179,6 +200,9 @@ def main(argv=None):
                 "fused_us_per_step": round(1e6 * h / rtf_fused, 2),
                 "fused_cpu_us_per_step": round(1e6 * h / cpu_fused, 2),
                 "goal_met_fused": rtf_fused >= 200.0,
+                "fuse_ms": fz["fuse_ms"],
+                "fused_profiled": {k: prof.get(k) for k in ("c_step_us_per_step",
+                                                            "rest_us_per_step")},
                 "initialization_ms": round(init_ms, 1),
                 "direct_us_per_step": round(1e6 * h / rtf_direct, 2),
                 "do_step_us_per_step": per_comp,
