@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from cosim.component import NativeComponent, Real
 from cosim.events import Event
@@ -302,3 +304,85 @@ def test_a_component_without_a_compiled_step_keeps_the_run_in_python():
     ex2 = Execution(ex.system, stop=0.01)
     assert ex2.run().status == "completed"
     assert ex2._fused is False and "'py' has no compiled step" in ex2.fused_reason
+
+
+def test_multi_rate_sampled_real_time_and_unrecordable_signals_keep_it_in_python():
+    from cosim.master.clock import WallClock
+    ex, rec, log = chain()
+    ex.step_ns["integ"] = 2 * ex.base_ns
+    assert ex.run().status == "completed" and not ex._fused
+    assert "multi-rate" in ex.fused_reason
+    ex, rec, log = chain()
+    ex.observers[0] = MemoryRecorder(["gain.k"])      # a parameter, not a slot
+    assert ex.run().status == "completed" and not ex._fused
+    assert ex.fused_reason == "recorded signal gain.k is not a Real slot of its compiled step"
+    ex, rec, log = chain(stop=0.005)
+    ex.clock = WallClock(speed=100.0)
+    assert ex.run().status == "completed" and not ex._fused
+    assert "real-time" in ex.fused_reason
+
+
+@settings(max_examples=40, deadline=None)
+@given(data=st.data())
+def test_random_chains_fused_equal_python(data):
+    """Random systems of sines, gains and integrators (random wiring, gains, order,
+    algorithm, chunk size, stop and events): fused and Python agree bit for bit."""
+    kinds = data.draw(st.lists(st.sampled_from([Sine, Gain, Integrator]), min_size=1,
+                               max_size=6))
+    wires = []   # (src index, dst index, gain, offset); gains feed only from earlier ones
+    for d, kind in enumerate(kinds):
+        if kind is Sine:
+            continue
+        srcs = [s for s in range(len(kinds)) if s != d and (kind is Integrator or s < d)]
+        if srcs and data.draw(st.booleans()):
+            g, o = data.draw(st.sampled_from([(1.0, 0.0), (0.5, 0.0), (1.0, -0.1),
+                                              (-2.0, 0.3)]))
+            wires.append((data.draw(st.sampled_from(srcs)), d, g, o))
+    algorithm = data.draw(st.sampled_from(["gauss-seidel", "jacobi"]))
+    chunk = data.draw(st.integers(1, 20))
+    steps = data.draw(st.integers(1, 60))
+    order = data.draw(st.permutations(range(len(kinds))))
+    gains = [i for i, k in enumerate(kinds) if k is Gain]
+    event = (data.draw(st.sampled_from(gains)), data.draw(st.integers(0, 70)),
+             data.draw(st.sampled_from(["set", "add", "ramp"]))) if gains else None
+    out = []
+    for fused in (True, False):
+        log = Log()
+        s = System()
+        names = [f"c{i}" for i in range(len(kinds))]
+        for i, kind in enumerate(kinds):
+            s.add(names[i], kind(names[i], log, i + 1, {"k": 1.0 + i} if kind is Gain else {}))
+        for src, dst, g, o in wires:
+            out_var = "x" if kinds[src] is Integrator else "y"
+            s.connect(f"{names[src]}.{out_var}", f"{names[dst]}.u", gain=g, offset=o)
+        ex = Execution(s, algorithm, base_step=H, stop=steps * H, fused=fused,
+                       order=[names[i] for i in order])
+        if event is not None:
+            i, at_ms, action = event
+            ex.add_event(Event(f"{names[i]}.k", action, 3.0, at=at_ms * 1e-3 + 1e-4,
+                               duration=0.005))
+        rec = MemoryRecorder()
+        ex.add_observer(rec)
+        fused_mod.CHUNK, old = chunk, fused_mod.CHUNK
+        try:
+            res = ex.run()
+        finally:
+            fused_mod.CHUNK = old
+        assert res.status == "completed" and bool(ex._fused) == fused, ex.fused_reason
+        out.append((rec.frame(), log.entries()))
+    assert out[0][1] == out[1][1]
+    assert same_bits(out[0][0], out[1][0])
+
+
+def test_recorders_keep_the_same_rows_and_parts_with_decimation(tmp_path, small_chunks):
+    out = []
+    for fused in (True, False):
+        ex, rec, log = chain(fused=fused, stop=0.1)
+        ex.observers[0] = mem = MemoryRecorder(["integ.x", "src.y"], decimation=3)
+        disk = Recorder(tmp_path / str(fused), ["gain.y"], decimation=4, chunk_rows=5)
+        ex.add_observer(disk)
+        assert ex.run().status == "completed" and bool(ex._fused) == fused
+        assert disk.parts == 6                       # 26 rows (0, 4, .., 100 ms) in fives
+        out.append((mem.frame(), read_recording(tmp_path / str(fused))))
+    assert same_bits(out[0][0], out[1][0]) and len(out[0][0]) == 34     # 0, 3, .., 99 ms
+    assert same_bits(out[0][1], out[1][1]) and list(out[0][1]["time"][:3]) == [0, .004, .008]
