@@ -380,16 +380,15 @@ class Execution:
     def _fused_loop(self, n: int, n_stop: int, progress, next_report: float) -> None:
         """:meth:`_loop` in chunks of macro steps run by the fused plan (one C call each):
         a chunk ends before the next step at which an event may act
-        (``Event.quiet_until``), at the stop, after ``fused.CHUNK`` steps, or after a
+        (``Event.quiet_until``), at the stop, after ``fused.chunk`` steps, or after a
         step on which a limit would be judged broken. A macro step at which an event
         may act is the Python stepper's (:meth:`_steps`: the same C steps, the events
         applied as unfused)."""
-        from .fused import CHUNK
         fused, events, ends = self._fused, self.events, self.end_requests
         base, start = self.base_ns, self.start_ns
         supervisor, monitor = self.supervisor, self.monitor
         while n < n_stop:
-            n1 = min(n_stop, n + CHUNK)
+            n1 = min(n_stop, n + fused.chunk)
             if events:
                 due = min(ev.quiet_until() if hasattr(ev, "quiet_until") else 0
                           for ev in events)

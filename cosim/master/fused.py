@@ -22,11 +22,12 @@ cache refreshed, the rows handed to the observers (``observe_rows``), and the fl
 step judged by the :class:`~cosim.safety.LimitMonitor` itself, so a limit trips with
 the same fault, time and recording as unfused. The execution ends a chunk before
 every macro step at which an event may act (:meth:`cosim.events.Event.quiet_until`),
-at the stop and after :data:`CHUNK` steps; it applies events, acts on supervisor
-trips from other threads and reports progress between chunks (so a trip is acted
-on up to a chunk later than unfused).
+at the stop and after :data:`CHUNK` steps; a step at which an event may act runs
+through the Python stepper (the same C steps, through ``do_step``); supervisor
+trips from other threads and progress are handled between chunks (so a trip is
+acted on up to a chunk later than unfused).
 
-Eligible (else the execution steps in Python as before, :attr:`FusedPlan.reason`
+Eligible (else the execution steps in Python as before, ``Execution.fused_reason``
 says why): no real-time clock, no extrapolation, every component single-rate,
 not sampled and compiled, every connection Real between slots in the blocks, every
 recorded or limited signal a slot, every observer with ``bulk_signals`` and
@@ -80,9 +81,8 @@ def _names(comp) -> dict:
 
 
 class FusedPlan:
-    """The C plan of one execution (see the module docstring); build with :func:`fuse`."""
-
-    reason = None
+    """The C plan of one execution (see the module docstring); build with :func:`fuse`.
+    ``chunk``: the most macro steps one :meth:`run` takes (:data:`CHUNK` when built)."""
 
     def __init__(self, ex):
         plan = ex.plan
@@ -159,7 +159,8 @@ class FusedPlan:
             lims[m].rated = int(lim.max_rate is not None)
             lims[m].max_rate = lim.max_rate if lim.max_rate is not None else math.inf
             lims[m].dt = dt
-        self.rows = np.zeros((CHUNK, max(1, len(self.signals))))
+        self.chunk = CHUNK
+        self.rows = np.zeros((self.chunk, max(1, len(self.signals))))
         p = ffi.new("cosim_fused_plan *")
         p.n_comps, p.jacobi = len(steps), int(ex.algorithm == "jacobi")
         p.n_rec, p.n_lim = len(self.signals), len(items)
@@ -184,8 +185,10 @@ class FusedPlan:
         return self.ffi.cast("double *", address)
 
     def run(self, n0: int, n1: int) -> tuple[int, bool]:
-        """Macro steps n0 .. n1 - 1 (at most :data:`CHUNK`): (steps done, a limit flagged
+        """Macro steps n0 .. n1 - 1 (at most :attr:`chunk`): (steps done, a limit flagged
         the last of them). The components are stored and the observers have the rows."""
+        if not 0 < n1 - n0 <= self.chunk:
+            raise ValueError(f"a chunk of {n1 - n0} steps (1 .. {self.chunk})")
         ex, plan = self.ex, self.plan
         t0_ns = ex.start_ns + n0 * ex.base_ns
         i = 0
