@@ -386,3 +386,13 @@ def test_recorders_keep_the_same_rows_and_parts_with_decimation(tmp_path, small_
         out.append((mem.frame(), read_recording(tmp_path / str(fused))))
     assert same_bits(out[0][0], out[1][0]) and len(out[0][0]) == 34     # 0, 3, .., 99 ms
     assert same_bits(out[0][1], out[1][1]) and list(out[0][1]["time"][:3]) == [0, .004, .008]
+
+
+def test_progress_is_reported_between_chunks(monkeypatch, small_chunks):
+    import cosim.master.execution as execution
+    ticks = iter(range(10_000))                  # a wall clock one second per reading
+    monkeypatch.setattr(execution.time, "perf_counter", lambda: float(next(ticks)))
+    ex, rec, log = chain(stop=0.1)
+    seen = []
+    assert ex.run(progress=seen.append).status == "completed" and ex._fused
+    assert seen == [n / 100 for n in (16, 32, 48, 64, 80, 96, 100)]
