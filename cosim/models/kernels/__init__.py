@@ -266,14 +266,29 @@ class CStep:
         return address(self.block)
 
 
-def _block_code(n_read: int, slots: tuple[str, ...], first_write: int) -> str:
-    """Source of a block's ``step(d, t, dt)``, ``load(d)`` and ``store(d)``: one line per
-    slot (``mv``: the block as doubles), no loop - the component's hot path."""
-    get = [f"    mv[{i}] = d[{n!r}]" for i, n in enumerate(slots)]
-    put = [f"    d[{n!r}] = mv[{i}]" for i, n in enumerate(slots) if i >= first_write]
-    return "\n".join(["def step(d, t, dt):", *get[:n_read], "    fn(ptr, v, t, dt)", *put,
-                      "def load(d):", *get, "    pass",
-                      "def store(d):", *put, "    pass"])
+def _block_code(slots: tuple[str, ...], n_read: int, first_write: int) -> str:
+    """Source of ``make(...) -> (step, load, store)`` for a block: ``step(d, t, dt)``,
+    ``load(d)`` and ``store(d)`` on a component's attributes ``d``, each slot named in
+    the code (no loop, closure variables: the component's hot path)."""
+    def items(names):
+        return "".join(f"d[{n!r}], " for n in names)
+    reads, writes = slots[:n_read], slots[first_write:]
+    offset = 8 * first_write
+    if len(reads) <= 3:           # a few: item by item is faster than a struct call
+        put = [f"        mv[{i}] = d[{n!r}]" for i, n in enumerate(reads)] or ["        pass"]
+    else:
+        put = [f"        pack(buf, 0, {items(reads)})"]
+    return "\n".join([
+        "def make(pack, pack_all, unpack, buf, mv, fn, ptr, v):",
+        "    def step(d, t, dt):",
+        *put,
+        "        fn(ptr, v, t, dt)",
+        f"        {items(writes)}= unpack(buf, {offset})" if writes else "        pass",
+        "    def load(d):",
+        f"        pack_all(buf, 0, {items(slots)})",
+        "    def store(d):",
+        f"        {items(writes)}= unpack(buf, {offset})" if writes else "        pass",
+        "    return step, load, store"])
 
 
 class Block:
@@ -283,8 +298,8 @@ class Block:
     state) are copied from the component into the block before each step, ``writes``
     (outputs, locals) back after it; a name in both has one slot.  ``step(d, t, dt)`` is
     the component's Python step on its attributes ``d`` (its ``__dict__``); ``load(d)``
-    copies every slot in, ``store(d)`` the writes out; :meth:`cstep` hands the same
-    function to a C executor.
+    copies every slot in, ``store(d)`` the writes out (generated code, struct packing);
+    :meth:`cstep` hands the same function to a C executor.
     """
 
     __slots__ = ("fn_name", "kernel", "slots", "index", "n_read", "first_write", "v", "buf",
@@ -304,10 +319,14 @@ class Block:
         self.v = ffi.new("double[]", max(len(slots), 1))
         self.buf = ffi.buffer(self.v)
         self.fn = getattr(lib, fn_name)
-        scope = {"mv": memoryview(self.buf).cast("d"), "fn": self.fn, "ptr": kernel.ptr,
-                 "v": self.v}
-        exec(_block_code(self.n_read, self.slots, self.first_write), scope)
-        self.step, self.load, self.store = scope["step"], scope["load"], scope["store"]
+        scope = {}
+        exec(_block_code(self.slots, self.n_read, self.first_write), scope)
+        self.step, self.load, self.store = scope["make"](
+            struct_.Struct(f"{self.n_read}d").pack_into,
+            struct_.Struct(f"{len(slots)}d").pack_into,
+            struct_.Struct(f"{len(self._writes)}d").unpack_from, self.buf,
+            memoryview(self.buf).cast("d"), self.fn, ffi.cast("void *", kernel.ptr),
+            ffi.cast("double *", self.v))     # cast: cffi converts these arguments fastest
 
     def call(self, fn_name: str, d: dict, *args) -> None:
         """Call another function ``fn_name(ctx, v, *args)`` of the kernel (e.g. its
