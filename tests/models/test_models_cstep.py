@@ -309,3 +309,138 @@ def test_force_controller_equals_the_python_pid_to_the_bit(params):
     o.step(*(x[n] for n in names), DT)        # the inputs are still the last step's
     assert [bits(v) for v in (c.u, c.u_pid, c.integral)] == \
         [bits(v) for v in (o.u, o.u_pid, o.i)]
+
+
+# --- whole scenarios: the light kernels against their Python oracles -----------------
+# Subclasses of the four light types whose step is the Python oracle above (the former
+# pure-Python components' arithmetic); a scenario run with them must record the same
+# bits as with the C kernels.
+
+from cosim.models.controller import ForceController   # noqa: E402
+from cosim.models.mooring import LookupMooring        # noqa: E402
+from cosim.models.sensor import ForceRing             # noqa: E402
+from cosim.models.wave import WaveSine                # noqa: E402
+from cosim.registry import register                   # noqa: E402
+
+
+class _Oracle:
+    compiled_step = None
+    _block = None
+
+    def do_step(self, t, dt):
+        self.oracle_step(t, dt)
+        self.time = t + dt
+
+    def set_state(self, state):
+        self.__dict__.update(copy.deepcopy(state))
+
+
+@register
+class OracleWave(_Oracle, WaveSine):
+    type_name = "test_oracle_wave_sine"
+
+    def initialize(self):
+        self.oracle_step(self.time, 0.0)
+
+    def oracle_step(self, t, dt):
+        t = t + dt if dt else t
+        w = 2.0 * math.pi / self.period
+        arg = w * t + self.phase
+        self.z, self.dz = self.bias + self.amplitude * math.sin(arg), \
+            self.amplitude * w * math.cos(arg)
+        self.heave, self.heave_rate = self.bias - self.z, -self.dz
+
+
+@register
+class OracleMooring(_Oracle, LookupMooring):
+    type_name = "test_oracle_lookup_mooring"
+
+    def initialize(self):
+        self.branch = 1.0 if self.heave_rate >= 0.0 else -1.0
+        self.oracle_step(0.0, 0.0)
+
+    def oracle_step(self, t, dt):
+        self.branch, self.f_ref = lookup_oracle(self._h, self._up, self._down, self.heave,
+                                                self.heave_rate, self.branch, self.scale,
+                                                self.offset)
+
+
+@register
+class OracleRing(_Oracle, ForceRing):
+    type_name = "test_oracle_force_ring"
+
+    def initialize(self):
+        self.check_parameters()
+        self._o = None
+        self.u_meas = RingOracle(self.slope, self.intercept, 0.0, self.quantization, 0.0, 0,
+                                 0, 0.0).voltage(self.f + self.bias)
+        self.f_meas = self.slope * self.u_meas + self.intercept
+
+    def prepare_step(self, dt):
+        pass
+
+    def oracle_step(self, t, dt):
+        if self._o is None:
+            n = self.delay_steps or int(round(self.delay / dt))
+            self._o = RingOracle(self.slope, self.intercept, self.noise_std,
+                                 self.quantization, 0.0, self.seed, n, 0.0)
+            self._o.buf.clear()
+            self._o.buf.extend([self.u_meas] * n)
+        self._o.p = self._o.p[:4] + (self.bias,)         # bias is tunable
+        self.u_meas, self.f_meas = self._o.step(self.f)
+
+
+@register
+class OracleController(_Oracle, ForceController):
+    type_name = "test_oracle_force_controller"
+
+    def initialize(self):
+        self._o = PidOracle(self.kp, self.ki, self.kd, self.td_filter, self.tu_filter,
+                            self.u_max, self.u_start, self.f_ref, self.f_fb, self.enable,
+                            self.u_manual, self.u_ff)
+        self._publish(self.f_ref - self.f_fb)
+
+    def _publish(self, e):
+        o = self._o
+        self.e, self.u, self.u_pid, self.integral, self.d_term = e, o.u, o.u_pid, o.i, o.d
+
+    def oracle_step(self, t, dt):
+        o = self._o
+        o.kp, o.ki, o.kd = self.kp, self.ki, self.kd                # tunable
+        o.u, o.i = self.u, self.integral                            # safe state may set them
+        self._publish(o.step(self.f_ref, self.f_fb, self.enable, self.u_manual, self.u_ff, dt))
+
+
+ORACLES = {"wave_sine": "test_oracle_wave_sine", "lookup_mooring": "test_oracle_lookup_mooring",
+           "force_ring": "test_oracle_force_ring",
+           "force_controller": "test_oracle_force_controller"}
+
+
+def record(path, seconds, oracle):
+    from pathlib import Path
+    from cosim.observers import MemoryRecorder
+    from cosim.scenario.builder import build
+    from cosim.scenario.loader import load
+    sc, src = load(Path(__file__).resolve().parents[2] / "scenarios" / path)
+    sc.stop = sc.start + seconds
+    if oracle:
+        for spec in sc.components.values():
+            spec.type = ORACLES.get(spec.type, spec.type)
+    ex = build(sc, src)
+    kinds = {type(e.component).__name__ for e in ex.system.entries.values()}
+    assert {"OracleWave", "OracleRing", "OracleController"} <= kinds if oracle else \
+        not any(k.startswith("Oracle") for k in kinds)
+    rec = MemoryRecorder(None)
+    ex.add_observer(rec)
+    assert ex.run().status == "completed"
+    return rec.frame()
+
+
+@pytest.mark.parametrize("path, seconds", [("case1_lookup.yaml", 6.0),
+                                           ("case1_bias_step.yaml", 12.0),
+                                           ("case2_mass.yaml", 3.0)])
+def test_scenario_records_the_same_bits_as_with_the_python_oracles(path, seconds):
+    a, b = record(path, seconds, False), record(path, seconds, True)
+    assert list(a.columns) == list(b.columns) and len(a) == int(round(seconds / DT)) + 1
+    differ = [c for c in a.columns if a[c].to_numpy().tobytes() != b[c].to_numpy().tobytes()]
+    assert not differ
