@@ -415,7 +415,9 @@ def restore_in_place(comp, state: dict) -> None:
     d = comp.__dict__
     for key, value in list(state.items()):
         cur = d.get(key)
-        if isinstance(value, (Kernel, Block)) and type(cur) is type(value):
+        if isinstance(value, Kernel) and isinstance(cur, Kernel) and cur.ctype == value.ctype \
+                or isinstance(value, Block) and isinstance(cur, Block) and (
+                    cur.fn_name, cur.slots) == (value.fn_name, value.slots):
             cur.restore(value)
             del state[key]
     d.update(state)
