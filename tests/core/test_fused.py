@@ -396,3 +396,16 @@ def test_progress_is_reported_between_chunks(monkeypatch, small_chunks):
     seen = []
     assert ex.run(progress=seen.append).status == "completed" and ex._fused
     assert seen == [n / 100 for n in (16, 32, 48, 64, 80, 96, 100)]
+
+
+def test_a_run_resumed_after_until_and_a_trip_between_chunks(small_chunks):
+    ex, rec, log = chain(stop=0.1)
+    first = ex.run(until=0.05)
+    assert first.status == "completed" and first.steps == 50 and ex._fused
+    ex.supervisor.trip("estop", "estop", "button")        # as from another thread
+    res = ex.run()
+    assert res.status == "safe_stop" and res.exit_code == 5 and ex.steps == 50
+    assert [f["kind"] for f in res.faults] == ["estop"] and res.faults[0]["t"] == 0.05
+    ex2, rec2, log2 = chain(stop=0.05, fused=False)
+    ex2.run()
+    assert same_bits(rec.frame(), rec2.frame()) and log.entries() == log2.entries()
