@@ -157,6 +157,8 @@ class Recorder(MemoryRecorder):
         self.metadata = dict(metadata or {})
         self.parts = 0
         self.rows_written = 0
+        self._blocks: list = []     # numpy blocks of rows from observe_rows, before self.rows
+        self._block_rows = 0
         self.started = False    # start() ran: columns known, metadata "running"
         self.closed = False     # metadata holds the final status
 
@@ -212,21 +214,31 @@ class Recorder(MemoryRecorder):
     def observe(self, t_ns: int) -> None:
         if self._count % self.decimation == 0:
             self.rows.append(self.sampler.sample(t_ns))
-            if len(self.rows) >= self.chunk_rows or (
-                    not len(self.rows) & 255 and
+            held = len(self.rows) + self._block_rows
+            if held >= self.chunk_rows or (
+                    not held & 255 and
                     time.perf_counter() - self._last_flush > self.chunk_seconds):
                 self.flush()
         self._count += 1
 
     def observe_rows(self, times_ns, values) -> None:
         """``observe`` for each row of a chunk: the same rows, flushed at the same rows
-        (``chunk_rows``), the wall-time flush checked once per chunk."""
-        rows = self._kept_rows(times_ns, values)
-        while rows:
-            room = max(1, self.chunk_rows - len(self.rows))
-            self.rows.extend(rows[:room])
-            rows = rows[room:]
-            if len(self.rows) >= self.chunk_rows:
+        (``chunk_rows``), the wall-time flush checked once per chunk. The rows are kept
+        as numpy blocks (after the rows held before them), not as lists."""
+        import numpy as np
+        keep = slice(-self._count % self.decimation, None, self.decimation)
+        self._count += len(times_ns)
+        block = np.column_stack((times_ns[keep] / 1e9, values[keep]))
+        if self.rows:           # older rows first, in one block (a fused run's are floats)
+            self._blocks.append(np.array(self.rows, dtype=np.float64))
+            self._block_rows += len(self.rows)
+            self.rows = []
+        while len(block):
+            room = max(1, self.chunk_rows - self._block_rows)
+            self._blocks.append(block[:room])
+            self._block_rows += len(block[:room])
+            block = block[room:]
+            if self._block_rows >= self.chunk_rows:
                 self.flush()
         if time.perf_counter() - self._last_flush > self.chunk_seconds:
             self.flush()
@@ -234,7 +246,7 @@ class Recorder(MemoryRecorder):
     def flush(self) -> None:
         """Write the rows held in memory as one chunk (kept in memory if that fails)."""
         self._last_flush = time.perf_counter()
-        if not self.rows:
+        if not self.rows and not self._blocks:
             return
         try:
             self._write_chunk()
@@ -242,13 +254,18 @@ class Recorder(MemoryRecorder):
             raise RecordingError(f"cannot write the recording in {self.directory}: "
                                  f"{e.strerror or e}") from e
         self.parts += 1
-        self.rows_written += len(self.rows)
-        self.rows = []
+        self.rows_written += len(self.rows) + self._block_rows
+        self.rows, self._blocks, self._block_rows = [], [], 0
 
     def _write_chunk(self) -> None:
+        import numpy as np
+        block = None
+        if self._blocks:        # the blocks, then the rows held after them
+            block = np.concatenate(self._blocks + ([np.array(self.rows, dtype=np.float64)]
+                                                   if self.rows else []))
         if self.format == "csv":
             with open(self.path, "a") as f:
-                for row in self.rows:
+                for row in (self.rows if block is None else block.tolist()):
                     f.write(",".join(repr(float(v)) for v in row) + "\n")
                 f.flush()
                 os.fsync(f.fileno())
@@ -256,7 +273,9 @@ class Recorder(MemoryRecorder):
             import pyarrow as pa
             import pyarrow.parquet as pq
             self.parts_dir.mkdir(exist_ok=True)
-            table = pa.table(dict(zip(self.sampler.columns, float_columns(self.rows))))
+            columns = (float_columns(self.rows) if block is None else
+                       [pa.array(c) for c in np.ascontiguousarray(block.T)])
+            table = pa.table(dict(zip(self.sampler.columns, columns)))
             tmp = self.parts_dir / f".part-{self.parts:05d}.tmp"
             pq.write_table(table, tmp)
             os.replace(tmp, self.parts_dir / f"part-{self.parts:05d}.parquet")

@@ -374,18 +374,24 @@ def test_random_chains_fused_equal_python(data):
     assert same_bits(out[0][0], out[1][0])
 
 
-def test_recorders_keep_the_same_rows_and_parts_with_decimation(tmp_path, small_chunks):
+@pytest.mark.parametrize("fmt", ["parquet", "csv"])
+def test_recorders_keep_the_same_rows_and_parts_with_decimation(tmp_path, fmt, small_chunks):
     out = []
     for fused in (True, False):
         ex, rec, log = chain(fused=fused, stop=0.1)
         ex.observers[0] = mem = MemoryRecorder(["integ.x", "src.y"], decimation=3)
-        disk = Recorder(tmp_path / str(fused), ["gain.y"], decimation=4, chunk_rows=5)
+        disk = Recorder(tmp_path / str(fused), ["gain.y"], decimation=4, chunk_rows=5,
+                        format=fmt)
+        ex.add_event(Event("gain.k", "set", 3.0, at=0.0421))     # a Python step between
         ex.add_observer(disk)
         assert ex.run().status == "completed" and bool(ex._fused) == fused
         assert disk.parts == 6                       # 26 rows (0, 4, .., 100 ms) in fives
         out.append((mem.frame(), read_recording(tmp_path / str(fused))))
     assert same_bits(out[0][0], out[1][0]) and len(out[0][0]) == 34     # 0, 3, .., 99 ms
     assert same_bits(out[0][1], out[1][1]) and list(out[0][1]["time"][:3]) == [0, .004, .008]
+    if fmt == "csv":
+        assert ((tmp_path / "True" / "recording.csv").read_text()
+                == (tmp_path / "False" / "recording.csv").read_text())
 
 
 def test_progress_is_reported_between_chunks(monkeypatch, small_chunks):

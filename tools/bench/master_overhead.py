@@ -9,7 +9,8 @@ the compiled straight-line steppers (dict-to-dict copies) and the fused plan
 each algorithm, path and N the wall time per component-step (us, best of
 ``--repeat``, the component's own ``step`` included) and a least-squares line
 total_us_per_macro_step = a + b N with its R^2 (b: the per-component cost);
-then the recorder's per-row cost on the rig (sampling all 28 outputs, and
+then the recorder's per-row cost on the rig (sampling all 28 outputs, or taking
+them in blocks from a fused run, ``observe_rows``, and
 turning a chunk into Parquet columns: one numpy conversion vs value by value).
 
     python tools/bench/master_overhead.py [--component-steps 400000] [--repeat 3]
@@ -103,17 +104,32 @@ def fit(rows: list[dict]) -> dict:
 
 
 def recorder_costs(repeat: int, rows: int = 5000) -> dict:
-    """us per row on the in-process rig: sampling every output, and chunk -> columns
-    (the chunk is what a MemoryRecorder kept of a run of ``rows`` steps)."""
+    """us per row on the in-process rig: sampling every output, the fused plan's bulk
+    path instead (``observe_rows`` of 4096-row blocks, what a fused run hands the
+    recorders: the MemoryRecorder keeps lists, the Recorder numpy blocks, turned into
+    Parquet columns without a list in between), and chunk -> columns (the chunk is what a MemoryRecorder kept of a
+    run of ``rows`` steps)."""
     import pyarrow as pa
     from cosim.models.rig import rig_system
-    from cosim.observers import MemoryRecorder, float_columns
+    import tempfile
+    from cosim.observers import MemoryRecorder, Recorder, float_columns
     system = rig_system()
     ex = Execution(system, stop=rows * 0.001)
     rec = MemoryRecorder()
     ex.add_observer(rec)
     ex.run()
     chunk, sample = rec.rows, rec.sampler.sample
+    block = np.array(chunk)
+    times_ns = np.round(block[:, 0] * 1e9).astype(np.int64)
+
+    def bulk(kind):
+        """A recorder fed the chunk as a fused run feeds it (no flush: all held)."""
+        into = (MemoryRecorder() if kind == "memory" else
+                Recorder(tempfile.gettempdir(), chunk_rows=10**9, chunk_seconds=1e9))
+        into.sampler, into._last_flush = rec.sampler, time.perf_counter()
+        for j in range(0, len(block), 4096):
+            into.observe_rows(times_ns[j:j + 4096], block[j:j + 4096, 1:])
+        assert into._block_rows == len(chunk) if kind == "disk" else into.rows == chunk
 
     def best_of(fn):
         runs = []
@@ -124,6 +140,8 @@ def recorder_costs(repeat: int, rows: int = 5000) -> dict:
         return min(runs) / len(chunk) * 1e6
     return {"columns": len(rec.sampler.columns), "rows": len(chunk),
             "sample_us_per_row": best_of(lambda: [sample(i) for i in range(len(chunk))]),
+            "observe_rows_us_per_row": {"memory_recorder_lists": best_of(lambda: bulk("memory")),
+                                        "recorder_blocks": best_of(lambda: bulk("disk"))},
             "chunk_to_columns_us_per_row": {
                 "value_by_value": best_of(lambda: [pa.array(c, type=pa.float64())
                                                    for c in zip(*chunk)]),
