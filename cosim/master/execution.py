@@ -335,6 +335,8 @@ class Execution:
             if self.fused:
                 from .fused import fuse
                 self._fused = fuse(self) or False
+                if not self._fused:
+                    log.info("stepping in Python, not fused: %s", self.fused_reason)
             else:
                 self._fused, self.fused_reason = False, "switched off (fused=False)"
         if self._fused:
