@@ -19,7 +19,6 @@ compiled step); the table source stays in Python (``compiled_step()`` is None).
 from __future__ import annotations
 
 import bisect
-import math
 
 from ..component import NativeComponent, Real, String
 from ..registry import register
