@@ -7,7 +7,7 @@
 #define MODEL_IDENTIFIER "motor_winch"
 #define MODEL_GUID "{e929a5f8-590f-5114-90a7-86a1576ce28b}"
 #define N_VARS 35
-#define N_STATES 18000
+#define N_STATES 26000
 #define N_STRINGS 2
 #define STRING_SIZE 256
 #define DEFAULT_STEP 0.001

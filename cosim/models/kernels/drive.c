@@ -82,9 +82,11 @@ void cosim_drive_setup(cosim_drive *d, const cosim_motor_params *p, double J, do
  * 3 K_E w + R_a i_max, 4 K_E w - R_a i_max), fz 1 if the integrator is frozen,
  * wm target speed (0 free, 1 +w_max, 2 -w_max); the clamps of drive.py in their order
  * (written with conditional expressions: called after every piece of the exact step,
- * where branches on the state mispredict) */
-static inline int mode_at(const double *c, const double *x, double u_in) {
-    double q = x[0], xi = x[1], w = x[3], w0, e, ua_pi, ua, hi, lo;
+ * where branches on the state mispredict); and the values y of the switch functions
+ * ua_pi, ua_pi - K_E w, K_E w, e at x, in the branch of the mode found (so they are
+ * those of switch_values for a state known to be in that mode) */
+static inline int mode_values(const double *c, const double *x, double u_in, double *y) {
+    double q = x[0], xi = x[1], w = x[3], w0, e, ua_pi, ua, hi, lo, emf;
     int uk, fz, wm;
     w0 = c[3] * (q + c[2] * (u_in - q));
     wm = w0 > c[4] ? 1 : (w0 < -c[4] ? 2 : 0);
@@ -93,11 +95,16 @@ static inline int mode_at(const double *c, const double *x, double u_in) {
     ua_pi = c[6] * e + c[7] * xi;
     uk = ua_pi > c[8] ? 1 : (ua_pi < -c[8] ? 2 : 0);
     ua = ua_pi > c[8] ? c[8] : (ua_pi < -c[8] ? -c[8] : ua_pi);
-    hi = c[11] * w + c[9];
-    lo = c[11] * w - c[9];
+    emf = c[11] * w;
+    hi = emf + c[9];
+    lo = emf - c[9];
     uk = ua > hi ? 3 : (ua < lo ? 4 : uk);
     ua = ua > hi ? hi : (ua < lo ? lo : ua);
     fz = ua != ua_pi && e * (ua_pi - ua) > 0.0;
+    y[0] = ua_pi;
+    y[1] = ua_pi - emf;
+    y[2] = emf;
+    y[3] = e;
     return uk + 5 * fz + 10 * wm;
 }
 
@@ -113,7 +120,8 @@ double cosim_drive_target_speed(const cosim_drive *d, double q, double u_in) {
 }
 
 int cosim_drive_mode(const cosim_drive *d, const double *x, double u_in) {
-    return mode_at(d->c, x, u_in);
+    double y[4];
+    return mode_values(d->c, x, u_in, y);
 }
 
 /* right-hand side of mode `mode` (affine in x); returns the armature voltage */
@@ -203,6 +211,20 @@ static int tables(cosim_drive *d, int mode) {
     d->n_tables += 1.0;
     mode_matrix(d, mode, A);
     switch_rows(d, mode, rows);
+    {
+        expm_mat ab;
+        double dg[5], nrm = 0.0;
+        memcpy(ab, A, sizeof ab);
+        expm_balance(ab, dg, 5);
+        for (col = 0; col < 5; col++) {
+            double cs = 0.0;
+            for (r = 0; r < 5; r++) cs += fabs(ab[r][col]);
+            if (cs > nrm) nrm = cs;
+        }
+        d->nu[s] = nrm;
+        for (r = 0; r < 5; r++)
+            for (col = 0; col < 5; col++) d->amat[s][5 * r + col] = A[r][col];
+    }
     for (j = 0; j <= J_LEV; j++) {
         double len = ldexp(tau, -j);
         expm_gamma(A, len, P, G);
@@ -216,10 +238,18 @@ static int tables(cosim_drive *d, int mode) {
         expm_gamma(A, len / COSIM_DRIVE_SAMPLES, Pd, Gd);
         for (k = 0; k < 4; k++) {
             double rp[5], rg[5] = {0, 0, 0, 0, 0}, nf[5], mx[5] = {0, 0, 0, 0, 0},
-                   mn[5] = {0, 0, 0, 0, 0}, smx[5], smn[5];
+                   mn[5] = {0, 0, 0, 0, 0}, smx[5], smn[5], ra[5], cmx[5], cmn[5], dmx[5], dmn[5];
             memcpy(rp, rows[k], sizeof rp);
             memcpy(smx, rows[k], sizeof smx);  /* rows[k] Gamma(t) / t -> rows[k] at t = 0 */
             memcpy(smn, rows[k], sizeof smn);
+            for (col = 0; col < 5; col++) {    /* ra(t) = rows[k] A e^{At}, from t = 0 */
+                ra[col] = 0.0;
+                for (r = 0; r < 5; r++) ra[col] += rows[k][r] * A[r][col];
+            }
+            memcpy(cmx, ra, sizeof cmx);
+            memcpy(cmn, ra, sizeof cmn);
+            memcpy(dmx, rows[k], sizeof dmx);  /* rows[k] e^{At} from t = 0 */
+            memcpy(dmn, rows[k], sizeof dmn);
             for (q = 0; q < COSIM_DRIVE_SAMPLES; q++) {
                 for (col = 0; col < 5; col++) {
                     double sg = 0.0, sp = 0.0;
@@ -229,19 +259,34 @@ static int tables(cosim_drive *d, int mode) {
                 }
                 memcpy(rp, nf, sizeof rp);
                 for (col = 0; col < 5; col++) {
+                    double sp = 0.0;
+                    for (r = 0; r < 5; r++) sp += ra[r] * Pd[r][col];
+                    nf[col] = sp;
+                }
+                memcpy(ra, nf, sizeof ra);
+                for (col = 0; col < 5; col++) {
                     double sl = rg[col] / (len * (q + 1) / COSIM_DRIVE_SAMPLES);
                     if (rg[col] > mx[col]) mx[col] = rg[col];
                     if (rg[col] < mn[col]) mn[col] = rg[col];
                     if (sl > smx[col]) smx[col] = sl;
                     if (sl < smn[col]) smn[col] = sl;
+                    if (ra[col] > cmx[col]) cmx[col] = ra[col];
+                    if (ra[col] < cmn[col]) cmn[col] = ra[col];
+                    if (rp[col] > dmx[col]) dmx[col] = rp[col];
+                    if (rp[col] < dmn[col]) dmn[col] = rp[col];
                 }
             }
             for (col = 0; col < 5; col++) {
-                double w = 0.02 * (mx[col] - mn[col]), ws = 0.02 * (smx[col] - smn[col]);
+                double w = 0.02 * (mx[col] - mn[col]), ws = 0.02 * (smx[col] - smn[col]),
+                       wc = 0.02 * (cmx[col] - cmn[col]);
                 d->ext[s][j][k][0][col] = mx[col] + w;
                 d->ext[s][j][k][1][col] = mn[col] - w;
                 d->slope[s][j][k][0][col] = smx[col] + ws;
                 d->slope[s][j][k][1][col] = smn[col] - ws;
+                d->cabs[s][j][k][col] = fabs(cmx[col] + wc) > fabs(cmn[col] - wc)
+                                            ? fabs(cmx[col] + wc) : fabs(cmn[col] - wc);
+                d->dext[s][j][k][0][col] = dmx[col] + 0.02 * (dmx[col] - dmn[col]);
+                d->dext[s][j][k][1][col] = dmn[col] - 0.02 * (dmx[col] - dmn[col]);
             }
         }
     }
@@ -249,7 +294,9 @@ static int tables(cosim_drive *d, int mode) {
     return s;
 }
 
-/* values of the switch functions at x (in the mode's target-speed branch) */
+/* -- the exact step's walk ------------------------------------------------------------ */
+
+/* values of the switch functions at x in the target-speed branch of `mode` */
 static void switch_values(const cosim_drive *d, int mode, const double *x, double u_in,
                           double *y) {
     const double *c = d->c;
@@ -263,55 +310,149 @@ static void switch_values(const cosim_drive *d, int mode, const double *x, doubl
 }
 
 /* thresholds of the switch functions (ua_pi: +-u_supply; ua_pi - K_E w: +-R_a i_max;
- * K_E w: the four corners; e: 0), NTH[k] of function k; returns how many functions
+ * K_E w: the four corners; e: 0), NTH[k] of function k; functions: how many functions
  * `mode` has (the last two only in a limited mode) */
 static const int NTH[4] = {2, 2, 4, 1};
 
-static int thresholds(const cosim_drive *d, int mode, double th[4][4]) {
+static void thresholds(const cosim_drive *d, double th[4][4]) {
     double us = d->c[8], ri = d->c[9];
     th[0][0] = us; th[0][1] = -us;
     th[1][0] = ri; th[1][1] = -ri;
     th[2][0] = us - ri; th[2][1] = us + ri; th[2][2] = -us - ri; th[2][3] = -us + ri;
     th[3][0] = 0.0;
-    return mode % 5 != 0 || (mode / 5) % 2 ? 4 : 2;
 }
 
-/* the range [lo, hi] of sum_col f[col] v[col] over v[col] in [mn[col], mx[col]] */
-static void bound(const double *mx, const double *mn, const double *f, double *lo,
-                  double *hi) {
+static const signed char NF[30] = {2, 4, 4, 4, 4, 4, 4, 4, 4, 4, 2, 4, 4, 4, 4,
+                                   4, 4, 4, 4, 4, 2, 4, 4, 4, 4, 4, 4, 4, 4, 4};
+
+static inline int functions(int mode) {
+    return NF[mode];
+}
+
+/* the walk's constants for one step: held inputs, thresholds, piece lengths */
+typedef struct {
+    const cosim_drive *d;
+    double u_in, T0, g[4];
+    double th[4][4];
+    double aq;                          /* d(w0 [rad/s])/dq in the free target branch */
+    double unit;                        /* grid / 2^J_LEV [s] */
+    double hl[COSIM_DRIVE_CERT + 1];    /* lengths of the certified levels [s] */
+    double rT, rJ, rL;                  /* 1 / Tp1, 1 / J, 1 / L_a */
+} walk;
+
+static const signed char UK[30] = {0, 1, 2, 3, 4, 0, 1, 2, 3, 4, 0, 1, 2, 3, 4,
+                                   0, 1, 2, 3, 4, 0, 1, 2, 3, 4, 0, 1, 2, 3, 4};
+
+/* the field of `mode` at x (mode_rhs with the divisions by constants as products by
+ * their reciprocals: the walk's own arithmetic, not the RK4 path's) */
+static inline void field(const walk *wk, int mode, const double *x, double *f) {
+    const double *c = wk->d->c;
+    double q = x[0], xi = x[1], w = x[3], i = x[4], w0, e, ua, emf;
+    int uk = UK[mode], wm = mode / 10;
+    w0 = wm == 0 ? c[3] * (q + c[2] * (wk->u_in - q)) : (wm == 1 ? c[4] : -c[4]);
+    e = w0 * c[5] - w;
+    emf = c[11] * w;
+    ua = uk == 0 ? c[6] * e + c[7] * xi
+                 : (uk == 1 ? c[8] : (uk == 2 ? -c[8] : (uk == 3 ? emf + c[9] : emf - c[9])));
+    f[0] = (wk->u_in - q) * wk->rT;
+    f[1] = (mode / 5) % 2 ? wk->g[0] : e + wk->g[0];
+    f[2] = w + wk->g[1];
+    f[3] = (-c[13] * w + c[14] * i - c[15] * (wk->T0 + wk->d->kT * x[2])) * wk->rJ + wk->g[2];
+    f[4] = (ua - c[10] * i - emf) * wk->rL + wk->g[3];
+}
+
+/* f = A x + b: the field of a mode from its matrix (amat, of mode_matrix's sparsity: see
+ * taylor_advance) and its offset b = field(0) */
+static inline void afield(const double *A, const double *b, const double *x, double *f) {
+    f[0] = A[0] * x[0] + b[0];
+    f[1] = A[5] * x[0] + A[8] * x[3] + b[1];
+    f[2] = A[13] * x[3] + b[2];
+    f[3] = A[17] * x[2] + A[18] * x[3] + A[19] * x[4] + b[3];
+    f[4] = A[20] * x[0] + A[21] * x[1] + A[23] * x[3] + A[24] * x[4] + b[4];
+}
+
+/* the slopes c_k^T f of the switch functions for the field f of `mode` */
+static inline void switch_slopes(const walk *wk, int mode, const double *f, double *s) {
+    const double *c = wk->d->c;
+    double de = (mode / 10 == 0 ? wk->aq * f[0] : 0.0) - f[3];
+    s[0] = c[6] * de + c[7] * f[1];
+    s[2] = c[11] * f[3];
+    s[1] = s[0] - s[2];
+    s[3] = de;
+}
+
+/* the range [lo, hi] of sum_col f[col] v[col] over v[col] in [mn[col], mx[col]]
+ * (written with min/max: branches on the signs of f mispredict) */
+static inline void bound(const double *mx, const double *mn, const double *f, double *lo,
+                         double *hi) {
     double a = 0.0, b = 0.0;
     int col;
     for (col = 0; col < 5; col++) {
-        if (f[col] > 0.0) { a += f[col] * mx[col]; b += f[col] * mn[col]; }
-        else { a += f[col] * mn[col]; b += f[col] * mx[col]; }
+        double u = f[col] * mx[col], v = f[col] * mn[col];
+        a += u > v ? u : v;
+        b += u > v ? v : u;
     }
     *hi = a;
     *lo = b;
 }
 
-/* 1 if no switch function of `mode` can reach a threshold over the piece of level j
- * from x (values y, slope f), each threshold cleared one of two ways:
+/* 1 if no switch function of `mode` can reach a threshold over the piece of length
+ * h <= grid / 2^j from x (values y, field f) to its end (values y1), each threshold
+ * cleared one of three ways, with the tables of level j (their extremes over
+ * [0, grid / 2^j] bound those over [0, h]):
+ * - the end certificate: y_k is on the same side at both ends, farther from the
+ *   threshold than M h^2 / 8 at each, with M the bound of |y_k''(t)| =
+ *   |c_k^T A e^{At} f| over the piece (sum_col |f_col| max_t |(c_k^T A e^{At})_col|, from
+ *   the table cabs): y_k lies above the chord between its ends less
+ *   M t (h - t) / 2 <= M h^2 / 8, so it cannot reach the threshold - this clears a piece
+ *   that ends short of a threshold it approaches;
  * - the range of y_k(t) - y_k(0) = c_k^T Gamma(t) f, bounded by the sum of the signed
- *   extremes of the table, keeps y_k off the threshold;
+ *   extremes of its table, keeps y_k off the threshold;
  * - y_k starts strictly on one side and its mean slope since the start,
  *   c_k^T Gamma(t) f / t (bounded the same way from its own table), points away from
  *   the threshold over the whole piece - this clears the threshold just crossed, right
  *   after a switch, where the range includes it.
+ * With `single` (a piece that ends in another mode): 2 if one function alone changes
+ * side, monotonically - its slope c_k^T e^{At} f, bounded by the signed extremes of its
+ * table (dext), keeps one sign over the piece, so it crosses each threshold between
+ * its end values once, the nearest first - and all other thresholds are cleared as
+ * above.  0 otherwise.
  * (The target-speed switch needs no bound: w0 is affine in q, which relaxes
  * monotonically to the held u_in, so the piece's end shows it.) */
-static int certified(const cosim_drive *d, int slot, int j, int mode, const double *y,
-                     const double *f) {
-    double th[4][4];
-    int k, t, nf = thresholds(d, mode, th);
+static int certified_full(const walk *wk, int slot, int j, double h, int mode,
+                          const double *y, const double *f, const double *y1, int single) {
+    const cosim_drive *d = wk->d;
+    const double (*ca)[5] = d->cabs[slot][j];
+    double q8 = 0.125 * h * h, af0 = fabs(f[0]), af1 = fabs(f[1]),
+           af2 = fabs(f[2]), af3 = fabs(f[3]), af4 = fabs(f[4]);
+    int k, t, nf = functions(mode), crossed = 0;
     for (k = 0; k < nf; k++) {
-        double lo, hi, slo = 0.0, shi = 0.0;
-        int sloped = 0;
-        bound(d->ext[slot][j][k][0], d->ext[slot][j][k][1], f, &lo, &hi);
-        lo += y[k];
-        hi += y[k];
+        double lo, hi, slo = 0.0, shi = 0.0,
+               M = af0 * ca[k][0] + af1 * ca[k][1] + af2 * ca[k][2] + af3 * ca[k][3]
+                   + af4 * ca[k][4], margin = q8 * M,
+               L = (y[k] < y1[k] ? y[k] : y1[k]) - margin,
+               U = (y[k] < y1[k] ? y1[k] : y[k]) + margin;
+        int ranged = 0, sloped = 0;
         for (t = 0; t < NTH[k]; t++) {
-            double a = y[k] - th[k][t];
-            if (lo > th[k][t] || hi < th[k][t]) continue;
+            double th = wk->th[k][t], a;
+            if (th < L || th > U) continue;   /* the end certificate */
+            a = y[k] - th;
+            if (single && a * (y1[k] - th) < 0.0) {   /* a monotone function's crossing */
+                double dlo, dhi;
+                if (crossed == k + 1) continue;
+                if (crossed) return 0;
+                bound(d->dext[slot][j][k][0], d->dext[slot][j][k][1], f, &dlo, &dhi);
+                if (!(dlo > 0.0 || dhi < 0.0)) return 0;
+                crossed = k + 1;
+                continue;
+            }
+            if (!ranged) {
+                bound(d->ext[slot][j][k][0], d->ext[slot][j][k][1], f, &lo, &hi);
+                lo += y[k];
+                hi += y[k];
+                ranged = 1;
+            }
+            if (lo > th || hi < th) continue;
             if (!sloped) {
                 bound(d->slope[slot][j][k][0], d->slope[slot][j][k][1], f, &slo, &shi);
                 sloped = 1;
@@ -320,11 +461,122 @@ static int certified(const cosim_drive *d, int slot, int j, int mode, const doub
             return 0;
         }
     }
-    return 1;
+    return crossed ? 2 : 1;
+}
+
+/* certified_full's end certificate alone, for all thresholds at once (the common case:
+ * a piece that ends short of every threshold); the others need certified_full */
+static inline int certified(const walk *wk, int slot, int j, double h, int mode,
+                            const double *y, const double *f, const double *y1) {
+    const double (*ca)[5] = wk->d->cabs[slot][j];
+    const double (*th)[4] = wk->th;
+    double q8 = 0.125 * h * h, af0 = fabs(f[0]), af1 = fabs(f[1]), af2 = fabs(f[2]),
+           af3 = fabs(f[3]), af4 = fabs(f[4]), L[4], U[4];
+    int k, ok, nf = functions(mode);
+    for (k = 0; k < nf; k++) {
+        double m = q8 * (af0 * ca[k][0] + af1 * ca[k][1] + af2 * ca[k][2] + af3 * ca[k][3]
+                         + af4 * ca[k][4]);
+        L[k] = (y[k] < y1[k] ? y[k] : y1[k]) - m;
+        U[k] = (y[k] < y1[k] ? y1[k] : y[k]) + m;
+    }
+    ok = (th[0][0] < L[0] || th[0][0] > U[0]) & (th[0][1] < L[0] || th[0][1] > U[0])
+         & (th[1][0] < L[1] || th[1][0] > U[1]) & (th[1][1] < L[1] || th[1][1] > U[1]);
+    if (nf == 4)
+        ok &= (th[2][0] < L[2] || th[2][0] > U[2]) & (th[2][1] < L[2] || th[2][1] > U[2])
+              & (th[2][2] < L[2] || th[2][2] > U[2]) & (th[2][3] < L[2] || th[2][3] > U[2])
+              & (th[3][0] < L[3] || th[3][0] > U[3]);
+    return ok || certified_full(wk, slot, j, h, mode, y, f, y1, 0);
+}
+
+/* where in [0, 1] along a bracket of h [s] the first switch function of `mode` that
+ * changes side crosses its threshold, by the cubic Hermite interpolant of its values
+ * (y0, y1) and slopes (fields f0, f1) at the ends, `iters` safeguarded Newton steps from
+ * the chord's crossing; *kk, *thk: that function and threshold (-1 and 0.5 if none
+ * changed side: the target-speed switch) */
+static double hermite_fraction(const walk *wk, int mode, const double *y0, const double *f0,
+                               const double *y1, const double *f1, double h, int iters,
+                               int *kk, double *thk) {
+    double s0[4], s1[4], phi = 2.0;
+    int k, t, it, nf = functions(mode);
+    *kk = -1;
+    *thk = 0.0;
+    switch_slopes(wk, mode, f0, s0);
+    switch_slopes(wk, mode, f1, s1);
+    for (k = 0; k < nf; k++)
+        for (t = 0; t < NTH[k]; t++) {
+            double a = y0[k] - wk->th[k][t], b = y1[k] - wk->th[k][t], m0 = h * s0[k],
+                   m1 = h * s1[k], lo = 0.0, hi = 1.0, x;
+            if (!(a * b <= 0.0 && a != b)) continue;
+            x = a / (a - b);
+            /* H(x) = a h00 + m0 h10 + b h01 + m1 h11 */
+            for (it = 0; it < iters; it++) {
+                double x2 = x * x, x3 = x2 * x,
+                       H = a * (2.0 * x3 - 3.0 * x2 + 1.0) + m0 * (x3 - 2.0 * x2 + x)
+                           + b * (-2.0 * x3 + 3.0 * x2) + m1 * (x3 - x2),
+                       dH = a * (6.0 * x2 - 6.0 * x) + m0 * (3.0 * x2 - 4.0 * x + 1.0)
+                            + b * (-6.0 * x2 + 6.0 * x) + m1 * (3.0 * x2 - 2.0 * x), xn;
+                if ((H > 0.0) == (a > 0.0)) lo = x; else hi = x;
+                xn = dH != 0.0 ? x - H / dH : 0.5 * (lo + hi);
+                x = xn > lo && xn < hi ? xn : 0.5 * (lo + hi);
+            }
+            if (x < phi) { phi = x; *kk = k; *thk = wk->th[k][t]; }
+        }
+    return phi <= 1.0 ? phi : 0.5;
+}
+
+/* 1 / (k + 1) */
+static const double RECIP[24] = {
+    1.0, 1.0 / 2, 1.0 / 3, 1.0 / 4, 1.0 / 5, 1.0 / 6, 1.0 / 7, 1.0 / 8, 1.0 / 9, 1.0 / 10,
+    1.0 / 11, 1.0 / 12, 1.0 / 13, 1.0 / 14, 1.0 / 15, 1.0 / 16, 1.0 / 17, 1.0 / 18,
+    1.0 / 19, 1.0 / 20, 1.0 / 21, 1.0 / 22, 1.0 / 23, 1.0 / 24};
+
+/* out = x + Gamma(tau) f in the mode of table slot, by its Taylor series
+ * sum_k tau^(k+1) A^k f / (k+1)!, for the parts of a located switch's bracket; in m
+ * equal substeps with nu tau / m <= 1/2 (nu: the balanced matrix's 1-norm; the field is
+ * affine, f(x') = f(x) + A (x' - x)), each series cut at the first term whose bound in
+ * the balanced norm, h |f| (nu h)^k / (k+1)!, is below 2^-53 h |f| (so the tail is below
+ * 2^-52 h |f|).  A's sparsity is that of every mode (mode_matrix): rows
+ * q: q; xi: q, w; theta: w; w: theta, w, i; i: q, xi, w, i. */
+static void taylor_advance(const cosim_drive *d, int slot, double tau, const double *x,
+                           const double *f, double *out) {
+    const double *A = d->amat[slot];
+    double nt = d->nu[slot] * fabs(tau), h = tau, f0 = f[0], f1 = f[1], f2 = f[2], f3 = f[3],
+           f4 = f[4], x0 = x[0], x1 = x[1], x2 = x[2], x3 = x[3], x4 = x[4];
+    int k, m = 1, sub;
+    if (nt > 0.5) {
+        m = (int)ceil(2.0 * nt);
+        h = tau / m;
+        nt = d->nu[slot] * fabs(h);
+    }
+    for (sub = 0; sub < m; sub++) {
+        double bnd = 1.0, w0 = h * f0, w1 = h * f1, w2 = h * f2, w3 = h * f3, w4 = h * f4,
+               o0 = w0, o1 = w1, o2 = w2, o3 = w3, o4 = w4;
+        for (k = 1; k < 24; k++) {
+            double c = h * RECIP[k], v0, v1, v2, v3, v4;
+            bnd *= nt * RECIP[k];
+            if (bnd < 1.1102230246251565e-16) break;        /* 2^-53 */
+            v0 = c * (A[0] * w0);
+            v1 = c * (A[5] * w0 + A[8] * w3);
+            v2 = c * (A[13] * w3);
+            v3 = c * (A[17] * w2 + A[18] * w3 + A[19] * w4);
+            v4 = c * (A[20] * w0 + A[21] * w1 + A[23] * w3 + A[24] * w4);
+            w0 = v0; w1 = v1; w2 = v2; w3 = v3; w4 = v4;
+            o0 += v0; o1 += v1; o2 += v2; o3 += v3; o4 += v4;
+        }
+        if (sub + 1 < m) {                    /* the field at the substep's end */
+            f0 += A[0] * o0;
+            f1 += A[5] * o0 + A[8] * o3;
+            f2 += A[13] * o3;
+            f3 += A[17] * o2 + A[18] * o3 + A[19] * o4;
+            f4 += A[20] * o0 + A[21] * o1 + A[23] * o3 + A[24] * o4;
+        }
+        x0 += o0; x1 += o1; x2 += o2; x3 += o3; x4 += o4;
+    }
+    out[0] = x0; out[1] = x1; out[2] = x2; out[3] = x3; out[4] = x4;
 }
 
 /* x <- x + G f */
-static void advance(const double *G, const double *x, const double *f, double *out) {
+static inline void advance(const double *G, const double *x, const double *f, double *out) {
     int r;
     for (r = 0; r < 5; r++) {
         const double *g = G + 5 * r;
@@ -346,24 +598,6 @@ static void rk4_substep(const cosim_drive *d, double *x, double u_in, double T0,
         cosim_drive_rhs(d, xs, u_in, T0, g, k[s]);
     }
     for (r = 0; r < 5; r++) x[r] += h6 * (k[0][r] + 2.0 * (k[1][r] + k[2][r]) + k[3][r]);
-}
-
-/* where in [0, 1] along a short piece a switch function of `mode` crossed its threshold
- * (values yl at the start, x at the end); 0.5 if none did (the target-speed switch) */
-static double crossing_fraction(const cosim_drive *d, int mode, const double *yl,
-                                const double *x, double u_in) {
-    double yr[4], phi = 2.0, th[4][4];
-    int k, t, nf = thresholds(d, mode, th);
-    switch_values(d, mode, x, u_in, yr);
-    for (k = 0; k < nf; k++)
-        for (t = 0; t < NTH[k]; t++) {
-            double a = yl[k] - th[k][t], b = yr[k] - th[k][t];
-            if (a * b <= 0.0 && a != b) {
-                double f = a / (a - b);
-                if (f < phi) phi = f;
-            }
-        }
-    return phi <= 1.0 ? phi : 0.5;
 }
 
 /* Filippov's sliding condition at a switch between modes a and b with fields fa, fb at
@@ -419,120 +653,188 @@ void cosim_drive_prepare(cosim_drive *d, double dt) {
             tables(d, mode);
 }
 
+
+/* the switch in the bracket [p, p + span] units from x (field f, values y) whose end
+ * (this mode's trajectory) has values yr, field fr: a bracket of <= grid / 2^(CERT + 1),
+ * judged by its end, or one certified to hold a single crossing (certified: 2).  The
+ * switch time tau: the cubic Hermite interpolant's crossing of the switch function that
+ * changed side, refined by Newton steps on its exact value (the state there by this
+ * mode's Taylor step, taylor_advance, from the nearer end of the bracket) until the step is below 1e-9 units; the mode
+ * after it (*m2) is the one this mode's trajectory shows at the end of the unit that
+ * holds tau (to first order from the switch: the mode, not the state), and the state is
+ * advanced from the switch to that unit's end in the new mode.  Returns the units taken, to that unit's end; *m2 = mode if that end shows no
+ * switch (the aim was early: x is then this mode's state there, and the walk goes on
+ * locating from it) */
+static long long exact_switch(cosim_drive *d, const walk *wk, int mode, int slot,
+                              const double *f, const double *y, const double *xr,
+                              const double *yr, const double *fr, long long span, int *m2) {
+    double xs[5], fs[5], xo[5], fn[5], ys[4], ds[4], thk, tau, dl, h = wk->unit * span;
+    double *x = d->x;
+    int k, it, mn;
+    long long u;
+    tau = hermite_fraction(wk, mode, y, f, yr, fr, h, 3, &k, &thk) * h;
+    if (tau <= 0.5 * h) taylor_advance(d, slot, tau, x, f, xs);   /* from the nearer end */
+    else taylor_advance(d, slot, tau - h, xr, fr, xs);
+    field(wk, mode, xs, fs);
+    for (it = 0; it < 4 && k >= 0; it++) {            /* Newton on y_k(t) = thk */
+        double dt;
+        switch_values(d, mode, xs, wk->u_in, ys);
+        switch_slopes(wk, mode, fs, ds);
+        if (ds[k] == 0.0) break;
+        dt = (thk - ys[k]) / ds[k];
+        if (tau + dt < 0.0) dt = -tau;
+        if (tau + dt > h) dt = h - tau;
+        if (fabs(dt) < 1e-9 * wk->unit) break;
+        taylor_advance(d, slot, dt, xs, fs, xo);
+        memcpy(xs, xo, sizeof xo);
+        tau += dt;
+        field(wk, mode, xs, fs);
+    }
+    u = (long long)(tau / wk->unit) + 1;
+    if (u > span) u = span;
+    dl = wk->unit * (double)u - tau;
+    for (it = 0; it < 5; it++) xo[it] = xs[it] + dl * fs[it];   /* (to first order) */
+    *m2 = mn = mode_values(d->c, xo, wk->u_in, ys);
+    if (mn == mode) {
+        taylor_advance(d, slot, dl, xs, fs, x);
+        return u;
+    }
+    field(wk, mn, xs, fn);
+    taylor_advance(d, tables(d, mn), dl, xs, fn, x);
+    d->n_sliding += sliding_condition(d, mode, mn, fs, fn);
+    return u;
+}
+
 void cosim_drive_step(cosim_drive *d, double u_in, double T0, const double *g, double dt) {
     int n = grid_intervals(d, dt), j, lvl = 0, mode, m2, slot, events = 0;
-    int fresh = 0, locating = 0, retarget = 0, streak = 0;
+    int locating = 0, retarget = 0, streak = 0, cap = 0, single = 0;
     long long p = 0, P, piece, pr = 0, tgt = 0;
-    double f[5], y[4], xn[5], xl[5], xr[5];
+    const long long SHORT = 1LL << (J_LEV - COSIM_DRIVE_CERT - 1);
+    double f[5], y[4], xn[5], xr[5], fr[5], yr[4], yn[4], bm[5], *x = d->x;
+    const double zero[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
+    walk wk;
     d->n_steps += 1.0;
     if (!d->exact) {
         for (j = 0; j < n; j++) rk4_substep(d, d->x, u_in, T0, g, dt / n);
         return;
     }
     set_grid(d, dt, n);
+    wk.d = d;
+    wk.u_in = u_in;
+    wk.T0 = T0;
+    for (j = 0; j < 4; j++) wk.g[j] = g ? g[j] : 0.0;
+    thresholds(d, wk.th);
+    wk.aq = d->c[3] * (1.0 - d->c[2]) * d->c[5];
+    wk.unit = ldexp(dt / n, -J_LEV);
+    for (j = 0; j <= COSIM_DRIVE_CERT; j++) wk.hl[j] = wk.unit * (double)(1 << (J_LEV - j));
+    wk.rT = 1.0 / d->c[1];
+    wk.rJ = 1.0 / d->J;
+    wk.rL = 1.0 / d->c[12];
     /* time in units of grid / 2^J_LEV; a piece of level j is grid / 2^j */
     P = (long long)n << J_LEV;
-    mode = mode_at(d->c, d->x, u_in);
+    mode = mode_values(d->c, x, u_in, y);
     slot = tables(d, mode);
+    field(&wk, mode, zero, bm);               /* the mode's field: A x + bm */
+    afield(d->amat[slot], bm, x, f);
     while (p < P) {
-        int ok;
-        if (!fresh) {
-            mode_rhs(d, mode, d->x, u_in, T0, g, f);
-            switch_values(d, mode, d->x, u_in, y);
-            fresh = 1;
-        }
         if (locating && retarget) {
-            /* regula falsi on the unit grid: aim at the unit where the chord of the switch
-             * function between here and the bracket's end xr (at pr, in this mode's
-             * trajectory) crosses its threshold */
             long long span = pr - p, k;
+            int kk;
+            double thk;
+            retarget = 0;
+            cap = 0;
             if (span <= 0) {                  /* rounding moved the switch: walk on */
                 locating = 0;
                 lvl = COSIM_DRIVE_CERT + 1;
+            } else if (span <= SHORT || single) {   /* locate the switch */
+                p += exact_switch(d, &wk, mode, slot, f, y, xr, yr, fr, span, &m2);
+                d->n_pieces += 1.0;
+                if (m2 == mode) {             /* no switch yet: locate on from here */
+                    mode_values(d->c, x, u_in, y);
+                    afield(d->amat[slot], bm, x, f);
+                    retarget = 1;
+                    continue;
+                }
+                lvl = 1;       /* from here the crossed threshold is cleared by the slope */
+                locating = 0;
+                d->n_events += 1.0;
+                /* the state at the unit's end shows the new mode, unless it switched back
+                 * within the unit (a sliding motion): then it goes on in the mode it
+                 * shows, a second switch in this unit */
+                mode = mode_values(d->c, x, u_in, y);
+                slot = tables(d, mode);
+                field(&wk, mode, zero, bm);
+                afield(d->amat[slot], bm, x, f);
+                if (mode != m2) {
+                    double f2[5];
+                    field(&wk, m2, x, f2);
+                    d->n_sliding += sliding_condition(d, m2, mode, f2, f);
+                    d->n_events += 1.0;
+                    ++events;
+                }
+                if (++events > COSIM_DRIVE_MAX_EVENTS && p < P) {
+                    /* chattering: the rest of the step with RK4 substeps of <= max_substep */
+                    double rest = ldexp((double)(P - p), -J_LEV) * (dt / n);
+                    int m = (int)ceil(rest / d->max_substep - 1e-9);
+                    if (m < 1) m = 1;
+                    for (j = 0; j < m; j++) rk4_substep(d, d->x, u_in, T0, g, rest / m);
+                    d->n_fallback += 1.0;
+                    return;
+                }
+                continue;
             } else {
-                k = (long long)(crossing_fraction(d, mode, y, xr, u_in) * (double)span);
+                /* a long bracket: aim at the unit where the cubic Hermite interpolant of
+                 * the switch function between here and the bracket's end xr (at pr, in
+                 * this mode's trajectory) crosses its threshold, in pieces of at least
+                 * SHORT units up to it, so that the next bracket is short */
+                k = (long long)(hermite_fraction(&wk, mode, y, f, yr, fr,
+                                                 wk.unit * (double)span, 2, &kk, &thk)
+                                * (double)span);
                 tgt = p + (k < span ? k : span - 1);
             }
-            retarget = 0;
         }
-        if (locating) {                       /* the largest piece up to the target unit */
-            for (j = 0; (piece = 1LL << (J_LEV - j)) > tgt - p && j < J_LEV; j++)
+        if (locating) {      /* the largest piece up to the target, at least SHORT units */
+            long long room = tgt - p > SHORT ? tgt - p : SHORT;
+            for (j = cap; (piece = 1LL << (J_LEV - j)) > room && j < J_LEV; j++)
                 ;
         } else {
             j = lvl;
             while ((piece = 1LL << (J_LEV - j)) > P - p) j++;   /* the step's last pieces */
         }
         d->n_pieces += 1.0;
-        /* certified, or short: a piece below grid / 2^COSIM_DRIVE_CERT, or one inside a
-         * bracket known to end in another mode, is judged by its end alone */
-        ok = locating || j > COSIM_DRIVE_CERT || certified(d, slot, j, mode, y, f);
-        if (ok) {
-            advance(d->gam[slot][j], d->x, f, xn);
-            m2 = mode_at(d->c, xn, u_in);
-            if (m2 == mode) {                 /* no switch in this piece: take it */
-                memcpy(d->x, xn, sizeof xn);
-                p += piece;
-                fresh = 0;
-                /* locating: past the target unit, the switch is later - aim again;
-                 * otherwise grow the pieces */
-                if (locating) retarget = p > tgt;
-                else if (++streak >= 2) { lvl = j > 0 ? j - 1 : 0; streak = 0; }
-                else lvl = j;
+        advance(d->gam[slot][j], x, f, xn);
+        m2 = mode_values(d->c, xn, u_in, yn);
+        if (m2 == mode) {
+            /* a piece below grid / 2^COSIM_DRIVE_CERT is judged by its end alone; a
+             * longer one must be certified, else it is halved */
+            if (j <= COSIM_DRIVE_CERT && !certified(&wk, slot, j, wk.hl[j], mode, y, f, yn)) {
+                if (locating) cap = j + 1;
+                else lvl = j + 1;
+                streak = 0;
                 continue;
             }
-        }
-        streak = 0;
-        if (j < J_LEV) {
-            if (ok) {                         /* the end is in another mode: a bracket */
-                locating = retarget = 1;
-                pr = p + piece;
-                memcpy(xr, xn, sizeof xn);
-            } else {
-                lvl = j + 1;                  /* not certified: halve the piece */
-            }
+            memcpy(x, xn, sizeof xn);         /* no switch in this piece: take it */
+            memcpy(y, yn, sizeof yn);
+            afield(d->amat[slot], bm, x, f);
+            p += piece;
+            /* locating: past the target unit, the switch is later - aim again;
+             * otherwise grow the pieces */
+            if (locating) { retarget = p > tgt; single = 0; }
+            else if (++streak >= 2) { lvl = j > 0 ? j - 1 : 0; streak = 0; }
+            else lvl = j;
             continue;
         }
-        /* a piece of grid / 2^J_LEV: take it, in the mode its end shows */
-        if (!ok) {
-            advance(d->gam[slot][j], d->x, f, xn);
-            m2 = mode_at(d->c, xn, u_in);
-        }
-        memcpy(xl, d->x, sizeof xl);
-        memcpy(d->x, xn, sizeof xn);
-        p += piece;
-        fresh = 0;
-        lvl = 1;           /* from here the crossed threshold is cleared by the slope */
-        locating = 0;
-        if (m2 == mode) continue;
-        /* the switch lies inside this last piece, at the fraction phi where the switch
-         * function crossed (linear interpolation between the piece's ends); the part
-         * after it was advanced with the old mode's slope: correct to first order */
-        {
-            double phi = crossing_fraction(d, mode, y, xn, u_in), xs[5], fo[5], fn[5], so[5],
-                   sn[5], len = ldexp(dt / n, -J_LEV) * (1.0 - phi);
-            /* the slopes' difference at the switch (state interpolated there) and at the
-             * end, integrated by the trapezoidal rule over the part after the switch */
-            for (j = 0; j < 5; j++) xs[j] = xl[j] + phi * (xn[j] - xl[j]);
-            mode_rhs(d, mode, xs, u_in, T0, g, so);
-            mode_rhs(d, m2, xs, u_in, T0, g, sn);
-            mode_rhs(d, mode, d->x, u_in, T0, g, fo);
-            mode_rhs(d, m2, d->x, u_in, T0, g, fn);
-            for (j = 0; j < 5; j++)
-                d->x[j] += 0.5 * len * ((fn[j] - fo[j]) + (sn[j] - so[j]));
-            d->n_sliding += sliding_condition(d, mode, m2, so, sn);
-        }
-        mode = m2;
-        slot = tables(d, mode);
-        d->n_events += 1.0;
-        if (++events > COSIM_DRIVE_MAX_EVENTS && p < P) {
-            /* chattering: the rest of the step with RK4 substeps of <= max_substep */
-            double rest = ldexp((double)(P - p), -J_LEV) * (dt / n);
-            int m = (int)ceil(rest / d->max_substep - 1e-9);
-            if (m < 1) m = 1;
-            for (j = 0; j < m; j++) rk4_substep(d, d->x, u_in, T0, g, rest / m);
-            d->n_fallback += 1.0;
-            return;
-        }
+        /* the end is in another mode: a bracket; one of a certified length that holds
+         * a single crossing is located at once, as a short one */
+        streak = 0;
+        locating = retarget = 1;
+        pr = p + piece;
+        memcpy(xr, xn, sizeof xn);
+        switch_values(d, mode, xr, u_in, yr);
+        afield(d->amat[slot], bm, xr, fr);
+        single = 0;
+        if (j <= COSIM_DRIVE_CERT)
+            single = certified_full(&wk, slot, j, wk.hl[j], mode, y, f, yr, 1) == 2;
     }
 }
 

@@ -42,6 +42,17 @@ typedef struct {
     double ext[30][4][4][2][5];
     /* the same for the mean slope c_k^T Gamma(t) / t over 0 < t <= grid / 2^j */
     double slope[30][4][4][2][5];
+    /* max over 0 <= t <= grid / 2^j of |c_k^T A e^{At}| (the second derivative of the
+     * switch function per unit field), per component: the end certificate of a piece
+     * (drive.c) [mode][j][k][5] */
+    double cabs[30][4][4][5];
+    /* extremes over 0 <= t <= grid / 2^j of c_k^T e^{At} (the switch function's slope per
+     * unit field): a bracket's single-crossing certificate [mode][j][k][max, min][5] */
+    double dext[30][4][4][2][5];
+    /* the matrix A of each mode (row-major) and nu, the 1-norm of its balanced form
+     * (expm_balance): the Taylor steps inside the unit of a located switch (drive.c) */
+    double amat[30][25];
+    double nu[30];
 } cosim_drive;
 
 typedef struct {
