@@ -427,3 +427,65 @@ def test_the_master_prepares_each_component_for_its_own_step():
     assert (slow.grid_dt, slow.n_tables) == (0.004, 27)
     ex.run()
     assert (fast.n_tables, slow.n_tables) == (27, 27)
+
+
+def _flow(A, x, f, t):
+    """x + Gamma(t) f of the affine field with matrix A (scipy's expm)."""
+    M = np.zeros((10, 10))
+    M[:5, :5] = A * t
+    M[:5, 5:] = np.eye(5) * t
+    return x + scipy_expm(M)[:5, 5:] @ f
+
+
+def test_a_located_switch_gives_the_piecewise_exact_state():
+    """Steps of 10 us of the datasheet drive near its target speed with the command
+    toggled every ms (so that it rings through its current limits); for each step with
+    exactly one switch (into a limit and out of it), the kernel's end state against the
+    piecewise-exact solution: the first mode's flow (scipy's expm) up to the switch time
+    found by bisection on the mode along it (to 1e-16 s), then the next mode's flow.
+    The walk locates the switch by a Hermite aim refined by Newton steps on the switch
+    function's exact value: the states agree to 1e-12 of their scales (measured 1.1e-13
+    over 39 switches; the former walk, which located a switch to one unit, grid / 2^10,
+    with a trapezoidal correction, gave 4.9e-12)."""
+    ffi, lib = kernels.load()
+    p = params("datasheet")
+    d = ffi.new("cosim_drive *")
+    lib.cosim_drive_setup(d, motor_params(p), p.J_m, 0.0, 1)
+    dt, T0 = 1e-5, 5.0
+    lib.cosim_drive_prepare(d, dt)
+    d.x = [5.0, p.R_a * 0.3 / p.drive_ki, 0.0, p.Kp_target * 5.0 * RPM - 1.0, 0.3]
+    A, dx = ffi.new("double[25]"), ffi.new("double[5]")
+    seen, worst, checked = set(), 0.0, 0
+    for k in range(3000):
+        u_in = 5.0 + 0.5 * ((k // 100) % 2)
+        x0 = list(d.x)
+        m0 = lib.cosim_drive_mode(d, x0, u_in)
+        events = d.n_events
+        lib.cosim_drive_step(d, u_in, T0, ffi.NULL, dt)
+        if d.n_events != events + 1:
+            continue
+        lib.cosim_drive_matrix(d, m0, A)
+        A0 = np.array(list(A)).reshape(5, 5)
+        lib.cosim_drive_rhs(d, x0, u_in, T0, ffi.NULL, dx)
+        f0 = np.array(list(dx))
+        lo, hi = 0.0, dt                       # the mode changes once along the flow
+        while hi - lo > 1e-16:
+            mid = 0.5 * (lo + hi)
+            if lib.cosim_drive_mode(d, list(_flow(A0, x0, f0, mid)), u_in) == m0:
+                lo = mid
+            else:
+                hi = mid
+        xs, xp = _flow(A0, x0, f0, lo), _flow(A0, x0, f0, hi + 1e-10)
+        m1 = lib.cosim_drive_mode(d, list(xp), u_in)
+        lib.cosim_drive_matrix(d, m1, A)
+        A1 = np.array(list(A)).reshape(5, 5)
+        lib.cosim_drive_rhs(d, list(xp), u_in, T0, ffi.NULL, dx)
+        f1 = np.array(list(dx)) + A1 @ (xs - xp)          # the new mode's field at xs
+        ref = _flow(A1, xs, f1, dt - lo)
+        scale = np.array([10.0, 0.1, 10.0, 100.0, p.i_max])
+        worst = max(worst, float(np.max(np.abs(np.array(list(d.x)) - ref) / scale)))
+        seen.add((m0 % 5 == 0, m1 % 5 == 0))
+        checked += 1
+        d.x = list(ref)                        # go on from the reference
+    assert checked >= 20 and {(True, False), (False, True)} <= seen   # into and out of limits
+    assert worst < 1e-12, worst

@@ -464,28 +464,49 @@ static int certified_full(const walk *wk, int slot, int j, double h, int mode,
     return crossed ? 2 : 1;
 }
 
-/* certified_full's end certificate alone, for all thresholds at once (the common case:
- * a piece that ends short of every threshold); the others need certified_full */
+/* certified_full without the single crossing: the end certificate for all thresholds at
+ * once (branch-free: the common case is a piece that ends short of every threshold), the
+ * range and mean-slope bounds for those it leaves */
 static inline int certified(const walk *wk, int slot, int j, double h, int mode,
                             const double *y, const double *f, const double *y1) {
-    const double (*ca)[5] = wk->d->cabs[slot][j];
+    const cosim_drive *d = wk->d;
+    const double (*ca)[5] = d->cabs[slot][j];
     const double (*th)[4] = wk->th;
     double q8 = 0.125 * h * h, af0 = fabs(f[0]), af1 = fabs(f[1]), af2 = fabs(f[2]),
            af3 = fabs(f[3]), af4 = fabs(f[4]), L[4], U[4];
-    int k, ok, nf = functions(mode);
+    int k, t, fail[4], nf = functions(mode);
     for (k = 0; k < nf; k++) {
         double m = q8 * (af0 * ca[k][0] + af1 * ca[k][1] + af2 * ca[k][2] + af3 * ca[k][3]
                          + af4 * ca[k][4]);
         L[k] = (y[k] < y1[k] ? y[k] : y1[k]) - m;
         U[k] = (y[k] < y1[k] ? y1[k] : y[k]) + m;
     }
-    ok = (th[0][0] < L[0] || th[0][0] > U[0]) & (th[0][1] < L[0] || th[0][1] > U[0])
-         & (th[1][0] < L[1] || th[1][0] > U[1]) & (th[1][1] < L[1] || th[1][1] > U[1]);
-    if (nf == 4)
-        ok &= (th[2][0] < L[2] || th[2][0] > U[2]) & (th[2][1] < L[2] || th[2][1] > U[2])
-              & (th[2][2] < L[2] || th[2][2] > U[2]) & (th[2][3] < L[2] || th[2][3] > U[2])
-              & (th[3][0] < L[3] || th[3][0] > U[3]);
-    return ok || certified_full(wk, slot, j, h, mode, y, f, y1, 0);
+    fail[0] = (th[0][0] >= L[0] && th[0][0] <= U[0]) | (th[0][1] >= L[0] && th[0][1] <= U[0]) << 1;
+    fail[1] = (th[1][0] >= L[1] && th[1][0] <= U[1]) | (th[1][1] >= L[1] && th[1][1] <= U[1]) << 1;
+    fail[2] = fail[3] = 0;
+    if (nf == 4) {
+        fail[2] = (th[2][0] >= L[2] && th[2][0] <= U[2])
+                  | (th[2][1] >= L[2] && th[2][1] <= U[2]) << 1
+                  | (th[2][2] >= L[2] && th[2][2] <= U[2]) << 2
+                  | (th[2][3] >= L[2] && th[2][3] <= U[2]) << 3;
+        fail[3] = th[3][0] >= L[3] && th[3][0] <= U[3];
+    }
+    if (!(fail[0] | fail[1] | fail[2] | fail[3])) return 1;
+    for (k = 0; k < nf; k++) {
+        double lo, hi, slo, shi;
+        if (!fail[k]) continue;
+        bound(d->ext[slot][j][k][0], d->ext[slot][j][k][1], f, &lo, &hi);
+        lo += y[k];
+        hi += y[k];
+        bound(d->slope[slot][j][k][0], d->slope[slot][j][k][1], f, &slo, &shi);
+        for (t = 0; t < NTH[k]; t++) {
+            double a = y[k] - th[k][t];
+            if (!(fail[k] >> t & 1) || lo > th[k][t] || hi < th[k][t]) continue;
+            if ((a > 0.0 && slo > 0.0) || (a < 0.0 && shi < 0.0)) continue;
+            return 0;
+        }
+    }
+    return 1;
 }
 
 /* where in [0, 1] along a bracket of h [s] the first switch function of `mode` that
@@ -505,16 +526,15 @@ static double hermite_fraction(const walk *wk, int mode, const double *y0, const
     for (k = 0; k < nf; k++)
         for (t = 0; t < NTH[k]; t++) {
             double a = y0[k] - wk->th[k][t], b = y1[k] - wk->th[k][t], m0 = h * s0[k],
-                   m1 = h * s1[k], lo = 0.0, hi = 1.0, x;
+                   m1 = h * s1[k], lo = 0.0, hi = 1.0, x, c2, c3;
             if (!(a * b <= 0.0 && a != b)) continue;
             x = a / (a - b);
-            /* H(x) = a h00 + m0 h10 + b h01 + m1 h11 */
+            /* H(x) = a h00 + m0 h10 + b h01 + m1 h11 = a + m0 x + c2 x^2 + c3 x^3 */
+            c2 = 3.0 * (b - a) - 2.0 * m0 - m1;
+            c3 = 2.0 * (a - b) + m0 + m1;
             for (it = 0; it < iters; it++) {
-                double x2 = x * x, x3 = x2 * x,
-                       H = a * (2.0 * x3 - 3.0 * x2 + 1.0) + m0 * (x3 - 2.0 * x2 + x)
-                           + b * (-2.0 * x3 + 3.0 * x2) + m1 * (x3 - x2),
-                       dH = a * (6.0 * x2 - 6.0 * x) + m0 * (3.0 * x2 - 4.0 * x + 1.0)
-                            + b * (-6.0 * x2 + 6.0 * x) + m1 * (3.0 * x2 - 2.0 * x), xn;
+                double H = a + x * (m0 + x * (c2 + x * c3)),
+                       dH = m0 + x * (2.0 * c2 + x * 3.0 * c3), xn;
                 if ((H > 0.0) == (a > 0.0)) lo = x; else hi = x;
                 xn = dH != 0.0 ? x - H / dH : 0.5 * (lo + hi);
                 x = xn > lo && xn < hi ? xn : 0.5 * (lo + hi);
@@ -666,16 +686,19 @@ void cosim_drive_prepare(cosim_drive *d, double dt) {
  * switch (the aim was early: x is then this mode's state there, and the walk goes on
  * locating from it) */
 static long long exact_switch(cosim_drive *d, const walk *wk, int mode, int slot,
-                              const double *f, const double *y, const double *xr,
-                              const double *yr, const double *fr, long long span, int *m2) {
+                              const double *bm, const double *f, const double *y,
+                              const double *xr, const double *yr, const double *fr,
+                              long long span, int *m2, double *bn) {
     double xs[5], fs[5], xo[5], fn[5], ys[4], ds[4], thk, tau, dl, h = wk->unit * span;
     double *x = d->x;
+    const double *A = d->amat[slot], zero[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
+    int ns;
     int k, it, mn;
     long long u;
-    tau = hermite_fraction(wk, mode, y, f, yr, fr, h, 3, &k, &thk) * h;
+    tau = hermite_fraction(wk, mode, y, f, yr, fr, h, 2, &k, &thk) * h;
     if (tau <= 0.5 * h) taylor_advance(d, slot, tau, x, f, xs);   /* from the nearer end */
     else taylor_advance(d, slot, tau - h, xr, fr, xs);
-    field(wk, mode, xs, fs);
+    afield(A, bm, xs, fs);
     for (it = 0; it < 4 && k >= 0; it++) {            /* Newton on y_k(t) = thk */
         double dt;
         switch_values(d, mode, xs, wk->u_in, ys);
@@ -688,7 +711,7 @@ static long long exact_switch(cosim_drive *d, const walk *wk, int mode, int slot
         taylor_advance(d, slot, dt, xs, fs, xo);
         memcpy(xs, xo, sizeof xo);
         tau += dt;
-        field(wk, mode, xs, fs);
+        afield(A, bm, xs, fs);
     }
     u = (long long)(tau / wk->unit) + 1;
     if (u > span) u = span;
@@ -699,8 +722,10 @@ static long long exact_switch(cosim_drive *d, const walk *wk, int mode, int slot
         taylor_advance(d, slot, dl, xs, fs, x);
         return u;
     }
-    field(wk, mn, xs, fn);
-    taylor_advance(d, tables(d, mn), dl, xs, fn, x);
+    ns = tables(d, mn);
+    field(wk, mn, zero, bn);                  /* the new mode's field: A x + bn */
+    afield(d->amat[ns], bn, xs, fn);
+    taylor_advance(d, ns, dl, xs, fn, x);
     d->n_sliding += sliding_condition(d, mode, mn, fs, fn);
     return u;
 }
@@ -710,7 +735,7 @@ void cosim_drive_step(cosim_drive *d, double u_in, double T0, const double *g, d
     int locating = 0, retarget = 0, streak = 0, cap = 0, single = 0;
     long long p = 0, P, piece, pr = 0, tgt = 0;
     const long long SHORT = 1LL << (J_LEV - COSIM_DRIVE_CERT - 1);
-    double f[5], y[4], xn[5], xr[5], fr[5], yr[4], yn[4], bm[5], *x = d->x;
+    double f[5], y[4], xn[5], xr[5], fr[5], yr[4], yn[4], bm[5], bn[5], *x = d->x;
     const double zero[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
     walk wk;
     d->n_steps += 1.0;
@@ -747,7 +772,7 @@ void cosim_drive_step(cosim_drive *d, double u_in, double T0, const double *g, d
                 locating = 0;
                 lvl = COSIM_DRIVE_CERT + 1;
             } else if (span <= SHORT || single) {   /* locate the switch */
-                p += exact_switch(d, &wk, mode, slot, f, y, xr, yr, fr, span, &m2);
+                p += exact_switch(d, &wk, mode, slot, bm, f, y, xr, yr, fr, span, &m2, bn);
                 d->n_pieces += 1.0;
                 if (m2 == mode) {             /* no switch yet: locate on from here */
                     mode_values(d->c, x, u_in, y);
@@ -763,7 +788,8 @@ void cosim_drive_step(cosim_drive *d, double u_in, double T0, const double *g, d
                  * shows, a second switch in this unit */
                 mode = mode_values(d->c, x, u_in, y);
                 slot = tables(d, mode);
-                field(&wk, mode, zero, bm);
+                if (mode == m2) memcpy(bm, bn, sizeof bm);
+                else field(&wk, mode, zero, bm);
                 afield(d->amat[slot], bm, x, f);
                 if (mode != m2) {
                     double f2[5];
