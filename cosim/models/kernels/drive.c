@@ -10,37 +10,50 @@
  * exactly (f_m the mode's right-hand side at X0; Gamma from the matrix exponential,
  * cosim_expm.h).  The step is walked in dyadic pieces grid / 2^j (grid = max_substep,
  * 0 <= j <= 10, tables per mode computed once per step size: all of them at
- * initialization by cosim_drive_prepare for the scenario's step, else on first use):
- * - a piece of level j <= COSIM_DRIVE_CERT (>= grid / 8) is taken only if it is
- *   *certified*: the switch functions (ua_pi against +-u_supply, ua_pi - K_E w against
- *   +-R_a i_max, and in a limited mode K_E w against +-u_supply +- R_a i_max and the sign
- *   of e) cannot reach a threshold within it - bounded by the sum of the signed extremes
- *   of c_k^T Gamma(t) over the piece, tabulated on 32 samples and widened by 2 %, or,
- *   for a function starting strictly on one side of the threshold (the one just
- *   crossed, right after a switch), by the same bound on its mean slope
- *   c_k^T Gamma(t) f / t pointing away from it; after a switch the walk tries a
- *   certified piece of grid / 2 first;
+ * initialization by cosim_drive_prepare for the scenario's step, else on first use);
+ * each piece is advanced, and its end's mode and switch-function values decide:
+ * - a piece of level j <= COSIM_DRIVE_CERT (>= grid / 8) that ends in its mode is taken
+ *   only if it is *certified*: the switch functions (ua_pi against +-u_supply,
+ *   ua_pi - K_E w against +-R_a i_max, and in a limited mode K_E w against
+ *   +-u_supply +- R_a i_max and the sign of e) cannot reach a threshold within it, each
+ *   threshold cleared by the end certificate (the function on one side at both ends,
+ *   farther than M h^2 / 8 from the threshold, M a bound on its second derivative
+ *   c_k^T A e^{At} f over the piece), or by the range of c_k^T Gamma(t) f over the piece,
+ *   or - for the threshold just crossed, right after a switch - by its mean slope
+ *   c_k^T Gamma(t) f / t pointing away from it (all from per-level tables of extremes
+ *   on 32 samples widened by 2 %); else the piece is halved; after a switch the walk
+ *   tries grid / 2 first and grows the pieces after two taken at a level;
  * - a shorter piece is judged by its end: the mode there must be the piece's mode
  *   (a switch that is crossed and crossed back inside one piece of <= grid / 16, 2.5 us
  *   for the datasheet motor, i.e. < 0.12 rad of its fastest 46 000 rad/s mode, is not
  *   seen);
- * - a piece that ends in another mode brackets the switch; it is located to one unit
- *   grid / 2^10 (39 ns for the datasheet motor) by regula falsi on the unit grid: the
- *   walk aims at the unit where the chord of the switch function between the current
- *   state and the bracket's end crosses its threshold, taking the largest dyadic pieces
- *   up to it (each judged by its end: one that ends in the other mode tightens the
- *   bracket, a target unit still in the old mode moves the aim past it), ~5 pieces per
- *   switch against ~7 for bisection; the walk continues from the end of the unit that
- *   shows the new mode, in that mode, corrected for the part of it after the
- *   switch (the switch located by linear interpolation of the switch function, the
- *   slopes' difference integrated by the trapezoidal rule: second order in the piece).
+ * - a piece that ends in another mode brackets the switch.  A short bracket
+ *   (<= grid / 16, judged by its end) or one certified to hold a single crossing (one
+ *   function changes side, its slope c_k^T e^{At} f of one sign over the piece, all
+ *   other thresholds cleared as above) is located at once (exact_switch): the cubic
+ *   Hermite interpolant of the switch function between the bracket's ends aims, Newton
+ *   steps on its exact value refine (the state there by a Taylor step of the mode's
+ *   affine flow from the nearer end, cut below 2^-53 of the increment:
+ *   taylor_advance) until the step is below 1e-9 unit (unit = grid / 2^10, 39 ns for
+ *   the datasheet motor); the mode after the switch is the one the old mode's
+ *   trajectory shows at the end of that unit, and the switch state is advanced there
+ *   in the new mode.  A longer bracket is narrowed: the walk aims at the Hermite
+ *   interpolant's crossing and takes pieces of >= grid / 16 up to it (each certified
+ *   or judged as above: one that ends in the other mode is the new bracket, a target
+ *   still in the old mode moves the aim past it).  tests/models/test_models_exact.py
+ *   checks a located switch's state against the piecewise-exact solution (the switch
+ *   time by bisection, the flows by scipy's expm) to 1e-12.
  * The target-speed switch needs no bound (w0 is affine in q, which relaxes
  * monotonically to the held u_in).  Accuracy against a DOP853 reference at rtol 1e-12:
  * tests/models/test_models_exact.py.  More than COSIM_DRIVE_MAX_EVENTS switches in one
  * step (chattering) finish the step with RK4 substeps (counted in n_fallback).  The
  * datasheet drive's current-limit cycle (~10 switches per ms in case 1) is not such a
  * chattering: its crossings are transversal (sliding_condition, counted in n_sliding,
- * never holds there), so its switches are the exact solution and are all located.
+ * never holds there), so its switches are the exact solution and are all located.  A
+ * state that switches back within the unit of its switch (a sliding motion) counts as
+ * a second switch there, so a sliding motion ends in the RK4 fallback.  The walk's own
+ * arithmetic (the field as A x + b, Taylor steps) differs from mode_rhs's in rounding
+ * only.
  *
  * RK4 (exact = 0): classical RK4 with ceil(dt / max_substep) equal substeps on the
  * clamped right-hand side - the integrator of the former Python model, same operations.
@@ -87,20 +100,30 @@ void cosim_drive_setup(cosim_drive *d, const cosim_motor_params *p, double J, do
  * those of switch_values for a state known to be in that mode) */
 static inline int mode_values(const double *c, const double *x, double u_in, double *y) {
     double q = x[0], xi = x[1], w = x[3], w0, e, ua_pi, ua, hi, lo, emf;
-    int uk, fz, wm;
+    int uk, fz, wm, up, dn;
     w0 = c[3] * (q + c[2] * (u_in - q));
-    wm = w0 > c[4] ? 1 : (w0 < -c[4] ? 2 : 0);
-    w0 = w0 > c[4] ? c[4] : (w0 < -c[4] ? -c[4] : w0);
+    up = w0 > c[4];
+    dn = w0 < -c[4];
+    wm = up + 2 * dn;
+    w0 = up ? c[4] : w0;
+    w0 = dn ? -c[4] : w0;
     e = w0 * c[5] - w;
     ua_pi = c[6] * e + c[7] * xi;
-    uk = ua_pi > c[8] ? 1 : (ua_pi < -c[8] ? 2 : 0);
-    ua = ua_pi > c[8] ? c[8] : (ua_pi < -c[8] ? -c[8] : ua_pi);
+    up = ua_pi > c[8];
+    dn = ua_pi < -c[8];
+    uk = up + 2 * dn;
+    ua = up ? c[8] : ua_pi;
+    ua = dn ? -c[8] : ua;
     emf = c[11] * w;
     hi = emf + c[9];
     lo = emf - c[9];
-    uk = ua > hi ? 3 : (ua < lo ? 4 : uk);
-    ua = ua > hi ? hi : (ua < lo ? lo : ua);
-    fz = ua != ua_pi && e * (ua_pi - ua) > 0.0;
+    up = ua > hi;
+    dn = ua < lo;
+    uk = up ? 3 : uk;
+    uk = dn ? 4 : uk;
+    ua = up ? hi : ua;
+    ua = dn ? lo : ua;
+    fz = (ua != ua_pi) & (e * (ua_pi - ua) > 0.0);
     y[0] = ua_pi;
     y[1] = ua_pi - emf;
     y[2] = emf;
@@ -388,9 +411,10 @@ static inline void bound(const double *mx, const double *mn, const double *f, do
     double a = 0.0, b = 0.0;
     int col;
     for (col = 0; col < 5; col++) {
-        double u = f[col] * mx[col], v = f[col] * mn[col];
-        a += u > v ? u : v;
-        b += u > v ? v : u;
+        double u = f[col] * mx[col], v = f[col] * mn[col], big = u > v ? u : v,
+               small = u < v ? u : v;
+        a += big;
+        b += small;
     }
     *hi = a;
     *lo = b;
@@ -478,8 +502,9 @@ static inline int certified(const walk *wk, int slot, int j, double h, int mode,
     for (k = 0; k < nf; k++) {
         double m = q8 * (af0 * ca[k][0] + af1 * ca[k][1] + af2 * ca[k][2] + af3 * ca[k][3]
                          + af4 * ca[k][4]);
-        L[k] = (y[k] < y1[k] ? y[k] : y1[k]) - m;
-        U[k] = (y[k] < y1[k] ? y1[k] : y[k]) + m;
+        double y0 = y[k], ye = y1[k], small = y0 < ye ? y0 : ye, big = y0 > ye ? y0 : ye;
+        L[k] = small - m;
+        U[k] = big + m;
     }
     fail[0] = (th[0][0] >= L[0] && th[0][0] <= U[0]) | (th[0][1] >= L[0] && th[0][1] <= U[0]) << 1;
     fail[1] = (th[1][0] >= L[1] && th[1][0] <= U[1]) | (th[1][1] >= L[1] && th[1][1] <= U[1]) << 1;
