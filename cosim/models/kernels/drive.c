@@ -254,10 +254,12 @@ static int tables(cosim_drive *d, int mode) {
         for (r = 0; r < 5; r++)
             for (col = 0; col < 5; col++) d->gam[s][j][5 * r + col] = G[r][col];
         if (j > COSIM_DRIVE_CERT) continue;
-        /* extremes of rows[k] Gamma(t) on COSIM_DRIVE_SAMPLES points of [0, len], by
-         * rg(t + h) = rg(t) + rp(t) Gamma(h), rp(t + h) = rp(t) e^{Ah}; widened by 2 % of
-         * their range (covers the samples' miss of a peak: < 0.05 % of an oscillation
-         * of < 0.06 rad per sample, the fastest mode at the coarsest level) */
+        /* extremes of rows[k] Gamma(t), of its mean slope rows[k] Gamma(t) / t, its slope
+         * rp(t) = rows[k] e^{At} and its curvature ra(t) = rows[k] A e^{At} on
+         * COSIM_DRIVE_SAMPLES points of [0, len], by rg(t + h) = rg(t) + rp(t) Gamma(h),
+         * rp(t + h) = rp(t) e^{Ah}, ra(t + h) = ra(t) e^{Ah}; widened by 2 % of their
+         * range (covers the samples' miss of a peak: < 0.05 % of an oscillation of
+         * < 0.06 rad per sample, the fastest mode at the coarsest level) */
         expm_gamma(A, len / COSIM_DRIVE_SAMPLES, Pd, Gd);
         for (k = 0; k < 4; k++) {
             double rp[5], rg[5] = {0, 0, 0, 0, 0}, nf[5], mx[5] = {0, 0, 0, 0, 0},

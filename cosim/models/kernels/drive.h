@@ -49,8 +49,9 @@ typedef struct {
     /* extremes over 0 <= t <= grid / 2^j of c_k^T e^{At} (the switch function's slope per
      * unit field): a bracket's single-crossing certificate [mode][j][k][max, min][5] */
     double dext[30][4][4][2][5];
-    /* the matrix A of each mode (row-major) and nu, the 1-norm of its balanced form
-     * (expm_balance): the Taylor steps inside the unit of a located switch (drive.c) */
+    /* the matrix A of each mode (row-major: the walk's field A x + b) and nu, the 1-norm
+     * of its balanced form (expm_balance): the Taylor steps of a located switch
+     * (drive.c) */
     double amat[30][25];
     double nu[30];
 } cosim_drive;
