@@ -177,7 +177,9 @@ RIG_PARAMS = {"wave": {"amplitude": 0.057, "period": 1.55}, "ref": {"value": 5.0
 def _run(system, algorithm: str, sim_time: float, compiled: bool, physics=None) -> dict:
     from cosim.master import Execution
     # one step past sim_time: run(until=sim_time) leaves the servers up for the count
-    ex = Execution(system, algorithm, base_step=0.001, stop=sim_time + 0.001)
+    # per-component timing wraps do_step, which a fused run does not call
+    ex = Execution(system, algorithm, base_step=0.001, stop=sim_time + 0.001,
+                   fused=physics is None)
     ex.compiled = compiled
     if physics is not None:   # time each component's do_step (in-process only)
         for name, e in system.entries.items():

@@ -42,6 +42,7 @@ def record(path, seconds):
     sc, src = load(path)
     sc.stop = sc.start + seconds
     sc.events = []
+    sc.fused = False                      # the inputs are logged from do_step
     ex = build(sc, src)
     ex.initialize()
     comps, logs = {}, {}
