@@ -117,6 +117,7 @@ class Execution:
         self.system = system
         self.fused = fused
         self.fused_reason: str | None = None    # why the run is not fused (None: not tried)
+        self._observing = False                 # observers started (by the first run)
         self._fused = None
         self.algorithm = algorithm
         self.extrapolation = extrapolation
@@ -271,6 +272,10 @@ class Execution:
                 except Exception as e:  # noqa: BLE001 - a component's own error: name it
                     raise ComponentError(f"initialization: {type(e).__name__}: {e}",
                                          _culprit(e), self.start_ns / 1e9) from e
+            if not self._observing:
+                # first run: observers start and see the initial values (also after an
+                # initialize() called by the user)
+                self._observing = True
                 for obs in self.observers:
                     obs.start(self)
                 started = True

@@ -375,3 +375,24 @@ def test_late_bad_input_still_frees_components():
     with pytest.raises(UserError, match="no variable 'nope'"):
         ex.run()
     assert s.component("c").freed
+
+
+def test_observers_start_after_an_explicit_initialize():
+    """initialize() called by the user, then run(): the observers still start and see
+    the initial values and every step (they were never started: 'sample before bind')."""
+    from cosim.observers import MemoryRecorder
+    s = System()
+    s.add("o", osc.Mass("o", {"x0": 1.0}))
+    ex = Execution(s, "gauss-seidel", base_step=0.1, stop=0.3)
+    rec = MemoryRecorder(["o.x"])
+    ex.add_observer(rec)
+    ex.initialize()
+    res = ex.run()
+    assert res.status == "completed"
+    ref = MemoryRecorder(["o.x"])
+    s2 = System()
+    s2.add("o", osc.Mass("o", {"x0": 1.0}))
+    ex2 = Execution(s2, "gauss-seidel", base_step=0.1, stop=0.3)
+    ex2.add_observer(ref)
+    ex2.run()
+    assert rec.rows == ref.rows and len(rec.rows) == 4
