@@ -119,14 +119,15 @@ class MemoryRecorder:
 
     def observe_rows(self, times_ns, values) -> None:
         """``observe`` for each row of a chunk (the same rows, as lists of floats)."""
-        self.rows.extend(self._kept_rows(times_ns, values))
+        self.rows.extend(self._kept_block(times_ns, values).tolist())
 
-    def _kept_rows(self, times_ns, values) -> list[list]:
-        """The rows ``[t (s), values...]`` of a chunk that ``decimation`` keeps."""
+    def _kept_block(self, times_ns, values):
+        """The rows ``[t (s), values...]`` of a chunk that ``decimation`` keeps, as one
+        float64 array (the sample count moves on by the chunk's length)."""
         import numpy as np
         keep = slice(-self._count % self.decimation, None, self.decimation)
         self._count += len(times_ns)
-        return np.column_stack((times_ns[keep] / 1e9, values[keep])).tolist()
+        return np.column_stack((times_ns[keep] / 1e9, values[keep]))
 
     def stop(self, result) -> None:
         pass
@@ -226,9 +227,7 @@ class Recorder(MemoryRecorder):
         (``chunk_rows``), the wall-time flush checked once per chunk. The rows are kept
         as numpy blocks (after the rows held before them), not as lists."""
         import numpy as np
-        keep = slice(-self._count % self.decimation, None, self.decimation)
-        self._count += len(times_ns)
-        block = np.column_stack((times_ns[keep] / 1e9, values[keep]))
+        block = self._kept_block(times_ns, values)
         if self.rows:           # older rows first, in one block (a fused run's are floats)
             self._blocks.append(np.array(self.rows, dtype=np.float64))
             self._block_rows += len(self.rows)

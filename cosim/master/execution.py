@@ -378,10 +378,7 @@ class Execution:
             if monitor is not None:
                 monitor.check(n)
             if progress is not None and not n & 255:
-                now = time.perf_counter()
-                if now >= next_report:
-                    next_report = now + 0.2
-                    progress((self.time_ns - start) / (self.stop_ns - start))
+                next_report = self._report(progress, next_report)
         return next_report
 
     def _fused_loop(self, n: int, n_stop: int, progress, next_report: float) -> None:
@@ -418,10 +415,16 @@ class Execution:
             if flagged:
                 monitor.check(n)
             if progress is not None:
-                now = time.perf_counter()
-                if now >= next_report:
-                    next_report = now + 0.2
-                    progress((self.time_ns - start) / (self.stop_ns - start))
+                next_report = self._report(progress, next_report)
+
+    def _report(self, progress, next_report: float) -> float:
+        """Call ``progress`` (the fraction of the run done) if the wall clock has reached
+        ``next_report``; the next report's wall time (every 0.2 s)."""
+        now = time.perf_counter()
+        if now >= next_report:
+            next_report = now + 0.2
+            progress((self.time_ns - self.start_ns) / (self.stop_ns - self.start_ns))
+        return next_report
 
     def _end_early(self, t_ns: int) -> None:
         """A component ended the run in the macro step from ``t_ns``: the run ends at the
